@@ -1,0 +1,127 @@
+"""A dm-control environment that also tells model-based agents what they need to know."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from dm_control.rl import control
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What a model-based agent needs beyond the dm_env TimeStep.
+
+    All arrays refer to the *flattened* observation: the observation's entries concatenated
+    in their (ordered) dictionary order, each raveled.
+
+    Attributes:
+      action_low: Lower action bounds, shape (m,) -- the actuators' ``ctrlrange``.
+      action_high: Upper action bounds, shape (m,).
+      angle_mask: Bool per flattened observation element: True where it is an angle
+        (wrapped to [-pi, pi), so differences must be wrapped too).
+      observation_names: Name of the observation entry each flattened element comes from.
+      reward_input_gradient: ``(observation, action) -> dr/du``, shape (m,): the derivative of
+        the reward r(x_k, u_k) with respect to the input, at the flattened observation x_k and
+        the action u_k (e.g. ``-2 P u`` for the quadratic reward of eq. (8)); None when the
+        task does not provide it.
+    """
+
+    action_low: np.ndarray
+    action_high: np.ndarray
+    angle_mask: np.ndarray
+    observation_names: tuple[str, ...]
+    reward_input_gradient: Callable[[np.ndarray, np.ndarray], np.ndarray] | None
+
+
+def flatten_observation(observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Concatenates an observation dictionary's entries, in order, into one float vector."""
+    return np.concatenate([np.ravel(v) for v in observation.values()]).astype(np.float64)
+
+
+def model_info(env: control.Environment) -> ModelInfo:
+    """Describes any dm-control environment for a model-based agent.
+
+    Tasks may implement ``angle_observations() -> Mapping[str, bool | array]`` (which
+    observation entries are angles) and ``reward_input_gradient(observation, action)`` (dr/du
+    at a flattened observation and an action).  Tasks that do not are described with no angles
+    and no reward gradient.
+
+    Args:
+      env: A dm-control ``control.Environment`` (the suite's or this package's).
+
+    Returns:
+      The environment's ``ModelInfo``.
+    """
+    spec = env.action_spec()
+    low = np.broadcast_to(np.asarray(spec.minimum, np.float64), spec.shape).ravel().copy()
+    high = np.broadcast_to(np.asarray(spec.maximum, np.float64), spec.shape).ravel().copy()
+    task = env.task
+    angles = task.angle_observations() if hasattr(task, "angle_observations") else {}
+    mask, names = [], []
+    for name, obs_spec in env.observation_spec().items():
+        size = int(np.prod(obs_spec.shape))
+        mask.append(np.broadcast_to(np.asarray(angles.get(name, False), np.bool_), (size,)))
+        names.extend([name] * size)
+    gradient = getattr(task, "reward_input_gradient", None)
+    return ModelInfo(
+        action_low=low,
+        action_high=high,
+        angle_mask=np.concatenate(mask) if mask else np.zeros(0, np.bool_),
+        observation_names=tuple(names),
+        reward_input_gradient=gradient,
+    )
+
+
+class Environment(control.Environment):
+    """``control.Environment`` with an exact integer step limit and a ``model_info``.
+
+    dm-control derives the step limit from ``time_limit / control_timestep`` in floating
+    point; here it is the nearest integer, so a 3 s episode of 0.03 s steps is exactly 100
+    steps.  The last step of an episode is a truncation (discount 1), as in dm-control.
+    """
+
+    def __init__(
+        self,
+        physics,
+        task,
+        *,
+        time_limit: float,
+        control_timestep: float,
+        n_sub_steps: int,
+        **kwargs,
+    ) -> None:
+        if int(n_sub_steps) != n_sub_steps or n_sub_steps < 1:
+            raise ValueError(f"n_sub_steps must be an integer >= 1, got {n_sub_steps!r}")
+        if not control_timestep > 0:
+            raise ValueError(f"control_timestep must be > 0, got {control_timestep!r}")
+        if not time_limit > 0:
+            raise ValueError(f"time_limit must be > 0, got {time_limit!r}")
+        physics.model.opt.timestep = control_timestep / n_sub_steps
+        super().__init__(physics, task, n_sub_steps=int(n_sub_steps), **kwargs)
+        if np.isfinite(time_limit):
+            self._step_limit = max(1, round(time_limit / control_timestep))
+        self._model_info: ModelInfo | None = None
+
+    @property
+    def step_limit(self) -> float:
+        """Number of control steps per episode."""
+        return self._step_limit
+
+    @property
+    def model_info(self) -> ModelInfo:
+        """Action bounds, angle observations and the reward's input gradient."""
+        if self._model_info is None:
+            self._model_info = model_info(self)
+        return self._model_info
+
+
+def check_action(action, spec) -> np.ndarray:
+    """Returns the action as a float array of the spec's shape, or raises a clear error."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != spec.shape:
+        raise ValueError(f"action must have shape {spec.shape}, got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"action must be finite (no NaN or inf), got {a}")
+    return a

@@ -1,0 +1,212 @@
+"""The DC-motor pendulum domain: swing-up and balance tasks (the paper's Section V)."""
+
+from __future__ import annotations
+
+import collections
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from dm_control import mujoco
+from dm_control.suite import base
+from dm_control.utils import containers
+
+from envs import models
+from envs.environment import Environment, check_action
+
+DEFAULT_TIME_LIMIT = 3.0  # seconds: 100 control steps
+CONTROL_TIMESTEP = 0.03  # seconds (the paper's Ts)
+N_SUB_STEPS = 10  # RK4 steps of 3 ms per control step
+STATE_WEIGHTS = (5.0, 0.1)  # Q = diag(5, 0.1) of eq. (8)
+INPUT_WEIGHT = 1.0  # P of eq. (8)
+SWINGUP_STATE = (math.pi, 0.0)  # hanging down, at rest
+BALANCE_OFFSET = 0.1  # rad: the largest initial angle of the balance task
+
+SUITE = containers.TaggedTasks()
+
+
+def get_model_and_assets() -> tuple[str, dict]:
+    """Returns the model's MJCF string and its (empty) assets."""
+    return models.read("pendulum.xml"), {}
+
+
+def _environment(task: base.Task, time_limit: float, environment_kwargs: dict | None):
+    kwargs = dict(environment_kwargs or {})
+    kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
+    kwargs.setdefault("n_sub_steps", N_SUB_STEPS)
+    physics = Physics.from_xml_string(*get_model_and_assets())
+    return Environment(physics, task, time_limit=time_limit, **kwargs)
+
+
+@SUITE.add("benchmarking", "paper")
+def swingup(
+    time_limit: float = DEFAULT_TIME_LIMIT,
+    initial_state: Sequence[float] = SWINGUP_STATE,
+    state_weights: Sequence[float] = STATE_WEIGHTS,
+    input_weight: float = INPUT_WEIGHT,
+    random=None,
+    environment_kwargs: dict | None = None,
+) -> Environment:
+    """The paper's task: swing up from hanging at rest and balance, for 3 s.
+
+    Args:
+      time_limit: Episode length in seconds (3 s = 100 control steps).
+      initial_state: (angle, velocity) at the start of every episode.
+      state_weights: (q_angle, q_velocity), the diagonal of Q in eq. (8).
+      input_weight: P in eq. (8).
+      random: Seed or ``np.random.RandomState`` (this task draws nothing).
+      environment_kwargs: ``control_timestep`` (0.03 s), ``n_sub_steps`` (10: RK4 steps per
+        control step; fewer are faster and less exact -- 5 deviate by about 1e-6 rad over an
+        episode) and any other ``control.Environment`` keyword.
+    """
+    task = SwingUp(initial_state, state_weights, input_weight, random=random)
+    return _environment(task, time_limit, environment_kwargs)
+
+
+@SUITE.add("benchmarking")
+def balance(
+    time_limit: float = DEFAULT_TIME_LIMIT,
+    max_offset: float = BALANCE_OFFSET,
+    state_weights: Sequence[float] = STATE_WEIGHTS,
+    input_weight: float = INPUT_WEIGHT,
+    random=None,
+    environment_kwargs: dict | None = None,
+) -> Environment:
+    """Balance near upright: start at rest at an angle drawn uniformly in ±max_offset.
+
+    Args:
+      time_limit: Episode length in seconds.
+      max_offset: Largest initial angle from upright, in rad.
+      state_weights: (q_angle, q_velocity) of eq. (8).
+      input_weight: P of eq. (8).
+      random: Seed or ``np.random.RandomState`` for the initial angle.
+      environment_kwargs: As for ``swingup``.
+    """
+    task = Balance(max_offset, state_weights, input_weight, random=random)
+    return _environment(task, time_limit, environment_kwargs)
+
+
+class Physics(mujoco.Physics):
+    """Physics of the DC-motor pendulum, with named accessors."""
+
+    def angle(self) -> float:
+        """The pendulum angle, 0 upright, wrapped to [-pi, pi)."""
+        return (self.named.data.qpos["hinge"][0] + math.pi) % (2 * math.pi) - math.pi
+
+    def velocity(self) -> float:
+        """The angular velocity in rad/s."""
+        return float(self.named.data.qvel["hinge"][0])
+
+    def set_state_angle_velocity(self, angle: float, velocity: float) -> None:
+        """Sets the joint angle and velocity (the rest of the state is zero)."""
+        self.named.data.qpos["hinge"] = angle
+        self.named.data.qvel["hinge"] = velocity
+
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The actuator's control range, (low, high), each shape (1,)."""
+        rng = self.model.actuator_ctrlrange
+        return rng[:, 0].copy(), rng[:, 1].copy()
+
+
+class SwingUp(base.Task):
+    """Swing the pendulum up and balance it; reward eq. (8) of the pre-step state.
+
+    The reward r_{k+1} = -(q_1 phi_k^2 + q_2 phidot_k^2 + P u_k^2) is of the state x_k
+    *before* the transition and of the *applied* (saturated) input u_k.  dm-control computes
+    the reward after the physics step, so ``before_step`` records both.
+    """
+
+    def __init__(
+        self,
+        initial_state: Sequence[float] = SWINGUP_STATE,
+        state_weights: Sequence[float] = STATE_WEIGHTS,
+        input_weight: float = INPUT_WEIGHT,
+        random=None,
+    ) -> None:
+        """Initializes the task.
+
+        Args:
+          initial_state: (angle, velocity) at the start of every episode.
+          state_weights: (q_angle, q_velocity), the diagonal of Q in eq. (8).
+          input_weight: P of eq. (8).
+          random: Seed or ``np.random.RandomState``.
+        """
+        super().__init__(random=random)
+        self._initial_state = _pair("initial_state", initial_state)
+        self._q = _pair("state_weights", state_weights)
+        if not (math.isfinite(input_weight) and input_weight >= 0):
+            raise ValueError(f"input_weight must be a finite number >= 0, got {input_weight}")
+        self._p = float(input_weight)
+        self._x = np.zeros(2)
+        self._u = np.zeros(1)
+
+    def initialize_episode(self, physics: Physics) -> None:
+        physics.set_state_angle_velocity(*self._initial_episode_state())
+        super().initialize_episode(physics)
+
+    def _initial_episode_state(self) -> tuple[float, float]:
+        return self._initial_state
+
+    def before_step(self, action, physics: Physics) -> None:
+        """Validates and saturates the action; records x_k and the applied u_k."""
+        low, high = physics.input_bounds()
+        u = np.clip(check_action(action, self.action_spec(physics)), low, high)
+        self._x[0] = physics.angle()
+        self._x[1] = physics.velocity()
+        self._u[:] = u
+        physics.set_control(u)
+
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
+        """Returns ``angle`` (wrapped to [-pi, pi)) and ``velocity``, each shape (1,)."""
+        obs = collections.OrderedDict()
+        obs["angle"] = np.array([physics.angle()])
+        obs["velocity"] = np.array([physics.velocity()])
+        return obs
+
+    def get_reward(self, physics: Physics) -> float:
+        """Eq. (8) of the recorded pre-step state and applied input."""
+        phi, phidot = self._x
+        u = self._u[0]
+        return -(self._q[0] * phi * phi + self._q[1] * phidot * phidot + self._p * u * u)
+
+    def angle_observations(self) -> dict[str, bool]:
+        """Which observation entries are angles."""
+        return {"angle": True, "velocity": False}
+
+    def reward_input_gradient(self, observation: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """dr/du of eq. (8) at any state: -2 P u."""
+        return -2.0 * self._p * np.asarray(action, dtype=np.float64)
+
+
+class Balance(SwingUp):
+    """Keep the pendulum upright from a small random initial angle."""
+
+    def __init__(
+        self,
+        max_offset: float = BALANCE_OFFSET,
+        state_weights: Sequence[float] = STATE_WEIGHTS,
+        input_weight: float = INPUT_WEIGHT,
+        random=None,
+    ) -> None:
+        """Initializes the task.
+
+        Args:
+          max_offset: Largest initial angle from upright, in rad (uniform in ±max_offset).
+          state_weights: (q_angle, q_velocity) of eq. (8).
+          input_weight: P of eq. (8).
+          random: Seed or ``np.random.RandomState`` for the initial angle.
+        """
+        if not (math.isfinite(max_offset) and 0 <= max_offset <= math.pi):
+            raise ValueError(f"max_offset must lie in [0, pi], got {max_offset}")
+        super().__init__((0.0, 0.0), state_weights, input_weight, random=random)
+        self._max_offset = float(max_offset)
+
+    def _initial_episode_state(self) -> tuple[float, float]:
+        return self.random.uniform(-self._max_offset, self._max_offset), 0.0
+
+
+def _pair(name: str, value: Sequence[float]) -> tuple[float, float]:
+    values = tuple(float(v) for v in value)
+    if len(values) != 2 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{name} must be two finite numbers, got {value!r}")
+    return values

@@ -1,0 +1,1 @@
+"""Agents: SAC, MLAC and RMAC."""

@@ -1,0 +1,1 @@
+"""Offscreen rendering of learned policies and recorded trajectories."""
