@@ -117,11 +117,11 @@ class Environment(control.Environment):
         return self._model_info
 
 
-def check_action(action, spec) -> np.ndarray:
-    """Returns the action as a float array of the spec's shape, or raises a clear error."""
+def check_action(action, shape: tuple[int, ...]) -> np.ndarray:
+    """Returns the action as a float array of the given shape, or raises a clear error."""
     a = np.asarray(action, dtype=np.float64)
-    if a.shape != spec.shape:
-        raise ValueError(f"action must have shape {spec.shape}, got shape {a.shape}")
+    if a.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got shape {a.shape}")
     if not np.isfinite(a).all():
         raise ValueError(f"action must be finite (no NaN or inf), got {a}")
     return a

@@ -34,6 +34,7 @@ def _environment(task: base.Task, time_limit: float, environment_kwargs: dict | 
     kwargs = dict(environment_kwargs or {})
     kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
     kwargs.setdefault("n_sub_steps", N_SUB_STEPS)
+    kwargs.setdefault("legacy_step", False)  # observations need qpos and qvel only
     physics = Physics.from_xml_string(*get_model_and_assets())
     return Environment(physics, task, time_limit=time_limit, **kwargs)
 
@@ -87,20 +88,36 @@ def balance(
 
 
 class Physics(mujoco.Physics):
-    """Physics of the DC-motor pendulum, with named accessors."""
+    """Physics of the DC-motor pendulum, with named accessors.
+
+    The accessors read the raw state arrays at the hinge's addresses (looked up by name once):
+    they run on every control step, where dm-control's named indexing costs microseconds.
+    """
+
+    _addresses: tuple[int, int] | None = None
+
+    def _hinge(self) -> tuple[int, int]:
+        if self._addresses is None:
+            joint = self.model.name2id("hinge", "joint")
+            self._addresses = (
+                int(self.model.jnt_qposadr[joint]),
+                int(self.model.jnt_dofadr[joint]),
+            )
+        return self._addresses
 
     def angle(self) -> float:
         """The pendulum angle, 0 upright, wrapped to [-pi, pi)."""
-        return (self.named.data.qpos["hinge"][0] + math.pi) % (2 * math.pi) - math.pi
+        return (self.data.qpos[self._hinge()[0]] + math.pi) % (2 * math.pi) - math.pi
 
     def velocity(self) -> float:
         """The angular velocity in rad/s."""
-        return float(self.named.data.qvel["hinge"][0])
+        return float(self.data.qvel[self._hinge()[1]])
 
     def set_state_angle_velocity(self, angle: float, velocity: float) -> None:
         """Sets the joint angle and velocity (the rest of the state is zero)."""
-        self.named.data.qpos["hinge"] = angle
-        self.named.data.qvel["hinge"] = velocity
+        qpos, dof = self._hinge()
+        self.data.qpos[qpos] = angle
+        self.data.qvel[dof] = velocity
 
     def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The actuator's control range, (low, high), each shape (1,)."""
@@ -139,6 +156,7 @@ class SwingUp(base.Task):
         self._p = float(input_weight)
         self._x = np.zeros(2)
         self._u = np.zeros(1)
+        self._bounds: tuple[np.ndarray, np.ndarray] | None = None
 
     def initialize_episode(self, physics: Physics) -> None:
         physics.set_state_angle_velocity(*self._initial_episode_state())
@@ -149,8 +167,9 @@ class SwingUp(base.Task):
 
     def before_step(self, action, physics: Physics) -> None:
         """Validates and saturates the action; records x_k and the applied u_k."""
-        low, high = physics.input_bounds()
-        u = np.clip(check_action(action, self.action_spec(physics)), low, high)
+        if self._bounds is None:
+            self._bounds = physics.input_bounds()
+        u = np.clip(check_action(action, self._bounds[0].shape), *self._bounds)
         self._x[0] = physics.angle()
         self._x[1] = physics.velocity()
         self._u[:] = u
