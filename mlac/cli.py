@@ -1,4 +1,4 @@
-"""The ``mlac`` command line: ``mlac demo``, ``mlac bench``."""
+"""The ``mlac`` command line: ``mlac train``, ``mlac bench``, ``mlac demo``."""
 
 from __future__ import annotations
 
@@ -37,12 +37,85 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+class UsageError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+def _train(args: argparse.Namespace) -> int:
+    """Runs learning experiments and writes the run folder."""
+    from mlac import config as cfg
+    from mlac.train import train
+
+    config = cfg.preset(args.algo, args.approx, args.tuning)
+    if args.config:
+        config = cfg.load_toml(args.config, config)
+    for item in args.set or []:
+        name, _, value = item.partition("=")
+        if not _:
+            raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
+        config = cfg.set_field(config, name, _toml_value(value))
+    if args.episodes is not None:
+        config = cfg.set_field(config, "episodes", args.episodes)
+    if args.seeds is not None and args.seeds < 1:
+        raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
+    seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 1))
+    _check_environment(config)
+    out = args.out or f"runs/train/{config.agent.algo}-{args.approx}-{args.tuning}"
+    result = train(config, seeds, out, workers=args.workers, progress=not args.quiet)
+    finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
+    for _, error in sorted(result.errors.items()):
+        print(f"mlac: {error}", file=sys.stderr)
+    if finals:
+        print(
+            f"{len(finals)} experiment(s) of {config.episodes} episodes in "
+            f"{result.wall_time:.1f} s; mean final return {sum(finals) / len(finals):.1f}; "
+            f"results in {result.out}"
+        )
+    return 1 if result.errors else 0
+
+
+def _toml_value(text: str):
+    from mlac.config import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _check_environment(config) -> None:
+    """Builds the environment once so that a bad task or an unbounded action fails early."""
+    from mlac.experiment import make_environment, task_info
+
+    try:
+        task_info(make_environment(config, 0))
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mlac`` command."""
     parser = argparse.ArgumentParser(
         prog="mlac", description="Model-learning actor-critic RL on MuJoCo plants."
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    train = sub.add_parser("train", help="run learning experiments (Table I presets)")
+    train.add_argument("--algo", required=True, choices=["sac", "mlac", "rmac"])
+    train.add_argument("--approx", required=True, choices=["rbf", "llr"])
+    train.add_argument("--tuning", default="quick", choices=["quick", "best"])
+    train.add_argument("--config", help="TOML file overriding any configuration field")
+    train.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="set a field by its dotted name"
+    )
+    train.add_argument("--episodes", type=int, help="episodes per experiment (default 600)")
+    seeds = train.add_mutually_exclusive_group()
+    seeds.add_argument("--seeds", type=int, help="run seeds 0 .. N-1")
+    seeds.add_argument("--seed", type=int, help="run this one seed")
+    train.add_argument("--out", help="output folder (default runs/train/ALGO-APPROX-TUNING)")
+    train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
+    train.add_argument("--quiet", action="store_true", help="no progress line")
+    train.set_defaults(func=_train)
+
     demo = sub.add_parser("demo", help="run one episode of a hand-made swing-up controller")
     demo.add_argument("--task", default="swingup", choices=["swingup", "balance"])
     demo.set_defaults(func=_demo)
@@ -52,7 +125,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mlac`` console script."""
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    from mlac.config import ConfigError
+
+    try:
+        return args.func(args)
+    except (UsageError, ConfigError) as e:
+        print(f"mlac: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("mlac: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

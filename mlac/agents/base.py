@@ -1,0 +1,250 @@
+"""What SAC, MLAC and RMAC share: the acme actor protocol, TD(lambda), exploration, model steps."""
+
+from __future__ import annotations
+
+import json
+import math
+from abc import ABC, abstractmethod
+from pathlib import Path
+
+import dm_env
+import numpy as np
+
+from mlac.approximators.base import Approximator
+from mlac.config import AgentConfig, ExperimentConfig, from_dict, to_dict
+from mlac.spec import TaskInfo, flatten_observation
+
+TWO_PI = 2.0 * math.pi
+
+
+class DivergenceError(RuntimeError):
+    """A learning experiment produced a non-finite state, value or TD error."""
+
+
+def td_error(r_t: float, discount_t: float, gamma: float, v_tm1: float, v_t: float) -> float:
+    """The TD error of eq. (1a): delta = r + gamma * discount * V(x_{k+1}) - V(x_k).
+
+    ``discount_t`` is the time step's discount: 1 inside an episode and at a time-limit
+    truncation (which therefore bootstraps from V(x_{k+1})), 0 at a termination.
+    """
+    return r_t + gamma * discount_t * v_t - v_tm1
+
+
+class Exploration:
+    """Gaussian exploration Delta u ~ N(0, sigma^2), drawn fresh every ``interval`` steps.
+
+    At step k of an episode the term is a fresh draw when k mod interval == 0 and exactly zero
+    otherwise (the draw is not held), as in the authors' code; interval 1 is Algorithm 1.
+    """
+
+    def __init__(self, sigma: float, interval: int, action_dim: int, rng: np.random.Generator):
+        self.sigma = float(sigma)
+        self.interval = int(interval)
+        self._rng = rng
+        self._zero = np.zeros(action_dim)
+
+    def draw(self, k: int) -> np.ndarray:
+        """The exploration term of step k (a new array when drawn, shared zeros otherwise)."""
+        if k % self.interval or self.sigma == 0.0:
+            return self._zero
+        return self._rng.normal(0.0, self.sigma, self._zero.size)
+
+
+class Agent(ABC):
+    """An actor-critic agent driven through dm_env time steps (the acme actor protocol).
+
+    The environment loop calls ``observe_first(timestep)`` at the start of an episode, then
+    per step ``select_action(observation)``, ``observe(action, next_timestep)`` and
+    ``update()``.  ``update`` learns from the last transition (x_k, u_k, r_{k+1}, x_{k+1}) as
+    in the paper's Algorithm 1 and prepares the policy action for x_{k+1}.
+
+    Set ``exploring = False`` for a greedy episode: no exploration, and no actor or
+    reference-model learning (the critic and the process model still learn).
+
+    Subclasses define ``ROLES`` (the approximators they use), ``_policy(x)`` (the policy's
+    output) and ``_learn()``.
+    """
+
+    ROLES: tuple[str, ...] = ()
+    NAME = ""
+
+    def __init__(
+        self,
+        config: ExperimentConfig,
+        task: TaskInfo,
+        approximators: dict[str, Approximator],
+        rng: np.random.Generator,
+    ) -> None:
+        missing = [r for r in self.ROLES if r not in approximators]
+        if missing:
+            raise ValueError(f"{self.NAME} needs approximators for {', '.join(missing)}")
+        self.config = config
+        self.options: AgentConfig = config.agent
+        self.task = task
+        self.approximators = {r: approximators[r] for r in self.ROLES}
+        self.critic = approximators["critic"]
+        self.gamma = float(self.options.gamma)
+        self.exploration = Exploration(
+            self.options.exploration.sigma,
+            self.options.exploration.interval,
+            task.action_dim,
+            rng,
+        )
+        self.exploring = True
+        self._no_exploration = np.zeros(task.action_dim)
+        self._low, self._high = task.action_low, task.action_high
+        self._angles = task.angle_mask
+        self._n, self._m = task.state_dim, task.action_dim
+        self._k = 0
+        self._x_tm1: np.ndarray | None = None  # x_k
+        self._x_t: np.ndarray | None = None  # x_{k+1}
+        self._u_pol = np.zeros(self._m)  # saturated policy action at x_k
+        self._du = np.zeros(self._m)  # exploration term at step k
+        self._u = np.zeros(self._m)  # applied (saturated) action u_k
+        self._r = 0.0
+        self._discount = 1.0
+        self._next_policy: np.ndarray | None = None
+        self._last_observation = None
+
+    # ------------------------------------------------------------------ the acme protocol
+
+    def observe_first(self, timestep: dm_env.TimeStep) -> None:
+        """Starts an episode: resets the eligibility traces and records x_0."""
+        for approximator in self.approximators.values():
+            approximator.reset_traces()
+        self._k = 0
+        self._x_tm1 = self._state(timestep.observation)
+        self._next_policy = None
+        self._last_observation = timestep.observation
+        self._start_episode()
+
+    def select_action(self, observation) -> np.ndarray:
+        """The policy output at the observation plus exploration, saturated to the bounds.
+
+        The saturated policy output is kept as the policy action u_pol (MLAC's gradient is
+        taken there); the exploration is added to the unsaturated output, as in the code.
+        """
+        if self._next_policy is not None and observation is self._last_observation:
+            output = self._next_policy
+        else:
+            output = self._policy(self._state(observation))
+        self._next_policy = None
+        self._u_pol = np.clip(output, self._low, self._high)
+        self._du = self.exploration.draw(self._k) if self.exploring else self._no_exploration
+        return np.clip(output + self._du, self._low, self._high)
+
+    def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
+        """Records the applied action u_k, the reward r_{k+1} and x_{k+1}."""
+        self._u = np.clip(np.asarray(action, np.float64).reshape(-1), self._low, self._high)
+        self._r = float(next_timestep.reward)
+        self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
+        self._x_t = self._state(next_timestep.observation)
+        self._last_observation = next_timestep.observation
+
+    def update(self) -> None:
+        """Learns from the last transition and moves on to x_{k+1}."""
+        self._learn()
+        self._x_tm1 = self._x_t
+        self._k += 1
+
+    # ------------------------------------------------------------------ shared pieces
+
+    def _start_episode(self) -> None:  # noqa: B027 - optional hook
+        """Per-episode set-up of a subclass (none by default)."""
+
+    def _state(self, observation) -> np.ndarray:
+        x = flatten_observation(observation)
+        if x.size != self._n:
+            raise ValueError(f"observation has {x.size} elements, the task info says {self._n}")
+        if not np.isfinite(x).all():
+            raise DivergenceError(f"the state became non-finite: {x}")
+        return x
+
+    def _saturate(self, u: np.ndarray) -> np.ndarray:
+        return np.clip(u, self._low, self._high)
+
+    def _critic_step(self) -> float:
+        """Eqs. (1a)-(1c): the TD error of the current critic, then the critic's update.
+
+        Returns:
+          The TD error delta_k (computed before the update).
+        """
+        v_tm1 = self.critic.value(self._x_tm1)[0]
+        v_t = self.critic.value(self._x_t)[0]
+        if not (math.isfinite(v_tm1) and math.isfinite(v_t)):
+            raise DivergenceError(f"the critic diverged: V(x_k) = {v_tm1}, V(x_k+1) = {v_t}")
+        delta = td_error(self._r, self._discount, self.gamma, v_tm1, v_t)
+        if not math.isfinite(delta):
+            raise DivergenceError(f"the TD error became non-finite: {delta}")
+        self.critic.update(self._x_tm1, delta, v_tm1)
+        return delta
+
+    def _unwrapped_next_state(self) -> np.ndarray:
+        """x_{k+1} with its angles continued from x_k (the process model's target)."""
+        d = self._x_t - self._x_tm1
+        d[self._angles] = (d[self._angles] + math.pi) % TWO_PI - math.pi
+        return self._x_tm1 + d
+
+    def _process_step(self, process: Approximator, prediction: np.ndarray | None = None) -> None:
+        """The process-model update: target x_{k+1} (unwrapped) at the input (x_k, u_k).
+
+        ``prediction`` is f(x_k, u_k) when the caller has it already.
+        """
+        z = np.concatenate((self._x_tm1, self._u))
+        target = self._unwrapped_next_state()
+        if prediction is None:
+            prediction = process.value(z)
+        process.update(z, target - prediction, target)
+
+    @abstractmethod
+    def _policy(self, x: np.ndarray) -> np.ndarray:
+        """The policy's output at the state x (the loop saturates it)."""
+
+    @abstractmethod
+    def _learn(self) -> None:
+        """One learning step from (x_k, u_k, r_{k+1}, x_{k+1}); sets ``_next_policy``."""
+
+    # ------------------------------------------------------------------ persistence
+
+    def save(self, path: str | Path) -> Path:
+        """Writes the agent to one ``.npz`` file: the approximators' arrays and, as JSON,
+        the resolved configuration and the task's bounds (no pickle)."""
+        path = Path(path)
+        arrays = {
+            f"{role}/{key}": value
+            for role, approximator in self.approximators.items()
+            for key, value in approximator.state_dict().items()
+        }
+        meta = json.dumps({"config": to_dict(self.config), "task": self.task.to_json()})
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, __meta__=np.array(meta), **arrays)
+        tmp.replace(path)
+        return path
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
+        """Restores the approximators' arrays as written by ``save``."""
+        for role, approximator in self.approximators.items():
+            prefix = f"{role}/"
+            approximator.load_state_dict(
+                {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
+            )
+
+
+def read_agent_file(path: str | Path) -> tuple[ExperimentConfig, TaskInfo, dict[str, np.ndarray]]:
+    """Reads a file written by ``Agent.save``: (config, task info, arrays).
+
+    Raises:
+      ValueError: When the file is missing, not an agent file or corrupt.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"agent file {path} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        meta = json.loads(str(arrays.pop("__meta__")))
+        config = from_dict(meta["config"])
+        task = TaskInfo.from_json(meta["task"])
+    except (OSError, ValueError, KeyError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path} is not a readable mlac agent file ({e})") from None
+    return config, task, arrays

@@ -1,0 +1,79 @@
+"""Model-learning actor-critic (MLAC, the paper's Section III-B)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mlac.agents.base import Agent
+
+
+class MLAC(Agent):
+    """MLAC: a learned process model x' = f(x, u) gives the actor an analytic policy gradient.
+
+    Actor error at (x_k, u_pol), u_pol the saturated policy action (the default,
+    ``mlac_gradient = "reward"``, the authors' code)::
+
+        g = d/du [r(x_k, u) + gamma V(f(x_k, u))] = dr/du + gamma dV/dx'(x') df/du(x_k, u_pol)
+
+    with x' = f(x_k, u_pol) and dr/du from the task.  ``mlac_gradient = "eq3"`` uses eq. (3)
+    literally: g = dV/dx'(x') df/du.  The actor moves by alpha_a * g * grad pi(x_k).
+    Input saturation (Section IV): df/du is zeroed for the inputs whose u_pol lies beyond
+    ``saturation_threshold`` of the bound, for an RBF process model by default
+    (``zero_gradient_near_bounds``).  The process model learns (x_k, u_k) -> x_{k+1} with
+    the applied input and the unwrapped next state.  Gradient, process, actor and critic
+    steps all use the approximators as they were at the start of the step (Algorithm 1).
+    """
+
+    ROLES = ("critic", "actor", "process")
+    NAME = "MLAC"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.actor = self.approximators["actor"]
+        self.process = self.approximators["process"]
+        options = self.options
+        zero = options.zero_gradient_near_bounds
+        self._zero_near_bounds = zero == "always" or (
+            zero == "rbf" and self.config.process.kind == "rbf"
+        )
+        centre = 0.5 * (self._low + self._high)
+        self._centre, self._limit = centre, options.saturation_threshold * (self._high - centre)
+        self._next_before_update = options.update_order == "algorithm1"
+        self._reward_gradient = self.task.reward_input_gradient
+        self._use_reward = options.mlac_gradient == "reward"
+
+    def _policy(self, x: np.ndarray) -> np.ndarray:
+        return self.actor.value(x)
+
+    def action_gradient(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
+        """The actor's error g at state x and saturated policy action u_pol (shape (m,))."""
+        z = np.concatenate((x, u_pol))
+        x_next, jacobian = self.process.value_and_jacobian(z)
+        b = jacobian[:, self._n :]
+        if self._zero_near_bounds:
+            saturated = np.abs(u_pol - self._centre) > self._limit
+            if saturated.any():
+                b = b.copy()
+                b[:, saturated] = 0.0
+        _, dv = self.critic.value_and_jacobian(x_next)
+        dv_du = dv[0] @ b
+        if self._use_reward:
+            if self._reward_gradient is None:
+                raise ValueError(
+                    "MLAC's default gradient needs the reward's input derivative, which this "
+                    "task does not provide; set agent.mlac_gradient = 'eq3'"
+                )
+            return self.gamma * dv_du + self._reward_gradient(x, u_pol)
+        return dv_du
+
+    def _learn(self) -> None:
+        x = self._x_tm1
+        g = self.action_gradient(x, self._u_pol) if self.exploring else None
+        self._process_step(self.process)
+        if self._next_before_update:
+            self._next_policy = self.actor.value(self._x_t)
+        if g is not None:
+            self.actor.update(x, g, self._u)
+        if not self._next_before_update:
+            self._next_policy = self.actor.value(self._x_t)
+        self._critic_step()

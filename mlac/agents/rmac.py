@@ -1,0 +1,74 @@
+"""Reference-model actor-critic (RMAC, the paper's Section III-C)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from mlac.agents.base import TWO_PI, Agent
+
+
+class RMAC(Agent):
+    """RMAC: a reference model R(x) of the desired next state and the inverse process model act.
+
+    Action (Section III-C): the first-order Taylor expansion of the process model around
+    (x_k, u_{k-1}), f(x_k, u_{k-1}) + df/du (u_k - u_{k-1}) = R(x_k), solved for u_k in the
+    least-squares sense (several inputs) and saturated; u_{-1} = 0.
+    Reference update, eq. (5): eta <- eta + alpha_r (x_r - R(x_k)) grad R(x_k), with x_r the
+    prediction f(x_k, u) of highest value V over the corners u of the action box U_e (2^m of
+    them; ties go to the first corner, lowest inputs).  ``rmac_reference = "stale"`` uses the
+    R(x_k) computed at the previous step instead (the authors' code).  The action for
+    x_{k+1} is chosen with R and f as they were before this step's updates (Algorithm 1).
+    """
+
+    ROLES = ("critic", "process", "reference")
+    NAME = "RMAC"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.process = self.approximators["process"]
+        self.reference = self.approximators["reference"]
+        self.corners = np.array(list(itertools.product(*zip(self._low, self._high, strict=True))))
+        self._u_start = np.clip(np.zeros(self._m), self._low, self._high)
+        self._stale = self.options.rmac_reference == "stale"
+        self._reference_tm1 = np.zeros(self._n)
+
+    def _start_episode(self) -> None:
+        self._u = self._u_start.copy()
+
+    def _policy(self, x: np.ndarray) -> np.ndarray:
+        target = self.reference.value(x)
+        self._reference_tm1 = target
+        f0, jacobian = self.process.value_and_jacobian(np.concatenate((x, self._u)))
+        return np.clip(
+            self._u + self.inverse_step(jacobian[:, self._n :], target - f0), self._low, self._high
+        )
+
+    def inverse_step(self, b: np.ndarray, error: np.ndarray) -> np.ndarray:
+        """The least-squares increment du with b du = error (angles of the error wrapped)."""
+        error = error.copy()
+        error[self._angles] = (error[self._angles] + math.pi) % TWO_PI - math.pi
+        if self._m == 1:
+            bb = float(b[:, 0] @ b[:, 0])
+            return np.array([b[:, 0] @ error / bb]) if bb > 1e-300 else np.zeros(1)
+        return np.linalg.lstsq(b, error, rcond=None)[0]
+
+    def best_reachable_state(self, x: np.ndarray) -> np.ndarray:
+        """x_r: the predicted next state of highest value over the corners of the action box."""
+        inputs = np.hstack((np.broadcast_to(x, (len(self.corners), self._n)), self.corners))
+        predictions = self.process.predict(inputs)
+        values = self.critic.predict(predictions)[:, 0]
+        return predictions[int(np.argmax(values))]
+
+    def _learn(self) -> None:
+        x = self._x_tm1
+        reference_x = self._reference_tm1  # R(x_k) from before the last reference update
+        x_r = self.best_reachable_state(x) if self.exploring else None
+        self._next_policy = self._policy(self._x_t)  # Algorithm 1, lines 12-13
+        if x_r is not None:
+            current = reference_x if self._stale else self.reference.value(x)
+            self.reference.update(x, x_r - current, x_r)
+        self._process_step(self.process)
+        self._critic_step()

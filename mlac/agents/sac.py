@@ -1,0 +1,36 @@
+"""Standard actor-critic (SAC, the paper's Section III-A)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mlac.agents.base import Agent
+
+
+class SAC(Agent):
+    """SAC: a TD(lambda) critic (eq. (1)) and an actor moved along the explored direction.
+
+    Actor update, eq. (2): theta_a <- theta_a + alpha_a * delta_k * Delta u_k * grad pi(x_k),
+    with Delta u_k the (unclipped) exploration draw, as in the authors' code.  The critic
+    update and the actor update both use the TD error of the critic before its update.
+    """
+
+    ROLES = ("critic", "actor")
+    NAME = "SAC"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.actor = self.approximators["actor"]
+        self._next_before_update = self.options.update_order == "algorithm1"
+
+    def _policy(self, x: np.ndarray) -> np.ndarray:
+        return self.actor.value(x)
+
+    def _learn(self) -> None:
+        delta = self._critic_step()
+        if self._next_before_update:  # Algorithm 1, line 9: u_{k+1} from the actor before line 10
+            self._next_policy = self.actor.value(self._x_t)
+        if self.exploring:
+            self.actor.update(self._x_tm1, delta * self._du, self._u)
+        if not self._next_before_update:
+            self._next_policy = self.actor.value(self._x_t)

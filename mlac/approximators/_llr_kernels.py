@@ -1,0 +1,553 @@
+"""Numba kernels of the local linear regression (LLR) approximator: search, fit, update."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+
+#: Relative singular-value cut-off of the minimum-norm least-squares slope.
+RCOND = 1e-10
+#: Most sweeps of the one-sided Jacobi SVD (2-3 suffice for 2-3 inputs).
+MAX_SWEEPS = 60
+_EPS = 2.220446049250313e-16
+
+#: Status codes the kernels return (0: success).
+OK = 0
+BAD_INPUT = 1
+BAD_ERROR = 2
+BAD_TARGET = 3
+
+#: Score modes of ``llr_update``.
+SCORE_DISTANCE = 0
+SCORE_RESIDUAL = 1
+
+
+@njit(cache=True)
+def wrap_scalar(a: float) -> float:
+    """Wraps an angle to [-pi, pi), bit for bit as ``mlac.approximators.base.wrap_angle``."""
+    return (a + PI) % TWO_PI - PI
+
+
+@njit(cache=True)
+def _wrap_diff(d: float) -> float:
+    """Wraps a difference of two angles in [-pi, pi) (so d lies in (-2pi, 2pi)) to [-pi, pi)."""
+    if d >= PI:
+        return d - TWO_PI
+    if d < -PI:
+        return d + TWO_PI
+    return d
+
+
+@njit(cache=True)
+def wrap_rows(xs: np.ndarray, angle: np.ndarray) -> None:
+    """Wraps the angle columns of a 2-D array in place."""
+    for i in range(xs.shape[0]):
+        for j in range(xs.shape[1]):
+            if angle[j]:
+                xs[i, j] = wrap_scalar(xs[i, j])
+
+
+@njit(cache=True)
+def _prepare_query(x: np.ndarray, angle: np.ndarray, xw: np.ndarray) -> bool:
+    """Copies x into xw with the angles wrapped; returns False if x is not finite."""
+    for j in range(x.shape[0]):
+        v = x[j]
+        if not math.isfinite(v):
+            return False
+        xw[j] = wrap_scalar(v) if angle[j] else v
+    return True
+
+
+#: The threshold pre-pass of the neighbour search is used from this many rows per neighbour.
+PREPASS_ROWS_PER_NEIGHBOUR = 16
+#: ... and from this many neighbours.
+PREPASS_MIN_NEIGHBOURS = 8
+
+
+@njit(cache=True)
+def _distances(
+    xw: np.ndarray,
+    inputs_t: np.ndarray,
+    fill: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    dist: np.ndarray,
+) -> None:
+    """Weighted L1 distances of the first ``fill`` rows to xw, into ``dist``.
+
+    ``inputs_t`` is the transposed memory (in_dim x N), so every input dimension is one
+    branch-free, vectorisable loop. For angles |wrap(a)| = min(|a|, 2 pi - |a|).
+    """
+    for j in range(xw.shape[0]):
+        xj = xw[j]
+        wj = weights[j]
+        col = inputs_t[j]
+        if j == 0:
+            if angle[j]:
+                for i in range(fill):
+                    a = abs(xj - col[i])
+                    dist[i] = wj * min(a, TWO_PI - a)
+            else:
+                for i in range(fill):
+                    dist[i] = wj * abs(xj - col[i])
+        elif angle[j]:
+            for i in range(fill):
+                a = abs(xj - col[i])
+                dist[i] += wj * min(a, TWO_PI - a)
+        else:
+            for i in range(fill):
+                dist[i] += wj * abs(xj - col[i])
+
+
+@njit(cache=True)
+def _select(dist: np.ndarray, kk: int, limit: float, nd: np.ndarray, ni: np.ndarray) -> int:
+    """Bounded insertion sort: the kk smallest entries of ``dist`` below ``limit``.
+
+    Writes them sorted by (distance, index) into ``nd`` (values) and ``ni`` (positions) and
+    returns how many were found (< kk if fewer than kk entries lie below ``limit``).
+    """
+    cnt = 0
+    worst = limit
+    for t in range(dist.shape[0]):
+        dv = dist[t]
+        if dv < worst:
+            p = cnt if cnt < kk else kk - 1
+            while p > 0 and nd[p - 1] > dv:
+                nd[p] = nd[p - 1]
+                ni[p] = ni[p - 1]
+                p -= 1
+            nd[p] = dv
+            ni[p] = t
+            if cnt < kk:
+                cnt += 1
+            if cnt == kk:
+                worst = nd[kk - 1]
+    return cnt
+
+
+@njit(cache=True)
+def _search(
+    xw: np.ndarray,
+    inputs_t: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    nd: np.ndarray,
+    ni: np.ndarray,
+    dist: np.ndarray,
+) -> int:
+    """Finds the min(fill, k) nearest rows by weighted L1 distance (exact brute force).
+
+    The result, in ``ni`` (rows) and ``nd`` (distances), is sorted by increasing distance,
+    ties going to the lower row index. Returns the number of neighbours.
+
+    A bounded insertion sort over all distances costs about k (1 + ln(fill / k))
+    insertions. For a large memory a pre-pass takes the j-th smallest distance T of every
+    s-th row (s ~ 3k/8, j ~ 3k/s, so about 3k rows lie at or below T); the sort then only
+    looks at rows with distance <= T. As long as at least k rows qualify, every row left
+    out is farther than the k-th neighbour, so the result is exactly that of the full sort
+    (which runs instead when fewer qualify).
+    """
+    kk = min(fill, k)
+    if kk <= 0:
+        return 0
+    _distances(xw, inputs_t, fill, weights, angle, dist)
+    dv = dist[:fill]
+    if kk >= PREPASS_MIN_NEIGHBOURS and fill >= PREPASS_ROWS_PER_NEIGHBOUR * kk:
+        stride = (3 * kk) // 8
+        j = min((3 * kk + stride - 1) // stride, kk)
+        if _select(dv[::stride], j, np.inf, nd, ni) == j:
+            limit = np.nextafter(nd[j - 1], np.inf)
+            if _select(dv, kk, limit, nd, ni) == kk:
+                return kk
+    _select(dv, kk, np.inf, nd, ni)
+    return kk
+
+
+@njit(cache=True)
+def _jacobi_svd(a: np.ndarray, v: np.ndarray, n: int) -> None:
+    """One-sided (Hestenes) Jacobi SVD of the first n rows of ``a`` (n x d), in place.
+
+    On return the columns of ``a[:n]`` are mutually orthogonal (``a <- a V``, so column j
+    is sigma_j * u_j) and ``v`` (d x d) holds the right singular vectors V.
+    """
+    d = a.shape[1]
+    for p in range(d):
+        for q in range(d):
+            v[p, q] = 1.0 if p == q else 0.0
+    if d < 2:
+        return
+    for _ in range(MAX_SWEEPS):
+        rotated = False
+        for p in range(d - 1):
+            for q in range(p + 1, d):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(n):
+                    ap = a[i, p]
+                    aq = a[i, q]
+                    alpha += ap * ap
+                    beta += aq * aq
+                    gamma += ap * aq
+                if gamma == 0.0 or abs(gamma) <= _EPS * math.sqrt(alpha) * math.sqrt(beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                if abs(zeta) > 1e150:
+                    t = 0.5 / zeta
+                else:
+                    t = 1.0 / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                    if zeta < 0.0:
+                        t = -t
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                for i in range(n):
+                    ap = a[i, p]
+                    aq = a[i, q]
+                    a[i, p] = c * ap - s * aq
+                    a[i, q] = s * ap + c * aq
+                for i in range(d):
+                    vp = v[i, p]
+                    vq = v[i, q]
+                    v[i, p] = c * vp - s * vq
+                    v[i, q] = s * vp + c * vq
+        if not rotated:
+            return
+
+
+@njit(cache=True)
+def _fit(
+    xw: np.ndarray,
+    inputs_t: np.ndarray,
+    outputs: np.ndarray,
+    ni: np.ndarray,
+    kk: int,
+    angle: np.ndarray,
+    fallback: bool,
+    dmat: np.ndarray,
+    amat: np.ndarray,
+    vmat: np.ndarray,
+    yc: np.ndarray,
+    md: np.ndarray,
+    my: np.ndarray,
+    sig2: np.ndarray,
+    y: np.ndarray,
+    jac: np.ndarray,
+) -> bool:
+    """Fits the local linear model y = b + S D to the kk neighbours, D = input - x.
+
+    Writes the value b into ``y`` and the slope S into ``jac``; keeps the centred-coordinate
+    design ``dmat`` and the means ``md``, ``my`` for the fitted neighbour outputs. Returns
+    True if the nearest-neighbour fallback fired (then y is the nearest output, S = 0).
+    """
+    d = xw.shape[0]
+    m = outputs.shape[1]
+    for o in range(m):
+        y[o] = 0.0
+        for j in range(d):
+            jac[o, j] = 0.0
+    if kk <= 0:
+        return False
+    for i in range(kk):
+        r = ni[i]
+        for j in range(d):
+            diff = inputs_t[j, r] - xw[j]
+            if angle[j]:
+                diff = _wrap_diff(diff)
+            dmat[i, j] = diff
+    if fallback:
+        inside = True
+        for j in range(d):
+            lo = np.inf
+            hi = -np.inf
+            for i in range(kk):
+                v = dmat[i, j]
+                lo = min(lo, v)
+                hi = max(hi, v)
+            if not (lo < 0.0 and hi > 0.0):
+                inside = False
+                break
+        if not inside:
+            r = ni[0]
+            for o in range(m):
+                y[o] = outputs[r, o]
+            return True
+    inv_k = 1.0 / kk
+    for j in range(d):
+        s = 0.0
+        for i in range(kk):
+            s += dmat[i, j]
+        md[j] = s * inv_k
+    for o in range(m):
+        s = 0.0
+        for i in range(kk):
+            s += outputs[ni[i], o]
+        my[o] = s * inv_k
+    for i in range(kk):
+        for j in range(d):
+            amat[i, j] = dmat[i, j] - md[j]
+        r = ni[i]
+        for o in range(m):
+            yc[i, o] = outputs[r, o] - my[o]
+    _jacobi_svd(amat, vmat, kk)
+    # Minimum-norm slope: S^T = V diag(1/sigma^2) (A V)^T Yc over sigma > RCOND*sigma_max.
+    smax2 = 0.0
+    for j in range(d):
+        s2 = 0.0
+        for i in range(kk):
+            s2 += amat[i, j] * amat[i, j]
+        sig2[j] = s2
+        smax2 = max(smax2, s2)
+    if smax2 > 0.0:
+        cut2 = smax2 * (RCOND * RCOND)
+        for j in range(d):
+            s2 = sig2[j]
+            if s2 <= cut2:
+                continue
+            inv_s2 = 1.0 / s2
+            for o in range(m):
+                c = 0.0
+                for i in range(kk):
+                    c += amat[i, j] * yc[i, o]
+                c *= inv_s2
+                for q in range(d):
+                    jac[o, q] += c * vmat[q, j]
+    for o in range(m):
+        b = my[o]
+        for j in range(d):
+            b -= jac[o, j] * md[j]
+        y[o] = b
+    return False
+
+
+@njit(cache=True)
+def _carve(ws: np.ndarray, d: int, m: int, k: int):
+    """Splits the float workspace into the scratch arrays of one query."""
+    o = 0
+    xw = ws[o : o + d]
+    o += d
+    nd = ws[o : o + k]
+    o += k
+    dmat = ws[o : o + k * d].reshape((k, d))
+    o += k * d
+    amat = ws[o : o + k * d].reshape((k, d))
+    o += k * d
+    vmat = ws[o : o + d * d].reshape((d, d))
+    o += d * d
+    yc = ws[o : o + k * m].reshape((k, m))
+    o += k * m
+    md = ws[o : o + d]
+    o += d
+    my = ws[o : o + m]
+    o += m
+    fx = ws[o : o + m]
+    o += m
+    sl = ws[o : o + m * d].reshape((m, d))
+    o += m * d
+    sig2 = ws[o : o + d]
+    o += d
+    buf = ws[o:]
+    return xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf
+
+
+def workspace_size(d: int, m: int, k: int, n: int) -> int:
+    """Length of the float workspace ``_carve`` splits (d inputs, m outputs, k, memory n)."""
+    return 3 * d + k + 2 * k * d + d * d + k * m + 2 * m + m * d + n
+
+
+@njit(cache=True)
+def llr_query(
+    x: np.ndarray,
+    inputs_t: np.ndarray,
+    outputs: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    fallback: bool,
+    ws: np.ndarray,
+    ni: np.ndarray,
+    y: np.ndarray,
+    jac: np.ndarray,
+) -> int:
+    """Value ``y`` and Jacobian ``jac`` of the LLR at x; returns a status code."""
+    d = inputs_t.shape[0]
+    m = outputs.shape[1]
+    xw, nd, dmat, amat, vmat, yc, md, my, _, _, sig2, buf = _carve(ws, d, m, k)
+    if not _prepare_query(x, angle, xw):
+        return BAD_INPUT
+    kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
+    _fit(xw, inputs_t, outputs, ni, kk, angle, fallback, dmat, amat, vmat, yc, md, my, sig2, y, jac)
+    return OK
+
+
+@njit(cache=True)
+def llr_predict(
+    xs: np.ndarray,
+    inputs_t: np.ndarray,
+    outputs: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    fallback: bool,
+    ws: np.ndarray,
+    ni: np.ndarray,
+    out: np.ndarray,
+) -> int:
+    """Values at each row of xs into ``out`` (n x m); returns a status code."""
+    d = inputs_t.shape[0]
+    m = outputs.shape[1]
+    xw, nd, dmat, amat, vmat, yc, md, my, _, sl, sig2, buf = _carve(ws, d, m, k)
+    for r in range(xs.shape[0]):
+        for j in range(d):
+            if not math.isfinite(xs[r, j]):
+                return BAD_INPUT
+    for r in range(xs.shape[0]):
+        _prepare_query(xs[r], angle, xw)
+        kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
+        _fit(
+            xw,
+            inputs_t,
+            outputs,
+            ni,
+            kk,
+            angle,
+            fallback,
+            dmat,
+            amat,
+            vmat,
+            yc,
+            md,
+            my,
+            sig2,
+            out[r],
+            sl,
+        )
+    return OK
+
+
+@njit(cache=True)
+def llr_update(
+    x: np.ndarray,
+    error: np.ndarray,
+    target: np.ndarray,
+    inputs_t: np.ndarray,
+    outputs: np.ndarray,
+    scores: np.ndarray,
+    traces: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    fallback: bool,
+    score_mode: int,
+    smoothing: float,
+    learning_rate: float,
+    trace_decay: float,
+    low: np.ndarray,
+    high: np.ndarray,
+    ws: np.ndarray,
+    ni: np.ndarray,
+) -> tuple[int, int]:
+    """One LLR learning step (libacrl section 9.5-9.6); returns (status, new fill).
+
+    Decays the traces, queries x, sets the neighbours' traces to 1, smooths the neighbours
+    (outputs <- fitted values, scores <- smoothed distance or residual), inserts (x, target)
+    into the next free row or over the lowest-score row, adds learning_rate * error * trace
+    to every stored output and clips the outputs to [low, high].
+    """
+    n_mem = inputs_t.shape[1]
+    d = inputs_t.shape[0]
+    m = outputs.shape[1]
+    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(ws, d, m, k)
+    if not _prepare_query(x, angle, xw):
+        return BAD_INPUT, fill
+    for o in range(m):
+        if not math.isfinite(error[o]):
+            return BAD_ERROR, fill
+        if not math.isfinite(target[o]):
+            return BAD_TARGET, fill
+    # 1. Decay the traces.
+    if trace_decay == 0.0:
+        traces[:fill] = 0.0
+    elif trace_decay != 1.0:
+        for i in range(fill):
+            traces[i] *= trace_decay
+    # 2. Fresh query: neighbours, fitted neighbour outputs, model output.
+    kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
+    fb = _fit(
+        xw, inputs_t, outputs, ni, kk, angle, fallback, dmat, amat, vmat, yc, md, my, sig2, fx, sl
+    )
+    if fb:
+        kk = 1
+    # 3.-4. Replacing traces and smoothing of the neighbours.
+    w_old = smoothing
+    w_new = 1.0 - smoothing
+    dsum = 0.0
+    for i in range(kk):
+        r = ni[i]
+        traces[r] = 1.0
+        dsum += nd[i]
+        if fb:
+            s_i = nd[i] if score_mode == SCORE_DISTANCE else 0.0
+        else:
+            res2 = 0.0
+            for o in range(m):
+                yhat = my[o]
+                for j in range(d):
+                    yhat += sl[o, j] * (dmat[i, j] - md[j])
+                e = outputs[r, o] - yhat
+                res2 += e * e
+                outputs[r, o] = yhat
+            s_i = nd[i] if score_mode == SCORE_DISTANCE else res2
+        scores[r] = w_old * scores[r] + w_new * s_i
+    # 5. Insertion of (x, target).
+    if score_mode == SCORE_DISTANCE:
+        if kk > 0:
+            new_score = dsum / kk
+        else:
+            s = 0.0
+            for j in range(d):
+                s += xw[j] * xw[j]
+            new_score = math.sqrt(s)
+    else:
+        new_score = 0.0
+        for o in range(m):
+            e = fx[o] - target[o]
+            new_score += e * e
+    if fill < n_mem:
+        pos = fill
+        fill += 1
+    else:
+        pos = 0
+        best = scores[0]
+        for i in range(1, n_mem):
+            if scores[i] < best:
+                best = scores[i]
+                pos = i
+    for j in range(d):
+        inputs_t[j, pos] = xw[j]
+    for o in range(m):
+        outputs[pos, o] = target[o]
+    scores[pos] = new_score
+    traces[pos] = 1.0
+    # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
+    for o in range(m):
+        c = learning_rate * error[o]
+        lo = low[o]
+        hi = high[o]
+        if c != 0.0:
+            for i in range(fill):
+                outputs[i, o] = min(max(outputs[i, o] + c * traces[i], lo), hi)
+        elif lo > -np.inf or hi < np.inf:
+            for i in range(fill):
+                outputs[i, o] = min(max(outputs[i, o], lo), hi)
+    return OK, fill

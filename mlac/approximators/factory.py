@@ -1,0 +1,118 @@
+"""Builds an approximator from its configuration and the dimensions of its role."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mlac.approximators.base import Approximator
+from mlac.config import ConfigError, LLRConfig, RBFConfig
+
+
+def make_approximator(
+    config: RBFConfig | LLRConfig,
+    *,
+    name: str,
+    angle_dims: np.ndarray,
+    out_dim: int,
+    gamma: float,
+    action_low: np.ndarray | None = None,
+    action_high: np.ndarray | None = None,
+    output_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    periodic: bool = True,
+) -> Approximator:
+    """An RBF or LLR approximator for one role (critic, actor, process or reference model).
+
+    Args:
+      config: Its configuration.
+      name: The role, for error messages (``critic``, ``actor``, ...).
+      angle_dims: Bool per input: angles.  A process model's inputs are the state followed
+        by the action; ``action_low``/``action_high`` then give the action inputs' ranges.
+      out_dim: Number of outputs.
+      gamma: Discount; the traces decay by ``gamma * config.lam``.
+      action_low: Bounds of the trailing action inputs (RBF centre range defaults).
+      action_high: As ``action_low``.
+      output_bounds: Output bounds (the actor's saturation), or None.
+      periodic: Whether the approximator treats the angle inputs as periodic (wrapped
+        differences); False passes them as plain inputs (the angles still set the default
+        RBF centre range, -pi to pi).
+
+    Raises:
+      ConfigError: When the configuration does not fit the role's dimensions.
+    """
+    from mlac.approximators.llr import LLR
+    from mlac.approximators.rbf import RBF
+
+    in_dim = int(angle_dims.size)
+    decay = gamma * config.lam
+    wrapped = angle_dims if periodic else np.zeros(in_dim, np.bool_)
+    try:
+        if isinstance(config, RBFConfig):
+            lower, upper = _rbf_ranges(config, name, angle_dims, action_low, action_high)
+            if len(config.centres) != in_dim:
+                raise ConfigError(
+                    f"{name}.centres must give one count per input ({in_dim}: "
+                    f"{'state' if action_low is None else 'state, then action'}), "
+                    f"got {list(config.centres)}"
+                )
+            return RBF(
+                config.centres,
+                lower,
+                upper,
+                out_dim=out_dim,
+                isect=config.isect,
+                learning_rate=config.learning_rate,
+                trace_decay=decay,
+                angle_dims=wrapped,
+                output_bounds=output_bounds,
+                wrap_angles=config.wrap_angles,
+            )
+        weights = config.distance_weights or None
+        if weights is not None and len(weights) != in_dim:
+            raise ConfigError(
+                f"{name}.distance_weights must give one weight per input ({in_dim}), "
+                f"got {list(weights)}"
+            )
+        return LLR(
+            in_dim,
+            out_dim,
+            memory_size=config.memory_size,
+            neighbours=config.neighbours,
+            learning_rate=config.learning_rate,
+            trace_decay=decay,
+            distance_weights=weights,
+            angle_dims=wrapped,
+            output_bounds=output_bounds,
+            nearest_fallback=config.nearest_fallback,
+            score=config.score,
+        )
+    except ConfigError:
+        raise
+    except ValueError as e:
+        raise ConfigError(f"{name}: {e}") from None
+
+
+def _rbf_ranges(config, name, angle_dims, action_low, action_high):
+    n_state = angle_dims.size - (0 if action_low is None else action_low.size)
+    if config.lower:
+        if len(config.lower) != angle_dims.size:
+            raise ConfigError(
+                f"{name}.lower and {name}.upper must give one value per input "
+                f"({angle_dims.size}), got {len(config.lower)}"
+            )
+        return config.lower, config.upper
+    lower, upper = [], []
+    for j, is_angle in enumerate(angle_dims):
+        if j >= n_state:
+            lower.append(float(action_low[j - n_state]))
+            upper.append(float(action_high[j - n_state]))
+        elif is_angle:
+            lower.append(-math.pi)
+            upper.append(math.pi)
+        else:
+            raise ConfigError(
+                f"{name}.lower and {name}.upper must be given: input {j} is not an angle, "
+                f"so its RBF centre range is unknown"
+            )
+    return tuple(lower), tuple(upper)

@@ -1,0 +1,415 @@
+"""Local linear regression (LLR): a memory of samples and local least-squares models."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from mlac.approximators import _llr_kernels as _k
+from mlac.approximators.base import Approximator
+
+_F64 = np.dtype(np.float64)
+_NDARRAY = np.ndarray
+_SCORES = {"distance": _k.SCORE_DISTANCE, "residual": _k.SCORE_RESIDUAL}
+
+
+def _as_count(value: object, name: str) -> int:
+    """Returns value as an int, or raises a ValueError naming the parameter."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    return int(value)
+
+
+class LLR(Approximator):
+    """Local linear regression over a bounded sample memory (paper Sec. IV-B, libacrl Sec. 9).
+
+    The approximator holds up to ``memory_size`` input/output samples. A query at x
+    (``value``, ``value_and_jacobian``, ``predict``):
+
+    1. finds the k = min(fill, neighbours) nearest samples by the weighted L1 distance
+       ``sum_j w_j |x_j - input_ij|`` (angle differences wrapped to [-pi, pi)), by exact
+       brute force, sorted by distance with ties going to the lower row (libacrl Sec. 9.2);
+    2. fits a linear model y = b + S D to them in query-centred coordinates
+       D_i = input_i - x (angles wrapped), by least squares with a bias (paper Sec. IV-B
+       steps 1-3, libacrl Sec. 9.3). The slope is the minimum-norm solution of the
+       mean-centred system (an SVD pseudo-inverse with a 1e-10 relative singular-value
+       cut-off), so duplicate or collinear neighbours, or fewer neighbours than the
+       in_dim + 1 parameters, give a finite model (duplicates: slope 0 and their mean;
+       one sample: its output). With full rank this is the authors' OLS with a bias column;
+       unlike their code a rank-deficient fit is not set to 0 (libacrl Sec. 9.3 item 4);
+    3. returns the value b (the model at x) and the Jacobian dy/dx = S;
+    4. with ``nearest_fallback`` (the authors' ``robust`` flag), if x is not strictly inside
+       the axis-aligned box of its neighbours in every input, returns the nearest sample's
+       output with a zero Jacobian instead. An empty memory gives 0 and a zero Jacobian.
+
+    ``update(x, error, target)`` (libacrl Sec. 9.5-9.6, without the cache and without the
+    trace exception of the most recent insertion): decays all traces by ``trace_decay``,
+    queries x afresh, sets each neighbour's trace to 1, overwrites each neighbour's output
+    with its fitted value and smooths its score
+    (``score_smoothing * old + (1 - score_smoothing) * new``, new being its distance to x
+    or its squared residual), inserts (x, target) into the next free row or, once full,
+    over the row with the smallest score (lowest row on ties; score of the new sample: the
+    mean neighbour distance, or ||x|| for an empty memory, resp. ||f(x) - target||^2),
+    then adds ``learning_rate * error * trace`` to every stored output (one trace per row
+    serves all outputs) and clips the outputs to ``output_bounds``. Queries are not clipped.
+
+    Args:
+      in_dim: Number of inputs.
+      out_dim: Number of outputs.
+      memory_size: Most samples stored (N >= 1).
+      neighbours: Neighbours per local model, in_dim + 1 <= k <= memory_size.
+      learning_rate: alpha, the step on the stored outputs per update.
+      trace_decay: gamma * lambda in [0, 1].
+      distance_weights: Weight per input of the L1 distance (finite, >= 0; default ones).
+      angle_dims: Bool per input, True for angles (stored and compared wrapped).
+      output_bounds: (low, high), scalars or one per output, for the stored outputs.
+      nearest_fallback: Use the nearest neighbour outside the neighbours' box.
+      score: "distance" (libacrl measure 2) or "residual" (measure 1).
+      score_smoothing: Weight of the old score when a neighbour's score is updated, [0, 1].
+    """
+
+    def __init__(
+        self,
+        in_dim: int,
+        out_dim: int = 1,
+        *,
+        memory_size: int,
+        neighbours: int,
+        learning_rate: float,
+        trace_decay: float = 0.0,
+        distance_weights: Sequence[float] | np.ndarray | None = None,
+        angle_dims: Sequence[bool] | np.ndarray | None = None,
+        output_bounds: tuple | None = None,
+        nearest_fallback: bool = True,
+        score: str = "distance",
+        score_smoothing: float = 0.95,
+    ) -> None:
+        self._init_common(in_dim, out_dim, learning_rate, trace_decay, angle_dims, output_bounds)
+        d, m = self.in_dim, self.out_dim
+        n_mem = _as_count(memory_size, "memory_size")
+        if n_mem < 1:
+            raise ValueError(f"memory_size must be >= 1, got {memory_size}")
+        k = _as_count(neighbours, "neighbours")
+        if k > n_mem:
+            raise ValueError(
+                f"neighbours must be <= memory_size ({n_mem}), got neighbours={neighbours}"
+            )
+        if k < d + 1:
+            raise ValueError(
+                f"neighbours must be >= in_dim + 1 = {d + 1} (the parameters of a local "
+                f"linear model with bias), got neighbours={neighbours}"
+            )
+        if distance_weights is None:
+            weights = np.ones(d)
+        else:
+            weights = np.asarray(distance_weights, dtype=np.float64).reshape(-1)
+            if weights.shape != (d,):
+                raise ValueError(
+                    f"distance_weights must have one entry per input dimension ({d}), "
+                    f"got {weights.shape[0]}"
+                )
+            if not (np.isfinite(weights).all() and (weights >= 0).all()):
+                raise ValueError(f"distance_weights must be finite and >= 0, got {weights}")
+        if score not in _SCORES:
+            raise ValueError(f"score must be 'distance' or 'residual', got {score!r}")
+        smoothing = float(score_smoothing)
+        if not 0.0 <= smoothing <= 1.0:
+            raise ValueError(f"score_smoothing must lie in [0, 1], got {score_smoothing}")
+        self._memory_size = n_mem
+        self._k = k
+        self._weights = np.ascontiguousarray(weights, dtype=np.float64)
+        self.angle_dims = np.ascontiguousarray(self.angle_dims, dtype=np.bool_)
+        self._fallback = bool(nearest_fallback)
+        self._score = score
+        self._score_mode = _SCORES[score]
+        self._smoothing = smoothing
+        self._inputs_t = np.zeros((d, n_mem))  # transposed: one contiguous row per input
+        self._outputs = np.zeros((n_mem, m))
+        self._scores = np.zeros(n_mem)
+        self._traces = np.zeros(n_mem)
+        self._fill = 0
+        self._ws = np.zeros(_k.workspace_size(d, m, k, n_mem))
+        self._ni = np.zeros(k, dtype=np.int64)
+        self._xshape = (d,)
+        self._yshape = (m,)
+        self._jshape = (m, d)
+        self._jbuf = np.zeros((m, d))
+        self._ebuf = np.zeros(m)
+        self._tbuf = np.zeros(m)
+
+    # ----------------------------------------------------------------- properties
+
+    @property
+    def fill(self) -> int:
+        """Number of samples stored."""
+        return self._fill
+
+    @property
+    def memory_size(self) -> int:
+        """Most samples stored (N)."""
+        return self._memory_size
+
+    @property
+    def neighbours(self) -> int:
+        """Neighbours per local model (k)."""
+        return self._k
+
+    @property
+    def nearest_fallback(self) -> bool:
+        """Whether queries outside the neighbours' box use the nearest sample."""
+        return self._fallback
+
+    @property
+    def score(self) -> str:
+        """The redundancy score: "distance" or "residual"."""
+        return self._score
+
+    @property
+    def score_smoothing(self) -> float:
+        """Weight of the old score when a neighbour's score is updated."""
+        return self._smoothing
+
+    @property
+    def distance_weights(self) -> np.ndarray:
+        """Weight per input of the L1 distance (a copy)."""
+        return self._weights.copy()
+
+    def _view(self, a: np.ndarray) -> np.ndarray:
+        v = a[: self._fill]
+        v.flags.writeable = False
+        return v
+
+    @property
+    def inputs(self) -> np.ndarray:
+        """Stored inputs, (fill, in_dim), angles wrapped to [-pi, pi) (read-only view)."""
+        return self._view(self._inputs_t.T)
+
+    @property
+    def outputs(self) -> np.ndarray:
+        """Stored outputs, (fill, out_dim) (read-only view)."""
+        return self._view(self._outputs)
+
+    @property
+    def scores(self) -> np.ndarray:
+        """Redundancy scores, (fill,) (read-only view)."""
+        return self._view(self._scores)
+
+    @property
+    def traces(self) -> np.ndarray:
+        """Eligibility traces, (fill,) (read-only view)."""
+        return self._view(self._traces)
+
+    # ----------------------------------------------------------------- checks
+
+    def _input(self, x: np.ndarray) -> np.ndarray:
+        # Fast path for the common case; anything else goes through the base class check.
+        # Finiteness is checked in the kernels.
+        if (
+            x.__class__ is not _NDARRAY
+            or x.dtype is not _F64
+            or x.shape != self._xshape
+            or not x.flags.c_contiguous
+        ):
+            x = self._check_input(x)
+        return x
+
+    def _output_vector(self, v: np.ndarray | float, buf: np.ndarray, name: str) -> np.ndarray:
+        cls = v.__class__
+        if cls is float or cls is np.float64:
+            buf.fill(v)
+            return buf
+        if cls is _NDARRAY and v.dtype is _F64 and v.shape == self._yshape and v.flags.c_contiguous:
+            return v
+        if name == "error":
+            return self._check_error(v)
+        try:
+            e = np.broadcast_to(np.asarray(v, np.float64), self._yshape)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(
+                f"{type(self).__name__} update {name} must broadcast to shape "
+                f"({self.out_dim},), got {np.shape(v)}"
+            ) from exc
+        return np.ascontiguousarray(e)
+
+    def _raise_status(self, status: int, x: object, error: object, target: object) -> None:
+        if status == _k.BAD_INPUT:
+            self._check_input(x)
+            raise ValueError(f"{type(self).__name__} input must be finite, got {x}")
+        if status == _k.BAD_ERROR:
+            self._check_error(error)
+            raise ValueError(f"{type(self).__name__} update error must be finite, got {error}")
+        if status == _k.BAD_TARGET:
+            raise ValueError(f"{type(self).__name__} update target must be finite, got {target}")
+        raise RuntimeError(f"LLR kernel failed with status {status}")  # pragma: no cover
+
+    # ----------------------------------------------------------------- queries
+
+    def value(self, x: np.ndarray) -> np.ndarray:
+        """Returns y = f(x), shape (out_dim,)."""
+        x = self._input(x)
+        y = np.empty(self.out_dim)
+        status = _k.llr_query(
+            x,
+            self._inputs_t,
+            self._outputs,
+            self._fill,
+            self._k,
+            self._weights,
+            self.angle_dims,
+            self._fallback,
+            self._ws,
+            self._ni,
+            y,
+            self._jbuf,
+        )
+        if status:
+            self._raise_status(status, x, None, None)
+        return y
+
+    def value_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Returns y = f(x), shape (out_dim,), and dy/dx, shape (out_dim, in_dim)."""
+        x = self._input(x)
+        y = np.empty(self.out_dim)
+        jac = np.empty(self._jshape)
+        status = _k.llr_query(
+            x,
+            self._inputs_t,
+            self._outputs,
+            self._fill,
+            self._k,
+            self._weights,
+            self.angle_dims,
+            self._fallback,
+            self._ws,
+            self._ni,
+            y,
+            jac,
+        )
+        if status:
+            self._raise_status(status, x, None, None)
+        return y, jac
+
+    def predict(self, xs: np.ndarray) -> np.ndarray:
+        """Returns f at each row of xs (shape (n, in_dim)) as shape (n, out_dim)."""
+        xs = np.ascontiguousarray(xs, dtype=np.float64)
+        if xs.ndim != 2 or xs.shape[1] != self.in_dim:
+            xs = self._check_batch(xs)
+        out = np.empty((xs.shape[0], self.out_dim))
+        status = _k.llr_predict(
+            xs,
+            self._inputs_t,
+            self._outputs,
+            self._fill,
+            self._k,
+            self._weights,
+            self.angle_dims,
+            self._fallback,
+            self._ws,
+            self._ni,
+            out,
+        )
+        if status:
+            self._check_batch(xs)
+            raise ValueError(f"{type(self).__name__} inputs must be finite")
+        return out
+
+    # ----------------------------------------------------------------- learning
+
+    def update(self, x: np.ndarray, error: np.ndarray | float, target: np.ndarray | float) -> None:
+        """Learning step: traces, neighbour smoothing, insertion of (x, target), alpha*error*z."""
+        x = self._input(x)
+        e = self._output_vector(error, self._ebuf, "error")
+        t = self._output_vector(target, self._tbuf, "target")
+        status, fill = _k.llr_update(
+            x,
+            e,
+            t,
+            self._inputs_t,
+            self._outputs,
+            self._scores,
+            self._traces,
+            self._fill,
+            self._k,
+            self._weights,
+            self.angle_dims,
+            self._fallback,
+            self._score_mode,
+            self._smoothing,
+            self.learning_rate,
+            self.trace_decay,
+            self.output_low,
+            self.output_high,
+            self._ws,
+            self._ni,
+        )
+        if status:
+            self._raise_status(status, x, error, target)
+        self._fill = fill
+
+    def reset_traces(self) -> None:
+        """Zeroes the eligibility traces (start of an episode)."""
+        self._traces[:] = 0.0
+
+    def reset(self) -> None:
+        """Empties the memory (start of an experiment)."""
+        self._inputs_t[:] = 0.0
+        self._outputs[:] = 0.0
+        self._scores[:] = 0.0
+        self._traces[:] = 0.0
+        self._fill = 0
+
+    # ----------------------------------------------------------------- state
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Returns the filled rows of the memory and the fill count as arrays."""
+        n = self._fill
+        return {
+            "inputs": self._inputs_t[:, :n].T.copy(),
+            "outputs": self._outputs[:n].copy(),
+            "scores": self._scores[:n].copy(),
+            "traces": self._traces[:n].copy(),
+            "fill": np.array(n, dtype=np.int64),
+        }
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restores a memory returned by ``state_dict`` (shapes and values are validated)."""
+        missing = {"inputs", "outputs", "scores", "traces", "fill"} - set(state)
+        if missing:
+            raise ValueError(f"LLR state is missing {sorted(missing)}")
+        fill_arr = np.asarray(state["fill"])
+        if fill_arr.shape != () or not np.issubdtype(fill_arr.dtype, np.integer):
+            raise ValueError(f"LLR state fill must be an integer scalar, got {state['fill']!r}")
+        n = int(fill_arr)
+        if not 0 <= n <= self._memory_size:
+            raise ValueError(f"LLR state fill must lie in [0, {self._memory_size}], got {n}")
+        arrays = {}
+        for name, cols in (("inputs", self.in_dim), ("outputs", self.out_dim)):
+            a = np.asarray(state[name], dtype=np.float64)
+            if a.ndim != 2 or a.shape[1] != cols or not n <= a.shape[0] <= self._memory_size:
+                raise ValueError(
+                    f"LLR state {name} must have shape (n, {cols}) with {n} <= n <= "
+                    f"{self._memory_size}, got {a.shape}"
+                )
+            arrays[name] = a[:n]
+        for name in ("scores", "traces"):
+            a = np.asarray(state[name], dtype=np.float64)
+            if a.ndim != 1 or not n <= a.shape[0] <= self._memory_size:
+                raise ValueError(
+                    f"LLR state {name} must have shape (n,) with {n} <= n <= "
+                    f"{self._memory_size}, got {a.shape}"
+                )
+            arrays[name] = a[:n]
+        for name, a in arrays.items():
+            if not np.isfinite(a).all():
+                raise ValueError(f"LLR state {name} must be finite")
+        ang = arrays["inputs"][:, self.angle_dims]
+        if ((ang < -math.pi) | (ang >= math.pi)).any():
+            raise ValueError("LLR state inputs of angle dimensions must lie in [-pi, pi)")
+        self.reset()
+        self._inputs_t[:, :n] = arrays["inputs"].T
+        self._outputs[:n] = arrays["outputs"]
+        self._scores[:n] = arrays["scores"]
+        self._traces[:n] = arrays["traces"]
+        self._fill = n

@@ -1,0 +1,58 @@
+"""Learning curves: the mean return over experiments with a 95 % confidence band."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mlac.stats import mean_ci
+
+DO_NOTHING_RETURN = -4934.8  # 100 steps hanging down at rest: 100 * -5 pi^2
+
+
+def learning_curve(
+    curves: dict[str, np.ndarray],
+    path: str | Path,
+    title: str = "",
+    x_scale: float = 1.0,
+    x_label: str = "episode",
+    yardsticks: dict[str, float] | None = None,
+) -> Path:
+    """Writes a PNG of mean learning curves with 95 % confidence bands.
+
+    Args:
+      curves: Label -> returns of shape (experiments, episodes).
+      path: The PNG file to write.
+      title: The figure's title.
+      x_scale: Episode index -> x value (e.g. 0.05 for minutes of 3 s episodes).
+      x_label: Label of the x axis.
+      yardsticks: Label -> return, drawn as horizontal lines.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    for label, returns in curves.items():
+        returns = np.atleast_2d(returns)
+        mean, low, high = mean_ci(returns, axis=0)
+        x = (np.arange(returns.shape[1]) + 1) * x_scale
+        (line,) = ax.plot(x, mean, lw=1.2, label=f"{label} (n={returns.shape[0]})")
+        ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, lw=0)
+    for label, value in (yardsticks or {}).items():
+        ax.axhline(value, color="0.5", lw=0.8, ls=":")
+        ax.annotate(label, (ax.get_xlim()[1], value), ha="right", va="bottom", fontsize=7)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel("return per episode")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(path)
+    return path

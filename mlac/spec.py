@@ -1,0 +1,84 @@
+"""What agents know of a task besides its time steps: action bounds, angles, dr/du."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TaskInfo:
+    """The task as a model-based agent sees it (no MuJoCo, no ``envs``).
+
+    The application layer fills it from the environment (``envs.Environment.model_info``).
+
+    Attributes:
+      action_low: Lower action bounds, shape (m,), finite.
+      action_high: Upper action bounds, shape (m,), finite.
+      angle_mask: Bool per element of the flattened observation: True for angles.
+      reward_input_gradient: ``(x, u) -> dr/du`` of shape (m,), or None (then MLAC's default
+        gradient cannot be formed and MLAC needs ``mlac_gradient = "eq3"``).
+    """
+
+    action_low: np.ndarray
+    action_high: np.ndarray
+    angle_mask: np.ndarray
+    reward_input_gradient: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        low = np.asarray(self.action_low, np.float64).reshape(-1)
+        high = np.asarray(self.action_high, np.float64).reshape(-1)
+        if low.shape != high.shape or low.size == 0:
+            raise ValueError(f"action bounds must be two equal-length vectors, got {low}, {high}")
+        if not (np.isfinite(low).all() and np.isfinite(high).all()):
+            raise ValueError(
+                f"the action spec must be bounded (finite minimum and maximum), got "
+                f"[{low}, {high}]; agents saturate the action and RMAC uses its corners"
+            )
+        if np.any(low >= high):
+            raise ValueError(f"action bounds must satisfy low < high, got [{low}, {high}]")
+        object.__setattr__(self, "action_low", low)
+        object.__setattr__(self, "action_high", high)
+        object.__setattr__(self, "angle_mask", np.asarray(self.angle_mask, np.bool_).reshape(-1))
+
+    @property
+    def state_dim(self) -> int:
+        """n, the size of the flattened observation."""
+        return int(self.angle_mask.size)
+
+    @property
+    def action_dim(self) -> int:
+        """m, the number of inputs."""
+        return int(self.action_low.size)
+
+    @classmethod
+    def from_model_info(cls, info) -> TaskInfo:
+        """From any object with ``action_low``, ``action_high``, ``angle_mask`` and
+        ``reward_input_gradient`` attributes (e.g. ``envs.ModelInfo``)."""
+        return cls(info.action_low, info.action_high, info.angle_mask, info.reward_input_gradient)
+
+    def to_json(self) -> str:
+        """The bounds and angle mask as JSON (the reward gradient is not saved)."""
+        return json.dumps(
+            {
+                "action_low": self.action_low.tolist(),
+                "action_high": self.action_high.tolist(),
+                "angle_mask": self.angle_mask.tolist(),
+            }
+        )
+
+    @classmethod
+    def from_json(cls, text: str, reward_input_gradient=None) -> TaskInfo:
+        """Inverse of ``to_json``."""
+        d = json.loads(text)
+        return cls(d["action_low"], d["action_high"], d["angle_mask"], reward_input_gradient)
+
+
+def flatten_observation(observation: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
+    """An observation dictionary's entries concatenated in order (arrays pass through)."""
+    if isinstance(observation, np.ndarray):
+        return observation.astype(np.float64, copy=False).reshape(-1)
+    return np.concatenate([np.ravel(v) for v in observation.values()]).astype(np.float64)

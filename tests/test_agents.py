@@ -1,0 +1,217 @@
+"""SAC, MLAC and RMAC: gradients, the RMAC inverse, persistence, determinism and learning."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mlac import config as cfg
+from mlac.agents import MLAC, RMAC, load_agent, make_agent
+from mlac.agents.base import Exploration, td_error
+from mlac.approximators.base import Approximator
+from mlac.experiment import make_environment, run_experiment, task_info
+from mlac.spec import TaskInfo
+
+PENDULUM = TaskInfo([-3.0], [3.0], [True, False], lambda x, u: -2.0 * u)
+
+
+class Linear(Approximator):
+    """y = W x + c: an analytic stand-in with a known Jacobian (it does not learn)."""
+
+    def __init__(self, w, c):
+        w = np.atleast_2d(np.asarray(w, float))
+        self._init_common(w.shape[1], w.shape[0], 0.0, 0.0, None, None)
+        self.w, self.c = w, np.asarray(c, float)
+
+    def value(self, x):
+        return self.w @ x + self.c
+
+    def value_and_jacobian(self, x):
+        return self.value(x), self.w.copy()
+
+    def predict(self, xs):
+        return xs @ self.w.T + self.c
+
+    def update(self, x, error, target):
+        pass
+
+    def reset_traces(self):
+        pass
+
+    def reset(self):
+        pass
+
+    def state_dict(self):
+        return {"w": self.w, "c": self.c}
+
+    def load_state_dict(self, state):
+        self.w, self.c = state["w"], state["c"]
+
+
+def trained_agent(algo, approx, episodes=3, seed=0):
+    config = cfg.preset(algo, approx, "quick")
+    config.episodes = episodes
+    return run_experiment(config, seed)
+
+
+def test_td_error_bootstraps_at_truncation_only():
+    assert td_error(-1.0, 1.0, 0.97, 2.0, 3.0) == pytest.approx(-1.0 + 0.97 * 3.0 - 2.0)
+    assert td_error(-1.0, 0.0, 0.97, 2.0, 3.0) == pytest.approx(-3.0)
+
+
+def test_exploration_schedule_draws_every_interval_steps():
+    e = Exploration(1.0, 3, 1, np.random.default_rng(0))
+    draws = [e.draw(k)[0] for k in range(9)]
+    assert all(d != 0 for d in draws[::3])
+    assert all(d == 0 for i, d in enumerate(draws) if i % 3)
+    assert all(Exploration(1.0, 1, 1, np.random.default_rng(0)).draw(k)[0] != 0 for k in range(5))
+
+
+@pytest.mark.parametrize("approx", ["rbf", "llr"])
+def test_mlac_gradient_is_the_derivative_of_reward_plus_value(approx):
+    result = trained_agent("mlac", approx, episodes=4)
+    agent = result.agent
+    assert isinstance(agent, MLAC)
+    rng = np.random.default_rng(1)
+    checked = 0
+    for _ in range(50):
+        x = np.array([rng.uniform(-3, 3), rng.uniform(-8, 8)])
+        u = np.array([rng.uniform(-2.5, 2.5)])
+
+        def objective(v, x=x):
+            x_next = agent.process.value(np.concatenate((x, [v])))
+            return -(v**2) + agent.gamma * agent.critic.value(x_next)[0]
+
+        h = 1e-6
+        fd = (objective(u[0] + h) - objective(u[0] - h)) / (2 * h)
+        # LLR is piecewise linear: only compare where both sides share the local model.
+        left, right = objective(u[0] - 2 * h), objective(u[0] + 2 * h)
+        if abs((right - left) / (4 * h) - fd) > 1e-6 * max(1.0, abs(fd)):
+            continue
+        g = agent.action_gradient(x, u)
+        assert g[0] == pytest.approx(fd, rel=1e-5, abs=1e-6)
+        checked += 1
+    assert checked >= 10
+
+
+def test_mlac_zeroes_the_model_gradient_near_the_bounds_for_rbf():
+    agent = trained_agent("mlac", "rbf", episodes=2).agent
+    x = np.array([1.0, 2.0])
+    near = agent.action_gradient(x, np.array([2.9]))
+    assert near[0] == pytest.approx(-2 * 2.9)  # only dr/du is left
+    assert agent.action_gradient(x, np.array([2.7]))[0] != pytest.approx(-2 * 2.7)
+
+
+def test_eq3_gradient_has_no_reward_term():
+    config = cfg.set_field(cfg.preset("mlac", "rbf"), "agent.mlac_gradient", "eq3")
+    critic = Linear([[-1.0, -0.5]], [0.0])
+    process = Linear([[1.0, 0.0, 0.2], [0.0, 1.0, 0.7]], [0.0, 0.0])
+    actor = Linear([[0.0, 0.0]], [0.0])
+    agent = MLAC(
+        config,
+        PENDULUM,
+        {"critic": critic, "actor": actor, "process": process},
+        np.random.default_rng(0),
+    )
+    g = agent.action_gradient(np.zeros(2), np.array([1.0]))
+    assert g[0] == pytest.approx(-1.0 * 0.2 - 0.5 * 0.7)
+
+
+def test_rmac_picks_the_best_corner_and_inverts_a_linear_model():
+    a = np.array([[1.0, 0.03], [0.1, 0.95]])
+    b = np.array([[0.01], [0.9]])
+    process = Linear(np.hstack((a, b)), [0.0, 0.0])
+    critic = Linear([[0.0, 1.0]], [0.0])  # V increases with the velocity
+    x = np.array([0.3, -1.0])
+    desired = a @ x + b[:, 0] * 1.7  # reachable with u = 1.7
+    reference = Linear(np.zeros((2, 2)), desired)
+    agent = RMAC(
+        cfg.preset("rmac", "rbf"),
+        PENDULUM,
+        {"critic": critic, "process": process, "reference": reference},
+        np.random.default_rng(0),
+    )
+    x_r = agent.best_reachable_state(x)
+    np.testing.assert_allclose(x_r, a @ x + b[:, 0] * 3.0)  # the +3 corner has higher V
+    agent._u = np.array([-0.4])  # previous action: the expansion point
+    np.testing.assert_allclose(agent._policy(x), [1.7], atol=1e-12)
+    reference.c = a @ x + b[:, 0] * 10.0  # unreachable: saturated
+    np.testing.assert_allclose(agent._policy(x), [3.0])
+
+
+def test_rmac_uses_every_corner_of_a_two_input_box():
+    task = TaskInfo([-1.0, -2.0], [1.0, 2.0], [False, False])
+    config = cfg.preset("rmac", "rbf")
+    process = Linear(np.hstack((np.eye(2), np.diag([1.0, -1.0]))), [0.0, 0.0])
+    critic = Linear([[1.0, 1.0]], [0.0])
+    agent = RMAC(
+        config,
+        task,
+        {"critic": critic, "process": process, "reference": Linear(np.eye(2), [0.0, 0.0])},
+        np.random.default_rng(0),
+    )
+    assert agent.corners.shape == (4, 2)
+    np.testing.assert_allclose(agent.best_reachable_state(np.zeros(2)), [1.0, 2.0])  # u=(1,-2)
+
+
+@pytest.mark.parametrize(("algo", "approx"), [("sac", "llr"), ("mlac", "rbf"), ("rmac", "llr")])
+def test_save_load_gives_the_same_greedy_actions(tmp_path, algo, approx):
+    agent = trained_agent(algo, approx, episodes=3).agent
+    path = agent.save(tmp_path / "agent.npz")
+    loaded = load_agent(path)
+    assert not loaded.exploring
+    env = make_environment(agent.config, 0)
+    agent.exploring = False
+    for ts_agent in (agent, loaded):
+        ts_agent.observe_first(env.reset())
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        x = {"angle": np.array([rng.uniform(-math.pi, math.pi)]), "velocity": rng.normal(size=1)}
+        agent._u = loaded._u = rng.uniform(-3, 3, 1)
+        np.testing.assert_array_equal(agent.select_action(x), loaded.select_action(x))
+
+
+def test_load_rejects_missing_and_corrupt_files(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        load_agent(tmp_path / "nope.npz")
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file")
+    with pytest.raises(ValueError, match="not a readable mlac agent file"):
+        load_agent(bad)
+
+
+def test_same_seed_same_returns_and_seeds_differ():
+    a = trained_agent("sac", "rbf", episodes=3, seed=5).returns
+    b = trained_agent("sac", "rbf", episodes=3, seed=5).returns
+    c = trained_agent("sac", "rbf", episodes=3, seed=6).returns
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_mlac_llr_improves_within_30_episodes():
+    curves = np.stack([trained_agent("mlac", "llr", episodes=30, seed=s).returns for s in range(3)])
+    assert curves[:, 20:30].mean() > curves[:, :5].mean() + 300, curves.mean(0)
+
+
+def test_greedy_final_episode_does_not_explore():
+    config = cfg.preset("sac", "rbf")
+    config.episodes = 2
+    env = make_environment(config, 0)
+    agent = make_agent(config, task_info(env), np.random.default_rng(0))
+    agent.exploring = False
+    agent.observe_first(env.reset())
+    agent.select_action(env.reset().observation)
+    assert not agent._du.any()
+
+
+def test_unbounded_action_spec_is_refused():
+    with pytest.raises(ValueError, match="must be bounded"):
+        TaskInfo([-np.inf], [np.inf], [False])
+
+
+def test_divergence_stops_with_a_clear_message():
+    config = cfg.set_field(cfg.preset("sac", "rbf"), "critic.learning_rate", 1e300)
+    config.episodes = 5
+    result = run_experiment(config, 0)
+    assert result.error is not None and "seed 0 stopped in episode" in result.error
+    assert len(result.returns) < 5
