@@ -169,7 +169,8 @@ class SwingUp(base.Task):
         """Validates and saturates the action; records x_k and the applied u_k."""
         if self._bounds is None:
             self._bounds = physics.input_bounds()
-        u = np.clip(check_action(action, self._bounds[0].shape), *self._bounds)
+        low, high = self._bounds
+        u = np.minimum(np.maximum(check_action(action, low.shape), low), high)
         self._x[0] = physics.angle()
         self._x[1] = physics.velocity()
         self._u[:] = u

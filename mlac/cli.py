@@ -93,6 +93,14 @@ def _check_environment(config) -> None:
         raise UsageError(str(e)) from None
 
 
+def _bench(args: argparse.Namespace) -> int:
+    """Prints microseconds per approximator call and per control step."""
+    from mlac.bench import run
+
+    run(json_output=args.json, quick=args.quick)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mlac`` command."""
     parser = argparse.ArgumentParser(
@@ -115,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
     train.add_argument("--quiet", action="store_true", help="no progress line")
     train.set_defaults(func=_train)
+
+    bench = sub.add_parser("bench", help="print microseconds per call and per control step")
+    bench.add_argument("--json", action="store_true", help="one JSON object: name -> us")
+    bench.add_argument("--quick", action="store_true", help="shorter runs, fewer sizes")
+    bench.set_defaults(func=_bench)
 
     demo = sub.add_parser("demo", help="run one episode of a hand-made swing-up controller")
     demo.add_argument("--task", default="swingup", choices=["swingup", "balance"])

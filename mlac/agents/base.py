@@ -129,13 +129,13 @@ class Agent(ABC):
         else:
             output = self._policy(self._state(observation))
         self._next_policy = None
-        self._u_pol = np.clip(output, self._low, self._high)
+        self._u_pol = self._saturate(output)
         self._du = self.exploration.draw(self._k) if self.exploring else self._no_exploration
-        return np.clip(output + self._du, self._low, self._high)
+        return self._saturate(output + self._du)
 
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
         """Records the applied action u_k, the reward r_{k+1} and x_{k+1}."""
-        self._u = np.clip(np.asarray(action, np.float64).reshape(-1), self._low, self._high)
+        self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
         self._r = float(next_timestep.reward)
         self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
         self._x_t = self._state(next_timestep.observation)
@@ -161,7 +161,8 @@ class Agent(ABC):
         return x
 
     def _saturate(self, u: np.ndarray) -> np.ndarray:
-        return np.clip(u, self._low, self._high)
+        """u clipped to the action bounds (two ufuncs: np.clip's wrapper costs microseconds)."""
+        return np.minimum(np.maximum(u, self._low), self._high)
 
     def _critic_step(self) -> float:
         """Eqs. (1a)-(1c): the TD error of the current critic, then the critic's update.

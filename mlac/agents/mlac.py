@@ -46,9 +46,14 @@ class MLAC(Agent):
         return self.actor.value(x)
 
     def action_gradient(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
-        """The actor's error g at state x and saturated policy action u_pol (shape (m,))."""
+        """The actor's error g at state x and saturated policy action u_pol (shape (m,)).
+
+        The prediction f(x, u_pol) is kept in ``prediction`` (the process update reuses it
+        when the applied action equals u_pol).
+        """
         z = np.concatenate((x, u_pol))
         x_next, jacobian = self.process.value_and_jacobian(z)
+        self.prediction = x_next
         b = jacobian[:, self._n :]
         if self._zero_near_bounds:
             saturated = np.abs(u_pol - self._centre) > self._limit
@@ -69,7 +74,8 @@ class MLAC(Agent):
     def _learn(self) -> None:
         x = self._x_tm1
         g = self.action_gradient(x, self._u_pol) if self.exploring else None
-        self._process_step(self.process)
+        same_input = g is not None and np.array_equal(self._u, self._u_pol)
+        self._process_step(self.process, self.prediction if same_input else None)
         if self._next_before_update:
             self._next_policy = self.actor.value(self._x_t)
         if g is not None:

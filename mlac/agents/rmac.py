@@ -31,7 +31,7 @@ class RMAC(Agent):
         self.process = self.approximators["process"]
         self.reference = self.approximators["reference"]
         self.corners = np.array(list(itertools.product(*zip(self._low, self._high, strict=True))))
-        self._u_start = np.clip(np.zeros(self._m), self._low, self._high)
+        self._u_start = self._saturate(np.zeros(self._m))
         self._stale = self.options.rmac_reference == "stale"
         self._reference_tm1 = np.zeros(self._n)
 
@@ -42,9 +42,7 @@ class RMAC(Agent):
         target = self.reference.value(x)
         self._reference_tm1 = target
         f0, jacobian = self.process.value_and_jacobian(np.concatenate((x, self._u)))
-        return np.clip(
-            self._u + self.inverse_step(jacobian[:, self._n :], target - f0), self._low, self._high
-        )
+        return self._saturate(self._u + self.inverse_step(jacobian[:, self._n :], target - f0))
 
     def inverse_step(self, b: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The least-squares increment du with b du = error (angles of the error wrapped)."""

@@ -1,0 +1,435 @@
+"""Tests of the local linear regression approximator (mlac.approximators.llr.LLR)."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from mlac.approximators.base import wrap_angle
+from mlac.approximators.llr import LLR
+
+
+def _filled(xs: np.ndarray, ys: np.ndarray, memory_size: int | None = None, **kw) -> LLR:
+    """An LLR whose memory holds exactly the samples (xs, ys)."""
+    xs = np.asarray(xs, dtype=np.float64)
+    ys = np.asarray(ys, dtype=np.float64).reshape(len(xs), -1)
+    n = len(xs)
+    kw.setdefault("learning_rate", 0.0)
+    llr = LLR(xs.shape[1], ys.shape[1], memory_size=memory_size or n, **kw)
+    llr.load_state_dict(
+        {
+            "inputs": xs,
+            "outputs": ys,
+            "scores": np.zeros(n),
+            "traces": np.zeros(n),
+            "fill": np.array(n),
+        }
+    )
+    return llr
+
+
+def _brute_neighbours(llr: LLR, x: np.ndarray) -> np.ndarray:
+    """Rows of the k nearest samples (weighted L1, wrapped angles, ties to the lower row)."""
+    diff = llr.inputs - x
+    diff[:, llr.angle_dims] = wrap_angle(diff[:, llr.angle_dims])
+    dist = np.abs(diff) @ llr.distance_weights
+    return np.argsort(dist, kind="stable")[: min(llr.fill, llr.neighbours)]
+
+
+# --------------------------------------------------------------------------- exactness
+
+
+@pytest.mark.parametrize("in_dim,out_dim", [(2, 1), (2, 2), (3, 1), (3, 2)])
+def test_reproduces_linear_function_and_jacobian(in_dim: int, out_dim: int) -> None:
+    rng = np.random.default_rng(in_dim * 10 + out_dim)
+    a = rng.normal(size=(out_dim, in_dim))
+    c = rng.normal(size=out_dim)
+    xs = rng.uniform(-1.0, 1.0, (400, in_dim))
+    llr = _filled(xs, xs @ a.T + c, neighbours=4 * (in_dim + 1))
+    for q in rng.uniform(-0.5, 0.5, (20, in_dim)):
+        y, jac = llr.value_and_jacobian(q)
+        assert y.shape == (out_dim,) and jac.shape == (out_dim, in_dim)
+        np.testing.assert_allclose(y, a @ q + c, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(jac, a, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(llr.value(q), y)
+
+
+def test_reproduces_linear_function_across_the_angle_seam() -> None:
+    rng = np.random.default_rng(1)
+    a = np.array([[2.0, -0.5], [-1.0, 0.25]])
+    c = np.array([0.3, -0.7])
+
+    def f(theta: float | np.ndarray, omega: float | np.ndarray) -> np.ndarray:
+        # Linear in the angle's wrapped difference to pi: continuous across +-pi.
+        return np.stack([wrap_angle(theta - math.pi), omega], axis=-1) @ a.T + c
+
+    # Samples on both sides of the seam, at most 0.8 rad from it.
+    theta = wrap_angle(math.pi + rng.uniform(-0.8, 0.8, 300))
+    omega = rng.uniform(-1.0, 1.0, 300)
+    assert (theta > 0).any() and (theta < 0).any()
+    llr = _filled(
+        np.column_stack([theta, omega]),
+        f(theta, omega),
+        neighbours=12,
+        angle_dims=[True, False],
+        distance_weights=[1.0, 0.5],
+    )
+    np.testing.assert_array_less(llr.inputs[:, 0], math.pi)
+    for q_theta in (math.pi - 0.01, -math.pi + 0.01, math.pi + 0.02, -math.pi, 3 * math.pi - 0.1):
+        q = np.array([q_theta, 0.1])
+        y, jac = llr.value_and_jacobian(q)
+        np.testing.assert_allclose(y, f(q_theta, 0.1), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(jac, a, rtol=0, atol=1e-9)
+
+
+def test_full_rank_fit_equals_ols_with_bias_and_matches_finite_differences() -> None:
+    rng = np.random.default_rng(2)
+    xs = rng.uniform(-1.0, 1.0, (300, 2))
+    ys = np.column_stack([np.sin(3 * xs[:, 0]) + xs[:, 1] ** 2, np.cos(xs[:, 0] * xs[:, 1])])
+    llr = _filled(xs, ys, neighbours=10, distance_weights=[1.0, 0.7])
+    h = 1e-6
+    checked = 0
+    for q in rng.uniform(-0.6, 0.6, (40, 2)):
+        nb = _brute_neighbours(llr, q)
+        shifted = [q + s * h * e for e in np.eye(2) for s in (1, -1)]
+        if any(set(_brute_neighbours(llr, p)) != set(nb) for p in shifted):
+            continue  # the neighbour set changes within h: f is not smooth here
+        y, jac = llr.value_and_jacobian(q)
+        # The local model is OLS with a bias column on the brute-force neighbours.
+        design = np.column_stack([llr.inputs[nb] - q, np.ones(len(nb))])
+        beta = np.linalg.lstsq(design, llr.outputs[nb], rcond=None)[0]
+        np.testing.assert_allclose(y, beta[-1], rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(jac, beta[:-1].T, rtol=1e-10, atol=1e-12)
+        assert np.abs(jac).max() > 0.01  # a real local model, not the fallback
+        fd = np.column_stack(
+            [
+                (llr.value(q + h * e) - llr.value(q - h * e)) / (2 * h)
+                for e in np.eye(2)  # one column per input
+            ]
+        )
+        np.testing.assert_allclose(jac, fd, rtol=1e-5, atol=1e-8)
+        np.testing.assert_allclose(
+            y, 0.5 * (llr.value(q + h * np.ones(2)) + llr.value(q - h * np.ones(2))), rtol=1e-9
+        )
+        checked += 1
+    assert checked >= 10
+
+
+# --------------------------------------------------------------------------- fallback
+
+
+def test_nearest_neighbour_fallback_outside_the_neighbours_box() -> None:
+    rng = np.random.default_rng(3)
+    a = np.array([[1.0, -2.0]])
+    xs = rng.uniform(0.0, 1.0, (100, 2))
+    ys = xs @ a.T + 0.5
+    q = np.array([1.4, 0.5])  # right of every sample: outside the box in dimension 0
+    nearest = _brute_neighbours(_filled(xs, ys, neighbours=6), q)[0]
+
+    llr = _filled(xs, ys, neighbours=6)
+    y, jac = llr.value_and_jacobian(q)
+    np.testing.assert_array_equal(y, ys[nearest])
+    np.testing.assert_array_equal(jac, np.zeros((1, 2)))
+
+    linear = _filled(xs, ys, neighbours=6, nearest_fallback=False)
+    y, jac = linear.value_and_jacobian(q)
+    np.testing.assert_allclose(y, a @ q + 0.5, atol=1e-9)
+    np.testing.assert_allclose(jac, a, atol=1e-9)
+
+    # Inside the box the fallback does not fire.
+    y, jac = llr.value_and_jacobian(np.array([0.5, 0.5]))
+    np.testing.assert_allclose(jac, a, atol=1e-9)
+
+
+def test_single_sample() -> None:
+    for fallback in (True, False):
+        llr = _filled([[0.2, -0.3]], [[1.25]], memory_size=10, neighbours=3)
+        llr = _filled(
+            [[0.2, -0.3]], [[1.25]], memory_size=10, neighbours=3, nearest_fallback=fallback
+        )
+        for q in ([0.0, 0.0], [0.2, -0.3], [5.0, 7.0]):
+            y, jac = llr.value_and_jacobian(np.array(q))
+            np.testing.assert_array_equal(y, [1.25])
+            np.testing.assert_array_equal(jac, np.zeros((1, 2)))
+
+
+# --------------------------------------------------------------------------- degenerate
+
+
+def test_degenerate_memories_are_finite_and_warning_free() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        q = np.array([0.4, 0.1])
+
+        empty = LLR(2, 2, memory_size=10, neighbours=3, learning_rate=0.1)
+        y, jac = empty.value_and_jacobian(q)
+        np.testing.assert_array_equal(y, np.zeros(2))
+        np.testing.assert_array_equal(jac, np.zeros((2, 2)))
+        np.testing.assert_array_equal(empty.predict(np.zeros((3, 2))), np.zeros((3, 2)))
+
+        # Duplicates: the mean, slope 0.
+        dup = _filled(np.tile([0.5, 0.5], (5, 1)), [[1.0], [2.0], [3.0], [4.0], [6.0]],
+                      neighbours=5, nearest_fallback=False)  # fmt: skip
+        y, jac = dup.value_and_jacobian(q)
+        np.testing.assert_allclose(y, [3.2], rtol=1e-14)
+        np.testing.assert_array_equal(jac, np.zeros((1, 2)))
+
+        # Collinear inputs x1 = 2 x0 with y = 3 x0 + 1: exact on the line, with the
+        # minimum-norm slope (0.6, 1.2) (the gradient component along the line only).
+        t = np.linspace(-1.0, 1.0, 9)
+        col = _filled(np.column_stack([t, 2 * t]), 3 * t + 1, neighbours=9,
+                      nearest_fallback=False)  # fmt: skip
+        y, jac = col.value_and_jacobian(np.array([0.1, 0.2]))
+        np.testing.assert_allclose(y, [1.3], atol=1e-12)
+        np.testing.assert_allclose(jac, [[0.6, 1.2]], atol=1e-10)
+
+        # Fewer samples (2) than parameters (3): finite, the mean at the midpoint.
+        two = _filled([[0.0, 0.0], [1.0, 1.0]], [[1.0], [3.0]], memory_size=5, neighbours=3,
+                      nearest_fallback=False)  # fmt: skip
+        y, jac = two.value_and_jacobian(np.array([0.5, 0.5]))
+        np.testing.assert_allclose(y, [2.0], atol=1e-12)
+        np.testing.assert_allclose(jac, [[1.0, 1.0]], atol=1e-12)
+        assert np.isfinite(two.value(np.array([3.0, -1.0]))).all()
+
+        # Updates on degenerate memories stay finite too.
+        for llr in (empty, dup, col, two):
+            for _ in range(3):
+                llr.update(q, 1.0, np.ones(llr.out_dim))
+            assert np.isfinite(llr.outputs).all() and np.isfinite(llr.scores).all()
+
+
+# --------------------------------------------------------------------------- update
+
+
+def test_update_semantics_hand_computed_distance_score() -> None:
+    llr = _filled(
+        [[0.0], [1.0], [2.0], [4.0]],
+        [[0.0], [2.0], [1.0], [5.0]],
+        memory_size=5,
+        neighbours=2,
+        learning_rate=0.1,
+        trace_decay=0.5,
+        score_smoothing=0.9,
+    )
+    llr.load_state_dict({**llr.state_dict(), "scores": np.ones(4), "traces": [0, 0, 0.4, 0]})
+
+    # Neighbours of 1.5: rows 1 and 2 (distance 0.5 each, a tie); exact line, f = 1.5.
+    llr.update(np.array([1.5]), 1.0, 3.0)
+    assert llr.fill == 5
+    np.testing.assert_array_equal(llr.inputs[:, 0], [0.0, 1.0, 2.0, 4.0, 1.5])
+    np.testing.assert_allclose(llr.outputs[:, 0], [0.0, 2.1, 1.1, 5.0, 3.1], atol=1e-12)
+    np.testing.assert_allclose(llr.scores, [1.0, 0.95, 0.95, 1.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(llr.traces, [0.0, 1.0, 1.0, 0.0, 1.0], atol=1e-15)
+
+    # Full memory. Neighbours of 3.2: row 3 (0.8) and row 2 (1.2); the new sample replaces
+    # the lowest score, row 4 (0.5).
+    llr.update(np.array([3.2]), -2.0, 0.0)
+    assert llr.fill == 5
+    np.testing.assert_array_equal(llr.inputs[:, 0], [0.0, 1.0, 2.0, 4.0, 3.2])
+    np.testing.assert_allclose(llr.outputs[:, 0], [0.0, 2.0, 0.9, 4.8, -0.2], atol=1e-12)
+    np.testing.assert_allclose(llr.scores, [1.0, 0.95, 0.975, 0.98, 1.0], atol=1e-12)
+    np.testing.assert_allclose(llr.traces, [0.0, 0.5, 1.0, 1.0, 1.0], atol=1e-15)
+
+
+def test_update_semantics_hand_computed_residual_score() -> None:
+    llr = _filled(
+        [[0.0], [1.0], [2.0]],
+        [[0.0], [2.0], [1.0]],
+        memory_size=4,
+        neighbours=3,
+        learning_rate=0.5,
+        score="residual",
+        score_smoothing=0.5,
+    )
+    llr.load_state_dict({**llr.state_dict(), "scores": np.ones(3)})
+
+    # OLS line through (0,0), (1,2), (2,1): 1 + 0.5 (x - 1); fitted 0.5, 1, 1.5; f(1) = 1.
+    llr.update(np.array([1.0]), 2.0, 4.0)
+    np.testing.assert_array_equal(llr.inputs[:, 0], [0.0, 1.0, 2.0, 1.0])
+    np.testing.assert_allclose(llr.outputs[:, 0], [1.5, 2.0, 2.5, 5.0], atol=1e-12)
+    np.testing.assert_allclose(llr.scores, [0.625, 1.0, 0.625, 9.0], atol=1e-12)
+    np.testing.assert_allclose(llr.traces, [1.0, 1.0, 1.0, 1.0])
+
+    # Neighbours of 1.9: row 2 (0.1), rows 1 and 3 (0.9, tie). Fit: 19/6 - (x - 4/3);
+    # fitted 2.5, 3.5, 3.5, f(1.9) = 2.6. Smoothed scores 0.3125, 1.625, 5.625; row 2 has the
+    # lowest score and is replaced by (1.9, 2.0) with score (2.6 - 2)^2.
+    llr.update(np.array([1.9]), 0.0, 2.0)
+    np.testing.assert_array_equal(llr.inputs[:, 0], [0.0, 1.0, 1.9, 1.0])
+    np.testing.assert_allclose(llr.outputs[:, 0], [1.5, 3.5, 2.0, 3.5], atol=1e-12)
+    np.testing.assert_allclose(llr.scores, [0.625, 1.625, 0.36, 5.625], atol=1e-12)
+    np.testing.assert_allclose(llr.traces, [0.0, 1.0, 1.0, 1.0])
+
+
+def test_update_fallback_marks_only_the_nearest_neighbour() -> None:
+    llr = _filled([[0.0], [1.0], [2.0]], [[0.0], [2.0], [1.0]], memory_size=5, neighbours=2,
+                  learning_rate=1.0, score_smoothing=0.5)  # fmt: skip
+    llr.update(np.array([3.0]), 0.5, 7.0)  # outside: nearest is row 2 (distance 1)
+    np.testing.assert_allclose(llr.outputs[:, 0], [0.0, 2.0, 1.5, 7.5])
+    np.testing.assert_allclose(llr.scores, [0.0, 0.0, 0.5, 1.0])
+    np.testing.assert_allclose(llr.traces, [0.0, 0.0, 1.0, 1.0])
+
+
+def test_libacrl_update_raises_nearby_value_by_alpha_times_error() -> None:
+    rng = np.random.default_rng(4)
+    a = np.array([0.7, -1.3])
+    xs = rng.uniform(-1.0, 1.0, (200, 2))
+    llr = _filled(xs, xs @ a + 0.2, memory_size=2000, neighbours=15, learning_rate=0.3,
+                  distance_weights=[1.0, 0.1], angle_dims=[True, False])  # fmt: skip
+    x = np.array([0.05, -0.1])
+    q = x + np.array([1e-4, -2e-4])
+    far = np.array([-0.9, 0.9])
+    v_q, v_far = llr.value(q), llr.value(far)
+    llr.update(x, 5.0, llr.value(x))
+    assert llr.fill == 201
+    np.testing.assert_allclose(llr.value(q) - v_q, [1.5], atol=1e-9)
+    np.testing.assert_allclose(llr.value(far), v_far, atol=1e-12)
+
+
+def test_memory_never_exceeds_its_size_and_replaces_the_lowest_score() -> None:
+    rng = np.random.default_rng(5)
+    llr = LLR(2, 1, memory_size=30, neighbours=5, learning_rate=0.1, trace_decay=0.9)
+    for i in range(100):
+        x = rng.uniform(-1, 1, 2)
+        llr.update(x, 0.1, float(i))
+        assert llr.fill == min(i + 1, 30)
+        assert llr.inputs.shape == (llr.fill, 2)
+        assert any(np.array_equal(row, x) for row in llr.inputs)
+
+    # Rows 1 and 2 are far from the query and share the lowest score: row 1 is replaced
+    # (lowest index on ties); the neighbours' scores (rows 0, 3, 4) only grow.
+    xs = [[0.0, 0.0], [9.0, 9.0], [-9.0, 9.0], [0.2, 0.1], [0.1, 0.3]]
+    small = _filled(xs, [[1.0]] * 5, neighbours=3, learning_rate=0.0)
+    small.load_state_dict({**small.state_dict(), "scores": [0.3, 0.1, 0.1, 0.05, 0.2]})
+    x = np.array([0.1, 0.1])
+    small.update(x, 0.0, 4.0)
+    assert small.fill == 5
+    np.testing.assert_array_equal(small.inputs[1], x)
+    np.testing.assert_array_equal(small.outputs[:, 0], [1.0, 4.0, 1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(small.inputs[2], [-9.0, 9.0])
+
+
+def test_output_bounds_clip_stored_outputs() -> None:
+    llr = LLR(1, 2, memory_size=10, neighbours=2, learning_rate=1.0,
+              output_bounds=([-1.0, -2.0], [1.0, 2.0]))  # fmt: skip
+    llr.update(np.array([0.0]), 0.0, [5.0, -5.0])
+    np.testing.assert_array_equal(llr.outputs, [[1.0, -2.0]])
+    llr.update(np.array([1.0]), [-3.0, 3.0], [0.5, 0.5])  # the step pushes both rows
+    np.testing.assert_array_equal(llr.outputs, [[-1.0, 2.0], [-1.0, 2.0]])
+    # Queries are not clipped: linear extrapolation may leave the bounds.
+    free = _filled([[0.0], [1.0]], [[0.0, 0.0], [1.0, 1.0]], memory_size=4, neighbours=2,
+                   nearest_fallback=False, output_bounds=(-1.0, 1.0))  # fmt: skip
+    np.testing.assert_allclose(free.value(np.array([3.0])), [3.0, 3.0])
+
+
+def test_reset_traces_and_reset() -> None:
+    llr = LLR(2, 1, memory_size=10, neighbours=3, learning_rate=0.5, trace_decay=1.0)
+    for x in np.random.default_rng(6).uniform(-1, 1, (6, 2)):
+        llr.update(x, 0.0, 1.0)
+    assert llr.traces.min() == 1.0
+    llr.reset_traces()
+    np.testing.assert_array_equal(llr.traces, np.zeros(6))
+    before = llr.outputs.copy()
+    llr.update(np.array([5.0, 5.0]), 1.0, 0.0)  # fallback: only the nearest and the new row
+    assert (llr.outputs[:6] != before).sum() == 1
+    llr.reset()
+    assert llr.fill == 0
+    np.testing.assert_array_equal(llr.value(np.zeros(2)), [0.0])
+
+
+# --------------------------------------------------------------------------- batching, state
+
+
+def test_predict_equals_single_values() -> None:
+    rng = np.random.default_rng(7)
+    xs = np.column_stack([rng.uniform(-math.pi, math.pi, 150), rng.uniform(-2, 2, 150)])
+    ys = np.column_stack([np.sin(xs[:, 0]) * xs[:, 1], xs[:, 1] ** 3])
+    llr = _filled(xs, ys, neighbours=8, angle_dims=[True, False], distance_weights=[1, 0.3])
+    queries = np.column_stack([rng.uniform(-4, 4, 60), rng.uniform(-3, 3, 60)])
+    batch = llr.predict(queries)
+    assert batch.shape == (60, 2)
+    np.testing.assert_array_equal(batch, np.stack([llr.value(q) for q in queries]))
+    assert llr.predict(np.zeros((0, 2))).shape == (0, 2)
+
+
+def test_state_dict_round_trip() -> None:
+    rng = np.random.default_rng(8)
+    kw = dict(memory_size=40, neighbours=6, learning_rate=0.2, trace_decay=0.7,
+              angle_dims=[False, True, False])  # fmt: skip
+    llr = LLR(3, 2, **kw)
+    for x in rng.uniform(-4, 4, (60, 3)):
+        llr.update(x, rng.normal(size=2), rng.normal(size=2))
+    state = llr.state_dict()
+    assert set(state) == {"inputs", "outputs", "scores", "traces", "fill"}
+    copy = LLR(3, 2, **kw)
+    copy.load_state_dict({name: np.array(v) for name, v in state.items()})
+    queries = rng.uniform(-4, 4, (30, 3))
+    np.testing.assert_array_equal(copy.predict(queries), llr.predict(queries))
+    for name in ("inputs", "outputs", "scores", "traces"):
+        np.testing.assert_array_equal(getattr(copy, name), getattr(llr, name))
+    for target in (llr, copy):
+        target.update(queries[0], [0.3, -0.1], [1.0, 2.0])
+    np.testing.assert_array_equal(copy.outputs, llr.outputs)
+    with pytest.raises(ValueError, match="inputs"):
+        copy.load_state_dict({**state, "inputs": np.zeros((int(state["fill"]), 2))})
+    with pytest.raises(ValueError, match="fill"):
+        copy.load_state_dict({**state, "fill": np.array(41)})
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        (dict(memory_size=0), "memory_size"),
+        (dict(memory_size=-3), "memory_size"),
+        (dict(memory_size=2.5), "memory_size"),
+        (dict(memory_size=10, neighbours=11), "neighbours"),
+        (dict(neighbours=2), "neighbours"),
+        (dict(distance_weights=[1.0, 1.0, 1.0]), "distance_weights"),
+        (dict(distance_weights=[1.0, -0.1]), "distance_weights"),
+        (dict(distance_weights=[1.0, np.nan]), "distance_weights"),
+        (dict(score="random"), "score"),
+        (dict(score_smoothing=1.5), "score_smoothing"),
+        (dict(learning_rate=-1.0), "learning_rate"),
+        (dict(trace_decay=2.0), "trace_decay"),
+        (dict(angle_dims=[True]), "angle_dims"),
+    ],
+)
+def test_bad_constructor_arguments(kwargs: dict, name: str) -> None:
+    args = dict(memory_size=50, neighbours=5, learning_rate=0.1)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        LLR(2, 1, **args)
+
+
+def test_bad_call_arguments() -> None:
+    llr = LLR(2, 1, memory_size=10, neighbours=3, learning_rate=0.1)
+    llr.update(np.array([0.0, 0.0]), 0.0, 1.0)
+    before = llr.state_dict()
+    with pytest.raises(ValueError, match="input of shape"):
+        llr.value(np.zeros(3))
+    with pytest.raises(ValueError, match="input of shape"):
+        llr.value_and_jacobian(np.zeros((1, 2)))
+    with pytest.raises(ValueError, match="input must be finite"):
+        llr.value_and_jacobian(np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match="input must be finite"):
+        llr.value([0.0, np.inf])
+    with pytest.raises(ValueError, match="input must be finite"):
+        llr.update(np.array([0.0, np.nan]), 0.0, 1.0)
+    with pytest.raises(ValueError, match="error must be finite"):
+        llr.update(np.array([0.0, 1.0]), np.nan, 1.0)
+    with pytest.raises(ValueError, match="target must be finite"):
+        llr.update(np.array([0.0, 1.0]), 0.0, np.array([np.inf]))
+    with pytest.raises(ValueError, match="batch of shape"):
+        llr.predict(np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="finite"):
+        llr.predict(np.array([[0.0, 1.0], [np.nan, 0.0]]))
+    after = llr.state_dict()
+    for name in before:  # failed calls leave the memory untouched
+        np.testing.assert_array_equal(after[name], before[name])
+    # Other array-likes are accepted.
+    np.testing.assert_array_equal(llr.value([0.0, 0.0]), llr.value(np.zeros(2, np.float32)))
