@@ -170,24 +170,34 @@ def test_degenerate_memories_are_finite_and_warning_free() -> None:
         np.testing.assert_array_equal(empty.predict(np.zeros((3, 2))), np.zeros((3, 2)))
 
         # Duplicates: the mean, slope 0.
-        dup = _filled(np.tile([0.5, 0.5], (5, 1)), [[1.0], [2.0], [3.0], [4.0], [6.0]],
-                      neighbours=5, nearest_fallback=False)  # fmt: skip
+        dup = _filled(
+            np.tile([0.5, 0.5], (5, 1)),
+            [[1.0], [2.0], [3.0], [4.0], [6.0]],
+            neighbours=5,
+            nearest_fallback=False,
+        )
         y, jac = dup.value_and_jacobian(q)
         np.testing.assert_allclose(y, [3.2], rtol=1e-14)
         np.testing.assert_array_equal(jac, np.zeros((1, 2)))
 
-        # Collinear inputs x1 = 2 x0 with y = 3 x0 + 1: exact on the line, with the
-        # minimum-norm slope (0.6, 1.2) (the gradient component along the line only).
+        # Collinear inputs x1 = 0.3 x0 + 0.1 with y = 3 x0 + 1: exact on the line, with the
+        # minimum-norm slope 3 (1, 0.3) / 1.09 (the gradient component along the line only).
         t = np.linspace(-1.0, 1.0, 9)
-        col = _filled(np.column_stack([t, 2 * t]), 3 * t + 1, neighbours=9,
-                      nearest_fallback=False)  # fmt: skip
-        y, jac = col.value_and_jacobian(np.array([0.1, 0.2]))
+        col = _filled(
+            np.column_stack([t, 0.3 * t + 0.1]), 3 * t + 1, neighbours=9, nearest_fallback=False
+        )
+        y, jac = col.value_and_jacobian(np.array([0.1, 0.13]))
         np.testing.assert_allclose(y, [1.3], atol=1e-12)
-        np.testing.assert_allclose(jac, [[0.6, 1.2]], atol=1e-10)
+        np.testing.assert_allclose(jac, [[3 / 1.09, 0.9 / 1.09]], atol=1e-10)
 
         # Fewer samples (2) than parameters (3): finite, the mean at the midpoint.
-        two = _filled([[0.0, 0.0], [1.0, 1.0]], [[1.0], [3.0]], memory_size=5, neighbours=3,
-                      nearest_fallback=False)  # fmt: skip
+        two = _filled(
+            [[0.0, 0.0], [1.0, 1.0]],
+            [[1.0], [3.0]],
+            memory_size=5,
+            neighbours=3,
+            nearest_fallback=False,
+        )
         y, jac = two.value_and_jacobian(np.array([0.5, 0.5]))
         np.testing.assert_allclose(y, [2.0], atol=1e-12)
         np.testing.assert_allclose(jac, [[1.0, 1.0]], atol=1e-12)
@@ -263,8 +273,14 @@ def test_update_semantics_hand_computed_residual_score() -> None:
 
 
 def test_update_fallback_marks_only_the_nearest_neighbour() -> None:
-    llr = _filled([[0.0], [1.0], [2.0]], [[0.0], [2.0], [1.0]], memory_size=5, neighbours=2,
-                  learning_rate=1.0, score_smoothing=0.5)  # fmt: skip
+    llr = _filled(
+        [[0.0], [1.0], [2.0]],
+        [[0.0], [2.0], [1.0]],
+        memory_size=5,
+        neighbours=2,
+        learning_rate=1.0,
+        score_smoothing=0.5,
+    )
     llr.update(np.array([3.0]), 0.5, 7.0)  # outside: nearest is row 2 (distance 1)
     np.testing.assert_allclose(llr.outputs[:, 0], [0.0, 2.0, 1.5, 7.5])
     np.testing.assert_allclose(llr.scores, [0.0, 0.0, 0.5, 1.0])
@@ -275,8 +291,15 @@ def test_libacrl_update_raises_nearby_value_by_alpha_times_error() -> None:
     rng = np.random.default_rng(4)
     a = np.array([0.7, -1.3])
     xs = rng.uniform(-1.0, 1.0, (200, 2))
-    llr = _filled(xs, xs @ a + 0.2, memory_size=2000, neighbours=15, learning_rate=0.3,
-                  distance_weights=[1.0, 0.1], angle_dims=[True, False])  # fmt: skip
+    llr = _filled(
+        xs,
+        xs @ a + 0.2,
+        memory_size=2000,
+        neighbours=15,
+        learning_rate=0.3,
+        distance_weights=[1.0, 0.1],
+        angle_dims=[True, False],
+    )
     x = np.array([0.05, -0.1])
     q = x + np.array([1e-4, -2e-4])
     far = np.array([-0.9, 0.9])
@@ -311,15 +334,27 @@ def test_memory_never_exceeds_its_size_and_replaces_the_lowest_score() -> None:
 
 
 def test_output_bounds_clip_stored_outputs() -> None:
-    llr = LLR(1, 2, memory_size=10, neighbours=2, learning_rate=1.0,
-              output_bounds=([-1.0, -2.0], [1.0, 2.0]))  # fmt: skip
+    llr = LLR(
+        1,
+        2,
+        memory_size=10,
+        neighbours=2,
+        learning_rate=1.0,
+        output_bounds=([-1.0, -2.0], [1.0, 2.0]),
+    )
     llr.update(np.array([0.0]), 0.0, [5.0, -5.0])
     np.testing.assert_array_equal(llr.outputs, [[1.0, -2.0]])
     llr.update(np.array([1.0]), [-3.0, 3.0], [0.5, 0.5])  # the step pushes both rows
     np.testing.assert_array_equal(llr.outputs, [[-1.0, 1.0], [-1.0, 2.0]])
     # Queries are not clipped: linear extrapolation may leave the bounds.
-    free = _filled([[0.0], [1.0]], [[0.0, 0.0], [1.0, 1.0]], memory_size=4, neighbours=2,
-                   nearest_fallback=False, output_bounds=(-1.0, 1.0))  # fmt: skip
+    free = _filled(
+        [[0.0], [1.0]],
+        [[0.0, 0.0], [1.0, 1.0]],
+        memory_size=4,
+        neighbours=2,
+        nearest_fallback=False,
+        output_bounds=(-1.0, 1.0),
+    )
     np.testing.assert_allclose(free.value(np.array([3.0])), [3.0, 3.0])
 
 
@@ -355,8 +390,13 @@ def test_predict_equals_single_values() -> None:
 
 def test_state_dict_round_trip() -> None:
     rng = np.random.default_rng(8)
-    kw = dict(memory_size=40, neighbours=6, learning_rate=0.2, trace_decay=0.7,
-              angle_dims=[False, True, False])  # fmt: skip
+    kw = dict(
+        memory_size=40,
+        neighbours=6,
+        learning_rate=0.2,
+        trace_decay=0.7,
+        angle_dims=[False, True, False],
+    )
     llr = LLR(3, 2, **kw)
     for x in rng.uniform(-4, 4, (60, 3)):
         llr.update(x, rng.normal(size=2), rng.normal(size=2))
@@ -432,3 +472,60 @@ def test_bad_call_arguments() -> None:
         np.testing.assert_array_equal(after[name], before[name])
     # Other array-likes are accepted.
     np.testing.assert_array_equal(llr.value([0.0, 0.0]), llr.value(np.zeros(2, np.float32)))
+
+
+# --------------------------------------------------------------------------- search details
+
+
+def test_distance_ties_go_to_the_lower_row() -> None:
+    llr = _filled(
+        [[-1.0], [1.0], [-1.0], [1.0], [3.0]],
+        [[0.0], [10.0], [20.0], [30.0], [40.0]],
+        memory_size=6,
+        neighbours=2,
+        nearest_fallback=False,
+    )
+    # Rows 0-3 all lie at distance 1 from 0: rows 0 and 1 are the neighbours.
+    np.testing.assert_allclose(llr.value(np.array([0.0])), [5.0], atol=1e-12)
+    fb = _filled([[-1.0], [1.0], [-1.0]], [[0.0], [10.0], [20.0]], neighbours=2)
+    np.testing.assert_array_equal(fb.value(np.array([-2.0])), [0.0])  # nearest: row 0
+
+
+def test_query_on_the_box_edge_falls_back() -> None:
+    llr = _filled([[0.0], [1.0], [2.0]], [[0.0], [2.0], [1.0]], neighbours=2)
+    # Neighbours of 1.0: rows 1 (D = 0) and 0 (D = -1): not strictly inside.
+    y, jac = llr.value_and_jacobian(np.array([1.0]))
+    np.testing.assert_array_equal(y, [2.0])
+    np.testing.assert_array_equal(jac, [[0.0]])
+    y, jac = llr.value_and_jacobian(np.array([0.9]))  # rows 1 and 0, strictly inside
+    np.testing.assert_allclose(y, [1.8], atol=1e-12)
+    np.testing.assert_allclose(jac, [[2.0]], atol=1e-12)
+
+
+def test_neighbours_match_brute_force_with_many_ties() -> None:
+    # Inputs on a coarse grid give many equal distances; with a large memory the search
+    # runs its threshold pre-pass. The neighbours are the rows whose trace an update sets.
+    rng = np.random.default_rng(9)
+    xs = rng.integers(-6, 7, (1500, 2)) * np.array([0.5, 1.0])
+    llr = _filled(
+        xs,
+        rng.normal(size=(1500, 1)),
+        memory_size=1600,
+        neighbours=12,
+        nearest_fallback=False,
+        distance_weights=[1.0, 0.5],
+        angle_dims=[True, False],
+    )
+    for q in np.column_stack([rng.integers(-8, 9, 40) * 0.25, rng.integers(-8, 9, 40) * 0.5]):
+        expected = set(_brute_neighbours(llr, q)) | {llr.fill}
+        llr.update(q, 0.0, 0.0)
+        assert set(np.flatnonzero(llr.traces == 1.0)) == expected
+
+
+def test_new_sample_score_in_an_empty_memory() -> None:
+    llr = LLR(2, 1, memory_size=5, neighbours=3, learning_rate=0.0)
+    llr.update(np.array([3.0, -4.0]), 0.0, 1.0)
+    np.testing.assert_allclose(llr.scores, [5.0])  # ||x||
+    res = LLR(2, 2, memory_size=5, neighbours=3, learning_rate=0.0, score="residual")
+    res.update(np.array([3.0, -4.0]), 0.0, [1.0, 2.0])
+    np.testing.assert_allclose(res.scores, [5.0])  # ||f(x) - target||^2 with f = 0

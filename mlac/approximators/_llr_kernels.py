@@ -44,15 +44,6 @@ def _wrap_diff(d: float) -> float:
 
 
 @njit(cache=True)
-def wrap_rows(xs: np.ndarray, angle: np.ndarray) -> None:
-    """Wraps the angle columns of a 2-D array in place."""
-    for i in range(xs.shape[0]):
-        for j in range(xs.shape[1]):
-            if angle[j]:
-                xs[i, j] = wrap_scalar(xs[i, j])
-
-
-@njit(cache=True)
 def _prepare_query(x: np.ndarray, angle: np.ndarray, xw: np.ndarray) -> bool:
     """Copies x into xw with the angles wrapped; returns False if x is not finite."""
     for j in range(x.shape[0]):
@@ -279,17 +270,16 @@ def _fit(
             for o in range(m):
                 y[o] = outputs[r, o]
             return True
-    inv_k = 1.0 / kk
     for j in range(d):
         s = 0.0
         for i in range(kk):
             s += dmat[i, j]
-        md[j] = s * inv_k
+        md[j] = s / kk
     for o in range(m):
         s = 0.0
         for i in range(kk):
             s += outputs[ni[i], o]
-        my[o] = s * inv_k
+        my[o] = s / kk
     for i in range(kk):
         for j in range(d):
             amat[i, j] = dmat[i, j] - md[j]
@@ -328,8 +318,14 @@ def _fit(
 
 
 @njit(cache=True)
-def _carve(ws: np.ndarray, d: int, m: int, k: int):
-    """Splits the float workspace into the scratch arrays of one query."""
+def _carve(ws: np.ndarray, d: int, m: int, k: int) -> tuple:
+    """Splits the float workspace into the scratch arrays of one query (no copies).
+
+    Returns the wrapped query (d), neighbour distances (k), the neighbours' centred inputs
+    D (k x d), the SVD work matrix (k x d), V (d x d), the centred outputs (k x m), the
+    means of D (d) and of the outputs (m), the model output (m), the slope (m x d), the
+    squared singular values (d) and the distance buffer (the rest, >= memory size).
+    """
     o = 0
     xw = ws[o : o + d]
     o += d

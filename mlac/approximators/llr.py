@@ -139,6 +139,12 @@ class LLR(Approximator):
         self._ebuf = np.zeros(m)
         self._tbuf = np.zeros(m)
 
+    def __repr__(self) -> str:
+        return (
+            f"LLR(in_dim={self.in_dim}, out_dim={self.out_dim}, memory_size={self._memory_size}, "
+            f"neighbours={self._k}, fill={self._fill})"
+        )
+
     # ----------------------------------------------------------------- properties
 
     @property
@@ -204,8 +210,8 @@ class LLR(Approximator):
     # ----------------------------------------------------------------- checks
 
     def _input(self, x: np.ndarray) -> np.ndarray:
+        """Returns x for the kernels; finiteness is checked there (status BAD_INPUT)."""
         # Fast path for the common case; anything else goes through the base class check.
-        # Finiteness is checked in the kernels.
         if (
             x.__class__ is not _NDARRAY
             or x.dtype is not _F64
@@ -216,6 +222,7 @@ class LLR(Approximator):
         return x
 
     def _output_vector(self, v: np.ndarray | float, buf: np.ndarray, name: str) -> np.ndarray:
+        """Returns error or target as a float64 vector of shape (out_dim,) for the kernel."""
         cls = v.__class__
         if cls is float or cls is np.float64:
             buf.fill(v)
@@ -234,6 +241,7 @@ class LLR(Approximator):
         return np.ascontiguousarray(e)
 
     def _raise_status(self, status: int, x: object, error: object, target: object) -> None:
+        """Raises the ValueError that belongs to a kernel's non-zero status."""
         if status == _k.BAD_INPUT:
             self._check_input(x)
             raise ValueError(f"{type(self).__name__} input must be finite, got {x}")
