@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -122,6 +123,6 @@ def check_action(action, shape: tuple[int, ...]) -> np.ndarray:
     a = np.asarray(action, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"action must have shape {shape}, got shape {a.shape}")
-    if not np.isfinite(a).all():
+    if not all(map(math.isfinite, a.ravel().tolist())):  # faster than numpy for a few elements
         raise ValueError(f"action must be finite (no NaN or inf), got {a}")
     return a

@@ -58,7 +58,7 @@ def _train(args: argparse.Namespace) -> int:
         config = cfg.set_field(config, "episodes", args.episodes)
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
-    seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 1))
+    seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 10))
     _check_environment(config)
     out = args.out or f"runs/train/{config.agent.algo}-{args.approx}-{args.tuning}"
     result = train(config, seeds, out, workers=args.workers, progress=not args.quiet)
@@ -117,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument("--episodes", type=int, help="episodes per experiment (default 600)")
     seeds = train.add_mutually_exclusive_group()
-    seeds.add_argument("--seeds", type=int, help="run seeds 0 .. N-1")
+    seeds.add_argument("--seeds", type=int, help="run seeds 0 .. N-1 (default 10)")
     seeds.add_argument("--seed", type=int, help="run this one seed")
     train.add_argument("--out", help="output folder (default runs/train/ALGO-APPROX-TUNING)")
     train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")

@@ -81,4 +81,5 @@ def flatten_observation(observation: Mapping[str, np.ndarray] | np.ndarray) -> n
     """An observation dictionary's entries concatenated in order (arrays pass through)."""
     if isinstance(observation, np.ndarray):
         return observation.astype(np.float64, copy=False).reshape(-1)
-    return np.concatenate([np.ravel(v) for v in observation.values()]).astype(np.float64)
+    x = np.concatenate(tuple(observation.values()), axis=None)
+    return x if x.dtype == np.float64 else x.astype(np.float64)

@@ -17,7 +17,7 @@
   <compiler angle="radian" inertiafromgeom="false"/>
 
   <option timestep="0.003" integrator="RK4" gravity="0 0 -9.81">
-    <flag contact="disable" energy="enable"/>
+    <flag contact="disable" constraint="disable"/>
   </option>
 
   <visual>

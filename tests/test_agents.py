@@ -188,9 +188,20 @@ def test_same_seed_same_returns_and_seeds_differ():
     assert not np.array_equal(a, c)
 
 
-def test_mlac_llr_improves_within_30_episodes():
-    curves = np.stack([trained_agent("mlac", "llr", episodes=30, seed=s).returns for s in range(3)])
-    assert curves[:, 20:30].mean() > curves[:, :5].mean() + 300, curves.mean(0)
+@pytest.mark.parametrize(
+    ("algo", "approx", "episodes"),
+    [
+        ("sac", "rbf", 90),  # SAC-RBF first gets worse, then learns (ep. 50: about -1900)
+        ("sac", "llr", 30),
+        ("mlac", "rbf", 30),
+        ("mlac", "llr", 30),
+        ("rmac", "rbf", 30),
+        ("rmac", "llr", 30),
+    ],
+)
+def test_each_agent_improves_within_a_short_run(algo, approx, episodes):
+    curves = np.stack([trained_agent(algo, approx, episodes, seed=s).returns for s in range(3)])
+    assert curves[:, -10:].mean() > curves[:, :5].mean() + 300, curves.mean(0)
 
 
 def test_greedy_final_episode_does_not_explore():

@@ -41,13 +41,13 @@ class Exploration:
         self.sigma = float(sigma)
         self.interval = int(interval)
         self._rng = rng
-        self._zero = np.zeros(action_dim)
+        self.zero = np.zeros(action_dim)  # returned (shared, not to be modified) between draws
 
     def draw(self, k: int) -> np.ndarray:
-        """The exploration term of step k (a new array when drawn, shared zeros otherwise)."""
+        """The exploration term of step k (a new array when drawn, ``zero`` otherwise)."""
         if k % self.interval or self.sigma == 0.0:
-            return self._zero
-        return self._rng.normal(0.0, self.sigma, self._zero.size)
+            return self.zero
+        return self._rng.normal(0.0, self.sigma, self.zero.size)
 
 
 class Agent(ABC):
@@ -91,9 +91,10 @@ class Agent(ABC):
             rng,
         )
         self.exploring = True
-        self._no_exploration = np.zeros(task.action_dim)
         self._low, self._high = task.action_low, task.action_high
         self._angles = task.angle_mask
+        self._angle_list = task.angle_mask.tolist()
+        self._pair = np.empty((2, task.state_dim))  # (x_k, x_k+1) for one batched critic call
         self._n, self._m = task.state_dim, task.action_dim
         self._k = 0
         self._x_tm1: np.ndarray | None = None  # x_k
@@ -130,7 +131,7 @@ class Agent(ABC):
             output = self._policy(self._state(observation))
         self._next_policy = None
         self._u_pol = self._saturate(output)
-        self._du = self.exploration.draw(self._k) if self.exploring else self._no_exploration
+        self._du = self.exploration.draw(self._k) if self.exploring else self.exploration.zero
         return self._saturate(output + self._du)
 
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
@@ -156,7 +157,7 @@ class Agent(ABC):
         x = flatten_observation(observation)
         if x.size != self._n:
             raise ValueError(f"observation has {x.size} elements, the task info says {self._n}")
-        if not np.isfinite(x).all():
+        if not all(map(math.isfinite, x.tolist())):  # faster than numpy for a few elements
             raise DivergenceError(f"the state became non-finite: {x}")
         return x
 
@@ -170,8 +171,10 @@ class Agent(ABC):
         Returns:
           The TD error delta_k (computed before the update).
         """
-        v_tm1 = self.critic.value(self._x_tm1)[0]
-        v_t = self.critic.value(self._x_t)[0]
+        pair = self._pair
+        pair[0] = self._x_tm1
+        pair[1] = self._x_t
+        v_tm1, v_t = self.critic.predict(pair)[:, 0].tolist()
         if not (math.isfinite(v_tm1) and math.isfinite(v_t)):
             raise DivergenceError(f"the critic diverged: V(x_k) = {v_tm1}, V(x_k+1) = {v_t}")
         delta = td_error(self._r, self._discount, self.gamma, v_tm1, v_t)
@@ -182,9 +185,14 @@ class Agent(ABC):
 
     def _unwrapped_next_state(self) -> np.ndarray:
         """x_{k+1} with its angles continued from x_k (the process model's target)."""
-        d = self._x_t - self._x_tm1
-        d[self._angles] = (d[self._angles] + math.pi) % TWO_PI - math.pi
-        return self._x_tm1 + d
+        return np.array(
+            [
+                a + ((b - a + math.pi) % TWO_PI - math.pi) if angle else b
+                for a, b, angle in zip(
+                    self._x_tm1.tolist(), self._x_t.tolist(), self._angle_list, strict=True
+                )
+            ]
+        )
 
     def _process_step(self, process: Approximator, prediction: np.ndarray | None = None) -> None:
         """The process-model update: target x_{k+1} (unwrapped) at the input (x_k, u_k).

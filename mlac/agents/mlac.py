@@ -37,7 +37,8 @@ class MLAC(Agent):
             zero == "rbf" and self.config.process.kind == "rbf"
         )
         centre = 0.5 * (self._low + self._high)
-        self._centre, self._limit = centre, options.saturation_threshold * (self._high - centre)
+        limit = options.saturation_threshold * (self._high - centre)
+        self._centre_list, self._limit_list = centre.tolist(), limit.tolist()
         self._next_before_update = options.update_order == "algorithm1"
         self._reward_gradient = self.task.reward_input_gradient
         self._use_reward = options.mlac_gradient == "reward"
@@ -56,8 +57,9 @@ class MLAC(Agent):
         self.prediction = x_next
         b = jacobian[:, self._n :]
         if self._zero_near_bounds:
-            saturated = np.abs(u_pol - self._centre) > self._limit
-            if saturated.any():
+            bounds = zip(u_pol.tolist(), self._centre_list, self._limit_list, strict=True)
+            saturated = [abs(u - c) > limit for u, c, limit in bounds]
+            if any(saturated):
                 b = b.copy()
                 b[:, saturated] = 0.0
         _, dv = self.critic.value_and_jacobian(x_next)
@@ -74,7 +76,8 @@ class MLAC(Agent):
     def _learn(self) -> None:
         x = self._x_tm1
         g = self.action_gradient(x, self._u_pol) if self.exploring else None
-        same_input = g is not None and np.array_equal(self._u, self._u_pol)
+        # Without an exploration draw the applied action is the policy action.
+        same_input = g is not None and self._du is self.exploration.zero
         self._process_step(self.process, self.prediction if same_input else None)
         if self._next_before_update:
             self._next_policy = self.actor.value(self._x_t)

@@ -31,6 +31,7 @@ class RMAC(Agent):
         self.process = self.approximators["process"]
         self.reference = self.approximators["reference"]
         self.corners = np.array(list(itertools.product(*zip(self._low, self._high, strict=True))))
+        self._corner_inputs = np.hstack((np.zeros((len(self.corners), self._n)), self.corners))
         self._u_start = self._saturate(np.zeros(self._m))
         self._stale = self.options.rmac_reference == "stale"
         self._reference_tm1 = np.zeros(self._n)
@@ -46,8 +47,13 @@ class RMAC(Agent):
 
     def inverse_step(self, b: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The least-squares increment du with b du = error (angles of the error wrapped)."""
-        error = error.copy()
-        error[self._angles] = (error[self._angles] + math.pi) % TWO_PI - math.pi
+        if any(self._angle_list):
+            error = np.array(
+                [
+                    (e + math.pi) % TWO_PI - math.pi if angle else e
+                    for e, angle in zip(error.tolist(), self._angle_list, strict=True)
+                ]
+            )
         if self._m == 1:
             bb = float(b[:, 0] @ b[:, 0])
             return np.array([b[:, 0] @ error / bb]) if bb > 1e-300 else np.zeros(1)
@@ -55,7 +61,8 @@ class RMAC(Agent):
 
     def best_reachable_state(self, x: np.ndarray) -> np.ndarray:
         """x_r: the predicted next state of highest value over the corners of the action box."""
-        inputs = np.hstack((np.broadcast_to(x, (len(self.corners), self._n)), self.corners))
+        inputs = self._corner_inputs
+        inputs[:, : self._n] = x
         predictions = self.process.predict(inputs)
         values = self.critic.predict(predictions)[:, 0]
         return predictions[int(np.argmax(values))]
