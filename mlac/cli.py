@@ -93,6 +93,36 @@ def _check_environment(config) -> None:
         raise UsageError(str(e)) from None
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    """Runs (or resumes) the paper's studies, then writes figures, metrics and the report."""
+    from pathlib import Path
+
+    from mlac.report import load_reference_runs, write_report
+    from mlac.reproduce import StudyError, consolidate, run_study
+
+    tunings = ["quick", "best"] if args.tuning == "both" else [args.tuning]
+    out = Path(args.out)
+    try:
+        result = run_study(
+            out, tunings, args.experiments, args.episodes, args.workers, args.force, not args.quiet
+        )
+    except StudyError as e:
+        raise UsageError(str(e)) from None
+    for error in result.errors:
+        print(f"mlac: {error}", file=sys.stderr)
+    if result.returns:
+        consolidate(out, result.returns)
+        reference = load_reference_runs(Path(args.reference)) if args.reference else None
+        report = write_report(
+            out, result.returns, result.wall_time if result.ran else None, reference
+        )
+        print(
+            f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; "
+            f"{len(result.returns)} configuration(s) complete; report: {report}"
+        )
+    return 1 if result.errors else 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     """Prints microseconds per approximator call and per control step."""
     from mlac.bench import run
@@ -123,6 +153,21 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
     train.add_argument("--quiet", action="store_true", help="no progress line")
     train.set_defaults(func=_train)
+
+    rep = sub.add_parser("reproduce", help="the paper's Table I studies, figures and report")
+    rep.add_argument("--tuning", default="both", choices=["quick", "best", "both"])
+    rep.add_argument("--experiments", type=int, default=30, help="per configuration (30)")
+    rep.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
+    rep.add_argument("--out", default="runs/paper", help="output folder (runs/paper)")
+    rep.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
+    rep.add_argument("--force", action="store_true", help="discard results of other configs")
+    rep.add_argument(
+        "--reference",
+        default="runs/libacrl",
+        help="folder of the reference-code runs to compare with (runs/libacrl; '' for none)",
+    )
+    rep.add_argument("--quiet", action="store_true", help="no progress line")
+    rep.set_defaults(func=_reproduce)
 
     bench = sub.add_parser("bench", help="print microseconds per call and per control step")
     bench.add_argument("--json", action="store_true", help="one JSON object: name -> us")

@@ -18,6 +18,8 @@ def learning_curve(
     x_scale: float = 1.0,
     x_label: str = "episode",
     yardsticks: dict[str, float] | None = None,
+    styles: dict[str, dict] | None = None,
+    xlim: tuple[float, float] | None = None,
 ) -> Path:
     """Writes a PNG of mean learning curves with 95 % confidence bands.
 
@@ -28,6 +30,8 @@ def learning_curve(
       x_scale: Episode index -> x value (e.g. 0.05 for minutes of 3 s episodes).
       x_label: Label of the x axis.
       yardsticks: Label -> return, drawn as horizontal lines.
+      styles: Label -> matplotlib line keywords (colour, line style).
+      xlim: The x range shown; the y range then fits the curves inside it.
     """
     import matplotlib
 
@@ -35,15 +39,25 @@ def learning_curve(
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    shown_low, shown_high = np.inf, -np.inf
     for label, returns in curves.items():
         returns = np.atleast_2d(returns)
         mean, low, high = mean_ci(returns, axis=0)
         x = (np.arange(returns.shape[1]) + 1) * x_scale
-        (line,) = ax.plot(x, mean, lw=1.2, label=f"{label} (n={returns.shape[0]})")
-        ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, lw=0)
+        style = {"lw": 1.2, **(styles or {}).get(label, {})}
+        (line,) = ax.plot(x, mean, label=f"{label} (n={returns.shape[0]})", **style)
+        ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
+        inside = (x >= xlim[0]) & (x <= xlim[1]) if xlim else slice(None)
+        shown_low = min(shown_low, low[inside].min())
+        shown_high = max(shown_high, high[inside].max())
+    if xlim:
+        ax.set_xlim(*xlim)
+        pad = 0.05 * (shown_high - shown_low)
+        ax.set_ylim(shown_low - pad, shown_high + pad)
     for label, value in (yardsticks or {}).items():
-        ax.axhline(value, color="0.5", lw=0.8, ls=":")
-        ax.annotate(label, (ax.get_xlim()[1], value), ha="right", va="bottom", fontsize=7)
+        if not xlim or shown_low - 200 <= value <= shown_high + 200:
+            ax.axhline(value, color="0.5", lw=0.8, ls=":")
+            ax.annotate(label, (ax.get_xlim()[1], value), ha="right", va="bottom", fontsize=7)
     ax.set_xlabel(x_label)
     ax.set_ylabel("return per episode")
     ax.set_title(title)

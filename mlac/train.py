@@ -5,14 +5,10 @@ from __future__ import annotations
 import csv
 import io
 import json
-import multiprocessing
 import os
 import platform
-import queue as queue_module
-import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,7 +16,9 @@ import numpy as np
 
 from mlac.config import ExperimentConfig, from_dict, to_dict
 from mlac.experiment import run_experiment
+from mlac.parallel import Progress, run_jobs
 from mlac.plots import DO_NOTHING_RETURN, learning_curve
+from mlac.results import atomic_write_text
 
 
 @dataclass
@@ -40,48 +38,6 @@ class TrainResult:
     out: Path
 
 
-class Progress:
-    """One status line on stderr: episodes done, the latest return, time left."""
-
-    def __init__(self, total: int, stream=None, enabled: bool = True) -> None:
-        self.total, self.done = total, 0
-        self.stream = stream or sys.stderr
-        self.enabled = enabled
-        self.start = time.perf_counter()
-        self._shown = 0.0
-        self.latest = float("nan")
-
-    def update(self, episode_return: float) -> None:
-        """Counts one finished episode."""
-        self.done += 1
-        self.latest = episode_return
-        now = time.perf_counter()
-        if self.enabled and (now - self._shown > 0.2 or self.done == self.total):
-            self._shown = now
-            self.stream.write("\r" + self.line())
-            if self.done == self.total:
-                self.stream.write("\n")
-            self.stream.flush()
-
-    def line(self) -> str:
-        """The status line."""
-        elapsed = time.perf_counter() - self.start
-        left = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
-        width = 24
-        filled = int(width * self.done / max(self.total, 1))
-        return (
-            f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} episodes  "
-            f"latest return {self.latest:8.1f}  elapsed {_clock(elapsed)}  left {_clock(left)}"
-        )
-
-
-def _clock(seconds: float) -> str:
-    if not np.isfinite(seconds):
-        return "--:--"
-    m, s = divmod(round(seconds), 60)
-    return f"{m // 60}:{m % 60:02d}:{s:02d}" if m >= 60 else f"{m:02d}:{s:02d}"
-
-
 def _run_seed(config_data: dict, seed: int, out: str, report: Callable | None) -> tuple:
     config = from_dict(config_data)
 
@@ -93,10 +49,6 @@ def _run_seed(config_data: dict, seed: int, out: str, report: Callable | None) -
     if result.agent is not None:
         result.agent.save(Path(out) / f"agent-seed{seed}.npz")
     return seed, result.returns, result.wall_time, result.error
-
-
-def _run_seed_in_worker(config_data: dict, seed: int, out: str, queue) -> tuple:
-    return _run_seed(config_data, seed, out, queue.put)
 
 
 def train(
@@ -128,35 +80,13 @@ def train(
     data = to_dict(config)
     bar = Progress(config.episodes * len(seeds), enabled=progress)
     start = time.perf_counter()
-    outcomes = []
-    if workers == 1:
-        outcomes = [_run_seed(data, s, str(out), bar.update) for s in seeds]
-    else:
-        context = multiprocessing.get_context("fork")
-        with context.Manager() as manager:
-            queue = manager.Queue()
-            with ProcessPoolExecutor(workers, mp_context=context) as pool:
-                futures = [
-                    pool.submit(_run_seed_in_worker, data, s, str(out), queue) for s in seeds
-                ]
-                while not all(f.done() for f in futures):
-                    _drain(queue, bar, timeout=0.1)
-                _drain(queue, bar, timeout=0.0)
-                outcomes = [f.result() for f in futures]
+    jobs = [(data, seed, str(out)) for seed in seeds]
+    outcomes = sorted(run_jobs(_run_seed, jobs, workers, bar), key=lambda o: o[0])
     wall = time.perf_counter() - start
     returns = {seed: r for seed, r, _, _ in outcomes}
     errors = {seed: e for seed, _, _, e in outcomes if e}
     _write_outputs(out, config, returns, errors, wall, {s: t for s, _, t, _ in outcomes})
     return TrainResult(returns, errors, wall, out)
-
-
-def _drain(queue, bar: Progress, timeout: float) -> None:
-    try:
-        bar.update(queue.get(timeout=timeout) if timeout else queue.get_nowait())
-        while True:
-            bar.update(queue.get_nowait())
-    except queue_module.Empty:
-        pass
 
 
 def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
@@ -166,7 +96,7 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
     for seed in sorted(returns):
         for episode, value in enumerate(returns[seed]):
             writer.writerow([seed, episode, repr(float(value))])
-    _atomic_write(out / "returns.csv", buffer.getvalue())
+    atomic_write_text(out / "returns.csv", buffer.getvalue())
     meta = {
         "config": to_dict(config),
         "seeds": sorted(returns),
@@ -175,7 +105,7 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
         "errors": {str(s): e for s, e in errors.items()},
         "versions": versions(),
     }
-    _atomic_write(out / "config.json", json.dumps(meta, indent=2) + "\n")
+    atomic_write_text(out / "config.json", json.dumps(meta, indent=2) + "\n")
     complete = [r for r in returns.values() if len(r) == config.episodes]
     if complete:
         name = f"{config.agent.algo.upper()}-{config.critic.kind.upper()}"
@@ -188,12 +118,6 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
             if config.domain == "pendulum"
             else None,
         )
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def versions() -> dict[str, str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from abc import ABC, abstractmethod
 from pathlib import Path
 
@@ -254,6 +255,6 @@ def read_agent_file(path: str | Path) -> tuple[ExperimentConfig, TaskInfo, dict[
         meta = json.loads(str(arrays.pop("__meta__")))
         config = from_dict(meta["config"])
         task = TaskInfo.from_json(meta["task"])
-    except (OSError, ValueError, KeyError, json.JSONDecodeError) as e:
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         raise ValueError(f"{path} is not a readable mlac agent file ({e})") from None
     return config, task, arrays

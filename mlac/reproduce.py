@@ -1,0 +1,177 @@
+"""``mlac reproduce``: the paper's two Table I studies, resumable, then figures and the report."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mlac import config as cfg
+from mlac.config import ExperimentConfig, from_dict, to_dict
+from mlac.experiment import run_experiment
+from mlac.parallel import Progress, run_jobs
+from mlac.results import (
+    CorruptResult,
+    atomic_write_text,
+    config_hash,
+    read_experiment,
+    write_experiment,
+)
+
+COMBINATIONS = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]
+# Relative cost per step, measured with `mlac bench`: the slow ones start first.
+_COST = {"sac": 1.0, "mlac": 1.3, "rmac": 1.5}
+
+
+class StudyError(ValueError):
+    """The output folder holds another study, or the study's options are bad."""
+
+
+@dataclass
+class StudyResult:
+    """The outcome of ``run_study``.
+
+    Attributes:
+      returns: ``<tuning>_<algo>_<approx>`` -> (experiments, episodes) returns, for the
+        configurations whose experiments all finished.
+      errors: Experiments that stopped early, with why.
+      wall_time: Seconds this call spent running experiments.
+      ran: Number of experiments this call ran (the others were already on disk).
+    """
+
+    returns: dict[str, np.ndarray]
+    errors: list[str]
+    wall_time: float
+    ran: int
+
+
+def study_configs(tunings: Sequence[str], episodes: int) -> dict[str, ExperimentConfig]:
+    """The study's configurations by name ``<tuning>_<algo>_<approx>``."""
+    configs = {}
+    for tuning in tunings:
+        for algo, approx in COMBINATIONS:
+            config = cfg.set_field(cfg.preset(algo, approx, tuning), "episodes", episodes)
+            configs[f"{tuning}_{algo}_{approx}"] = config
+    return configs
+
+
+def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool) -> None:
+    """Refuses a folder that holds results of other configurations (unless ``force``)."""
+    manifest = out / "study.json"
+    saved = json.loads(manifest.read_text()).get("configs", {}) if manifest.is_file() else {}
+    different = [
+        name
+        for name, config in configs.items()
+        if name in saved and saved[name]["hash"] != config_hash(config)
+    ]
+    if different and not force:
+        raise StudyError(
+            f"{out} holds results of different configurations for {', '.join(different)}; "
+            f"use another --out, or --force to discard them"
+        )
+    for name in different:
+        for f in (out / name).glob("seed-*.npz"):
+            f.unlink()
+    saved.update(
+        {name: {"hash": config_hash(c), "config": to_dict(c)} for name, c in configs.items()}
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(manifest, json.dumps({"configs": saved}, indent=1) + "\n")
+
+
+def _run_one(config_data: dict, seed: int, path: str, digest: str, report) -> tuple:
+    config = from_dict(config_data)
+    result = run_experiment(config, seed, lambda r: report(r.episode_return))
+    if result.error is None:
+        write_experiment(Path(path), result.returns, seed, digest, result.wall_time)
+    return path, result.error
+
+
+def run_study(
+    out: str | Path,
+    tunings: Sequence[str] = cfg.TUNINGS,
+    experiments: int = 30,
+    episodes: int = 600,
+    workers: int | None = None,
+    force: bool = False,
+    progress: bool = True,
+    stream=None,
+) -> StudyResult:
+    """Runs every experiment of the study that is not already on disk.
+
+    Each finished experiment is one small file ``<out>/<name>/seed-XX.npz`` written
+    atomically, so an interrupted study resumes where it stopped; a corrupt or truncated
+    file is reported by name and recomputed.
+
+    Raises:
+      StudyError: When ``out`` holds results of other configurations (and not ``force``).
+    """
+    for t in tunings:
+        if t not in cfg.TUNINGS:
+            raise StudyError(f"unknown tuning {t!r}; allowed: {', '.join(cfg.TUNINGS)}")
+    if experiments < 1 or episodes < 1:
+        raise StudyError(f"experiments and episodes must be >= 1, got {experiments}, {episodes}")
+    stream = stream or sys.stderr
+    out = Path(out)
+    configs = study_configs(tunings, episodes)
+    _check_manifest(out, configs, force)
+    for stale in out.glob("*/.*.tmp.npz"):  # left by a killed run
+        stale.unlink()
+    jobs = []
+    for name, config in configs.items():
+        folder = out / name
+        folder.mkdir(exist_ok=True)
+        digest = config_hash(config)
+        for seed in range(experiments):
+            path = folder / f"seed-{seed:02d}.npz"
+            if path.exists():
+                try:
+                    read_experiment(path, episodes, digest)
+                    continue
+                except CorruptResult as e:
+                    print(f"mlac: recomputing {e}", file=stream)
+            cost = _COST[config.agent.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
+            jobs.append((cost, (to_dict(config), seed, str(path), digest)))
+    jobs = [job for _, job in sorted(jobs, key=lambda j: -j[0])]
+    workers = max(1, min(workers or os.cpu_count() or 1, max(len(jobs), 1)))
+    bar = Progress(len(jobs) * episodes, stream=stream, enabled=progress and bool(jobs))
+    start = time.perf_counter()
+    errors = [e for _, e in run_jobs(_run_one, jobs, workers, bar) if e]
+    wall = time.perf_counter() - start
+    returns = collect(out, configs, experiments)
+    return StudyResult(returns, errors, wall, len(jobs))
+
+
+def collect(
+    out: Path, configs: dict[str, ExperimentConfig], experiments: int
+) -> dict[str, np.ndarray]:
+    """The returns of every configuration whose experiments 0..experiments-1 are all on disk."""
+    returns = {}
+    for name, config in configs.items():
+        digest = config_hash(config)
+        rows = []
+        for seed in range(experiments):
+            try:
+                rows.append(
+                    read_experiment(out / name / f"seed-{seed:02d}.npz", config.episodes, digest)[0]
+                )
+            except CorruptResult:
+                break
+        if len(rows) == experiments:
+            returns[name] = np.stack(rows)
+    return returns
+
+
+def consolidate(out: Path, returns: dict[str, np.ndarray]) -> Path:
+    """Writes ``returns.npz``: one (experiments, episodes) array per configuration."""
+    path = out / "returns.npz"
+    tmp = out / ".returns.tmp.npz"
+    np.savez_compressed(tmp, **returns)
+    tmp.replace(path)
+    return path

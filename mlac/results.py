@@ -1,0 +1,66 @@
+"""Result files: atomic writes, and one small, verifiable file per finished experiment."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from mlac.config import ExperimentConfig, to_dict
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Writes a text file so that readers see the old file or the new one, never a part."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def config_hash(config: ExperimentConfig) -> str:
+    """A short digest of a resolved configuration (equal configs, equal digests)."""
+    text = json.dumps(to_dict(config), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class CorruptResult(ValueError):
+    """A result file that is truncated, unreadable or of another configuration."""
+
+
+def write_experiment(
+    path: Path, returns: np.ndarray, seed: int, digest: str, wall_time: float
+) -> None:
+    """Writes one experiment's returns atomically as ``.npz`` (no pickle)."""
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+    np.savez(
+        tmp,
+        returns=np.asarray(returns, np.float64),
+        seed=np.array(seed),
+        config_hash=np.array(digest),
+        wall_time=np.array(wall_time),
+    )
+    tmp.replace(path)
+
+
+def read_experiment(path: Path, episodes: int, digest: str) -> tuple[np.ndarray, float]:
+    """Reads and checks one experiment file: (returns, wall time).
+
+    Raises:
+      CorruptResult: When it cannot be read, is of another configuration, or does not hold
+        ``episodes`` finite returns.
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            returns = np.asarray(data["returns"], np.float64)
+            found = str(data["config_hash"])
+            wall = float(data["wall_time"])
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        raise CorruptResult(f"{path}: unreadable ({e})") from None
+    if found != digest:
+        raise CorruptResult(f"{path}: written for another configuration ({found} != {digest})")
+    if returns.shape != (episodes,) or not np.isfinite(returns).all():
+        raise CorruptResult(f"{path}: expected {episodes} finite returns, got {returns.shape}")
+    return returns, wall
