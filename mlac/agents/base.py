@@ -36,19 +36,32 @@ class Exploration:
 
     At step k of an episode the term is a fresh draw when k mod interval == 0 and exactly zero
     otherwise (the draw is not held), as in the authors' code; interval 1 is Algorithm 1.
+    Normals are taken from the generator in blocks (the same numbers, in the same order, as
+    one draw at a time, at a fraction of the cost).
     """
+
+    BLOCK = 4096
 
     def __init__(self, sigma: float, interval: int, action_dim: int, rng: np.random.Generator):
         self.sigma = float(sigma)
         self.interval = int(interval)
         self._rng = rng
+        self._m = action_dim
+        self._block = np.empty(0)
+        self._next = 0
         self.zero = np.zeros(action_dim)  # returned (shared, not to be modified) between draws
 
     def draw(self, k: int) -> np.ndarray:
         """The exploration term of step k (a new array when drawn, ``zero`` otherwise)."""
         if k % self.interval or self.sigma == 0.0:
             return self.zero
-        return self._rng.normal(0.0, self.sigma, self.zero.size)
+        if self._next + self._m > self._block.size:
+            rest = self._block[self._next :]
+            fresh = self._rng.standard_normal(self.BLOCK * self._m)
+            self._block, self._next = np.concatenate((rest, fresh)), 0
+        start = self._next
+        self._next += self._m
+        return self.sigma * self._block[start : self._next]
 
 
 class Agent(ABC):

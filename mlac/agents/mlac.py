@@ -42,6 +42,7 @@ class MLAC(Agent):
         self._next_before_update = options.update_order == "algorithm1"
         self._reward_gradient = self.task.reward_input_gradient
         self._use_reward = options.mlac_gradient == "reward"
+        self._z = np.empty(self._n + self._m)  # the process model's input (x, u_pol)
 
     def _policy(self, x: np.ndarray) -> np.ndarray:
         return self.actor.value(x)
@@ -52,7 +53,9 @@ class MLAC(Agent):
         The prediction f(x, u_pol) is kept in ``prediction`` (the process update reuses it
         when the applied action equals u_pol).
         """
-        z = np.concatenate((x, u_pol))
+        z = self._z
+        z[: self._n] = x
+        z[self._n :] = u_pol
         x_next, jacobian = self.process.value_and_jacobian(z)
         self.prediction = x_next
         b = jacobian[:, self._n :]

@@ -536,6 +536,19 @@ def llr_update(
     scores[pos] = new_score
     traces[pos] = 1.0
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
+    if trace_decay == 0.0:
+        # Only the neighbours and the new row have non-zero traces (all 1), and every other
+        # stored output was clipped by an earlier update: touch just those rows.
+        for o in range(m):
+            c = learning_rate * error[o]
+            lo = low[o]
+            hi = high[o]
+            for i in range(kk + 1):
+                r = pos if i == kk else ni[i]
+                if i < kk and r == pos:
+                    continue  # the replaced row is the new sample
+                outputs[r, o] = min(max(outputs[r, o] + c, lo), hi)
+        return OK, fill
     for o in range(m):
         c = learning_rate * error[o]
         lo = low[o]
