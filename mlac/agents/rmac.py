@@ -34,6 +34,7 @@ class RMAC(Agent):
         self._corner_inputs = np.hstack((np.zeros((len(self.corners), self._n)), self.corners))
         self._u_start = self._saturate(np.zeros(self._m))
         self._stale = self.options.rmac_reference == "stale"
+        self._angle_index = np.flatnonzero(self._angles).tolist()
         self._reference_tm1 = np.zeros(self._n)
 
     def _start_episode(self) -> None:
@@ -47,17 +48,16 @@ class RMAC(Agent):
 
     def inverse_step(self, b: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The least-squares increment du with b du = error (angles of the error wrapped)."""
-        if any(self._angle_list):
-            error = np.array(
-                [
-                    (e + math.pi) % TWO_PI - math.pi if angle else e
-                    for e, angle in zip(error.tolist(), self._angle_list, strict=True)
-                ]
-            )
-        if self._m == 1:
-            bb = float(b[:, 0] @ b[:, 0])
-            return np.array([b[:, 0] @ error / bb]) if bb > 1e-300 else np.zeros(1)
-        return np.linalg.lstsq(b, error, rcond=None)[0]
+        e = error.tolist()
+        for i in self._angle_index:
+            e[i] = (e[i] + math.pi) % TWO_PI - math.pi
+        if self._m == 1:  # the closed form, in plain floats (this runs every step)
+            column = b[:, 0].tolist()
+            bb = sum(c * c for c in column)
+            if bb <= 1e-300:
+                return np.zeros(1)
+            return np.array([sum(c * v for c, v in zip(column, e, strict=True)) / bb])
+        return np.linalg.lstsq(b, np.array(e), rcond=None)[0]
 
     def best_reachable_state(self, x: np.ndarray) -> np.ndarray:
         """x_r: the predicted next state of highest value over the corners of the action box."""
