@@ -71,6 +71,13 @@ def _train(args: argparse.Namespace) -> int:
             f"{result.wall_time:.1f} s; mean final return {sum(finals) / len(finals):.1f}; "
             f"results in {result.out}"
         )
+    if args.video and (result.out / f"agent-seed{seeds[0]}.npz").is_file():
+        from render import render_agent
+
+        video, _ = render_agent(
+            result.out / f"agent-seed{seeds[0]}.npz", result.out / "swingup.mp4"
+        )
+        print(f"video: {video}")
     return 1 if result.errors else 0
 
 
@@ -123,6 +130,28 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 1 if result.errors else 0
 
 
+def _parse_size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise UsageError(f"--size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}") from None
+    return width, height
+
+
+def _render(args: argparse.Namespace) -> int:
+    """Replays a greedy episode of a saved agent offscreen and writes MP4 or GIF."""
+    from render import render_agent
+
+    try:
+        path, trajectory = render_agent(
+            args.agent, args.out, args.camera, _parse_size(args.size), args.fps, args.slow_motion
+        )
+    except ValueError as e:  # RenderError is a ValueError
+        raise UsageError(str(e)) from None
+    print(f"wrote {path}: return {trajectory.rewards.sum():.1f} over {trajectory.duration:.2f} s")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     """Prints microseconds per approximator call and per control step."""
     from mlac.bench import run
@@ -152,6 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", help="output folder (default runs/train/ALGO-APPROX-TUNING)")
     train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
     train.add_argument("--quiet", action="store_true", help="no progress line")
+    train.add_argument(
+        "--video", action="store_true", help="render the first seed's final greedy episode"
+    )
     train.set_defaults(func=_train)
 
     rep = sub.add_parser("reproduce", help="the paper's Table I studies, figures and report")
@@ -168,6 +200,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--quiet", action="store_true", help="no progress line")
     rep.set_defaults(func=_reproduce)
+
+    ren = sub.add_parser("render", help="video of a greedy episode of a saved agent")
+    ren.add_argument("--agent", required=True, help="agent-seed<S>.npz, or a run folder")
+    ren.add_argument("--out", default="swingup.mp4", help="output .mp4 or .gif (swingup.mp4)")
+    ren.add_argument("--camera", default="fixed", help="camera name (fixed)")
+    ren.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (640x480)")
+    ren.add_argument("--fps", type=float, default=30.0, help="frames per second of video (30)")
+    ren.add_argument(
+        "--slow-motion", type=float, default=1.0, help="simulated time slowed by this factor"
+    )
+    ren.set_defaults(func=_render)
 
     bench = sub.add_parser("bench", help="print microseconds per call and per control step")
     bench.add_argument("--json", action="store_true", help="one JSON object: name -> us")

@@ -52,7 +52,7 @@
           material="housing"/>
     <geom name="top_marker" type="cylinder" fromto="0 0.0305 0.141 0 0.0305 0.145" size="0.002"
           material="marker"/>
-    <camera name="fixed" pos="0 -0.32 0.1" xyaxes="1 0 0 0 0 1" fovy="45"/>
+    <camera name="fixed" pos="0 -0.22 0.1" xyaxes="1 0 0 0 0 1" fovy="45"/>
     <camera name="tracking" mode="targetbody" target="pendulum" pos="0.12 -0.28 0.2" fovy="45"/>
     <body name="pendulum" pos="0 0 0.1">
       <joint name="hinge" type="hinge" axis="0 1 0" damping="0.000305416842105263"

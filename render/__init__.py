@@ -1,1 +1,42 @@
-"""Offscreen rendering of learned policies and recorded trajectories."""
+"""Offscreen rendering of learned policies and recorded trajectories to MP4 or GIF."""
+
+from render.trajectory import Trajectory, record_episode
+from render.video import RenderError, frame_times, render_frames, write_video
+
+__all__ = [
+    "RenderError",
+    "Trajectory",
+    "frame_times",
+    "record_episode",
+    "render_agent",
+    "render_frames",
+    "write_video",
+]
+
+
+def render_agent(agent_path, out, camera="fixed", size=(640, 480), fps=30.0, slow_motion=1.0):
+    """Replays one greedy episode of a saved agent (``agent-seed<S>.npz``, or a run folder:
+    its first seed) and writes the video; returns (video path, trajectory).
+
+    Raises:
+      ValueError: For a missing or corrupt agent file; RenderError for bad options.
+    """
+    from pathlib import Path
+
+    from mlac.agents import load_agent
+    from mlac.experiment import make_environment, task_info
+
+    agent_path = Path(agent_path)
+    if agent_path.is_dir():
+        found = sorted(agent_path.glob("agent-seed*.npz"))
+        if not found:
+            raise ValueError(f"{agent_path} holds no agent-seed<S>.npz file")
+        agent_path = found[0]
+    agent = load_agent(agent_path)
+    env = make_environment(agent.config, 0)
+    agent = load_agent(agent_path, task_info(env))
+    trajectory = record_episode(
+        env, agent, agent.config.domain, agent.config.task, agent.config.task_kwargs
+    )
+    frames = render_frames(trajectory, camera, size, fps, slow_motion)
+    return write_video(frames, out, fps), trajectory

@@ -1,0 +1,138 @@
+"""Rendering a recorded trajectory offscreen at a fixed frame rate, and writing MP4 or GIF."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+import envs  # first: it selects MUJOCO_GL before mujoco is imported
+from render.trajectory import Trajectory
+
+GL_PACKAGES = (
+    "no OpenGL context could be made for offscreen rendering (MUJOCO_GL={gl}): {error}. "
+    "On Debian/Ubuntu install Mesa's EGL (apt-get install libegl1 libopengl0 libgl1-mesa-dri) "
+    "or OSMesa (apt-get install libosmesa6 and set MUJOCO_GL=osmesa); on a GPU machine use "
+    "MUJOCO_GL=egl with the NVIDIA driver"
+)
+
+
+class RenderError(ValueError):
+    """Bad rendering options, or no way to render on this machine."""
+
+
+def frame_times(duration: float, fps: float, slow_motion: float = 1.0) -> np.ndarray:
+    """Simulated times of the frames: ``fps`` frames per second of video, each showing
+    ``1 / (fps * slow_motion)`` simulated seconds later than the last."""
+    if not (fps > 0 and math.isfinite(fps)):
+        raise RenderError(f"fps must be a positive number, got {fps}")
+    if not (slow_motion > 0 and math.isfinite(slow_motion)):
+        raise RenderError(f"slow_motion must be a positive number, got {slow_motion}")
+    step = 1.0 / (fps * slow_motion)
+    return np.arange(math.floor(duration / step + 1e-9) + 1) * step
+
+
+def render_frames(
+    trajectory: Trajectory,
+    camera: str = "fixed",
+    size: tuple[int, int] = (640, 480),
+    fps: float = 30.0,
+    slow_motion: float = 1.0,
+    overlay: bool = True,
+) -> Iterator[np.ndarray]:
+    """Yields the frames (H x W x 3, uint8) of a trajectory, rendered offscreen.
+
+    States between two control steps are interpolated linearly (quaternions renormalised),
+    so the frame rate is independent of the control step.
+
+    Raises:
+      RenderError: For an unknown camera, a size beyond the model's offscreen buffer, or
+        when no OpenGL context can be made.
+    """
+    import mujoco
+
+    env = envs.load(trajectory.domain, trajectory.task, task_kwargs=trajectory.task_kwargs)
+    model, data = env.physics.model.ptr, env.physics.data.ptr
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if camera not in names:
+        raise RenderError(f"unknown camera {camera!r}; the model's cameras: {', '.join(names)}")
+    width, height = size
+    limit = (model.vis.global_.offwidth, model.vis.global_.offheight)
+    if width < 16 or height < 16 or width % 2 or height % 2:
+        raise RenderError(f"size must be even and at least 16x16, got {width}x{height}")
+    if width > limit[0] or height > limit[1]:
+        raise RenderError(
+            f"size {width}x{height} exceeds the model's offscreen buffer {limit[0]}x{limit[1]} "
+            f"(<visual><global offwidth offheight> in the MJCF)"
+        )
+    try:
+        renderer = mujoco.Renderer(model, height=height, width=width)
+    except Exception as e:  # GL failures come as several exception types
+        import os
+
+        raise RenderError(GL_PACKAGES.format(gl=os.environ.get("MUJOCO_GL"), error=e)) from None
+    scene_flags = renderer.scene.flags
+    scene_flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+    labels = env.model_info.observation_names
+    returns = np.concatenate(([0.0], np.cumsum(trajectory.rewards)))
+    dt = trajectory.control_timestep
+    last = len(trajectory.actions)
+    try:
+        for t in frame_times(trajectory.duration, fps, slow_motion):
+            k = min(int(t / dt + 1e-9), last)
+            frac = min(max(t / dt - k, 0.0), 1.0) if k < last else 0.0
+            nxt = min(k + 1, last)
+            data.qpos[:] = (1 - frac) * trajectory.qpos[k] + frac * trajectory.qpos[nxt]
+            data.qvel[:] = (1 - frac) * trajectory.qvel[k] + frac * trajectory.qvel[nxt]
+            mujoco.mj_normalizeQuat(model, data.qpos)
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera=camera)
+            frame = renderer.render()
+            if overlay:
+                obs = trajectory.observations[k]
+                u = trajectory.actions[min(k, last - 1)]
+                text = f"t = {t:4.2f} s   " + "   ".join(
+                    f"{labels[i]} {obs[i]:+6.2f}" for i in range(min(2, obs.size))
+                )
+                text += f"   u {u[0]:+5.2f} V   return {returns[k]:8.1f}"
+                frame = _draw_text(frame, text)
+            yield frame
+    finally:
+        renderer.close()
+
+
+def _draw_text(frame: np.ndarray, text: str) -> np.ndarray:
+    from PIL import Image, ImageDraw, ImageFont
+
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    font = ImageFont.load_default(size=max(10, frame.shape[0] // 32))
+    box = draw.textbbox((8, 6), text, font=font)
+    draw.rectangle((box[0] - 4, box[1] - 3, box[2] + 4, box[3] + 3), fill=(0, 0, 0))
+    draw.text((8, 6), text, fill=(255, 255, 255), font=font)
+    return np.asarray(image)
+
+
+def write_video(frames, path: str | Path, fps: float = 30.0) -> Path:
+    """Writes frames to an MP4 (H.264, via imageio-ffmpeg) or an animated GIF."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise RenderError(f"video file must end in .mp4 or .gif, got {path.name}")
+    tmp = path.with_name(f".{path.stem}.tmp{suffix}")
+    if suffix == ".mp4":
+        with imageio.get_writer(
+            tmp, fps=fps, codec="libx264", quality=7, macro_block_size=2, ffmpeg_log_level="error"
+        ) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+    else:
+        import imageio.v3 as iio
+
+        iio.imwrite(tmp, list(frames), duration=1000.0 / fps, loop=0)
+    tmp.replace(path)
+    return path

@@ -1,0 +1,100 @@
+"""Offscreen rendering: frames, motion, frame counts, the MP4 file, and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+import envs
+from render import RenderError, Trajectory, frame_times, render_agent, render_frames, write_video
+
+
+class Bang:
+    """A stand-in agent: full voltage one way, then the other."""
+
+    exploring = False
+
+    def observe_first(self, timestep):
+        self.k = 0
+
+    def select_action(self, observation):
+        self.k += 1
+        return np.array([3.0 if self.k < 10 else -3.0])
+
+    def observe(self, action, timestep):
+        pass
+
+
+@pytest.fixture(scope="module")
+def trajectory():
+    from render import record_episode
+
+    env = envs.load("pendulum", "swingup", task_kwargs={"time_limit": 0.6})
+    return record_episode(env, Bang(), "pendulum", "swingup", {"time_limit": 0.6})
+
+
+def test_recorded_trajectory(trajectory, tmp_path):
+    assert trajectory.qpos.shape == (21, 1) and trajectory.actions.shape == (20, 1)
+    assert trajectory.duration == pytest.approx(0.6)
+    assert trajectory.qpos[0, 0] == pytest.approx(math.pi)
+    loaded = Trajectory.load(trajectory.save(tmp_path / "t.npz"))
+    np.testing.assert_array_equal(loaded.qpos, trajectory.qpos)
+
+
+def test_frames_are_images_and_the_pendulum_moves(trajectory):
+    frames = list(render_frames(trajectory, size=(160, 120), fps=30))
+    assert len(frames) == 19  # 0 .. 0.6 s at 30 fps, not one per 0.03 s control step
+    for frame in frames:
+        assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frames[0].std() > 5  # not blank
+    body = slice(24, None)  # below the overlay text
+    moved = np.abs(frames[0][body].astype(int) - frames[-1][body].astype(int)).sum(axis=2)
+    assert (moved > 30).sum() > 20
+    plain = list(render_frames(trajectory, size=(160, 120), fps=30, overlay=False))
+    assert not np.array_equal(plain[0][:20], frames[0][:20])  # the overlay is drawn
+
+
+def test_frame_count_follows_fps_and_slow_motion(trajectory):
+    assert len(frame_times(0.6, 10)) == 7
+    assert len(frame_times(3.0, 30)) == 91
+    assert len(frame_times(3.0, 30, slow_motion=2)) == 181
+    assert len(list(render_frames(trajectory, size=(64, 48), fps=10, overlay=False))) == 7
+
+
+def test_mp4_reads_back(trajectory, tmp_path):
+    import imageio.v3 as iio
+
+    frames = list(render_frames(trajectory, size=(160, 120), fps=30))
+    path = write_video(iter(frames), tmp_path / "v.mp4", fps=30)
+    video = iio.imread(path)
+    assert video.shape == (19, 120, 160, 3)
+    gif = write_video(iter(frames), tmp_path / "v.gif", fps=30)
+    assert gif.stat().st_size > 1000
+
+
+def test_bad_options_get_one_clear_message(trajectory, tmp_path):
+    with pytest.raises(RenderError, match="unknown camera 'top'; the model's cameras: fixed"):
+        next(render_frames(trajectory, camera="top"))
+    with pytest.raises(RenderError, match="exceeds the model's offscreen buffer 1280x960"):
+        next(render_frames(trajectory, size=(2000, 1000)))
+    with pytest.raises(RenderError, match=r"must end in \.mp4 or \.gif"):
+        write_video(iter([]), tmp_path / "v.avi")
+    with pytest.raises(ValueError, match="does not exist"):
+        render_agent(tmp_path / "missing.npz", tmp_path / "v.mp4")
+    corrupt = tmp_path / "agent-seed0.npz"
+    corrupt.write_bytes(b"\x00" * 64)
+    with pytest.raises(ValueError, match="not a readable mlac agent file"):
+        render_agent(corrupt, tmp_path / "v.mp4")
+
+
+def test_render_cli_from_a_trained_agent(tmp_path):
+    from mlac.cli import main
+
+    run = tmp_path / "run"
+    argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "1", "--seed", "0"]
+    assert main([*argv, "--out", str(run), "--quiet", "--video"]) == 0
+    assert (run / "swingup.mp4").stat().st_size > 1000
+    out = tmp_path / "s.mp4"
+    assert main(["render", "--agent", str(run), "--out", str(out), "--size", "160x120"]) == 0
+    assert out.stat().st_size > 1000
+    assert main(["render", "--agent", str(run), "--size", "big"]) == 2
