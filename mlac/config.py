@@ -68,6 +68,8 @@ class LLRConfig:
         box (libacrl's "robust" flag).
       score: Redundancy score deciding which sample a full memory replaces: "distance"
         (mean neighbour distance) or "residual" (squared fit error).
+      rcond: Relative singular-value cut-off of the local fits (in the distance metric's
+        units); guards against unbounded slopes from near-collinear neighbours.
     """
 
     kind: Literal["llr"] = "llr"
@@ -78,6 +80,7 @@ class LLRConfig:
     distance_weights: tuple[float, ...] = ()
     nearest_fallback: bool = True
     score: Literal["distance", "residual"] = "distance"
+    rcond: float = 1e-5
 
 
 ApproximatorConfig = RBFConfig | LLRConfig
@@ -392,6 +395,7 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(obj.memory_size >= 1, "memory_size", ">= 1")
         need(1 <= obj.neighbours <= obj.memory_size, "neighbours", "in [1, memory_size]")
         need(all(w >= 0 for w in obj.distance_weights), "distance_weights", ">= 0")
+        need(0 <= obj.rcond < 1, "rcond", "in [0, 1)")
     if isinstance(obj, ExplorationConfig):
         need(obj.sigma >= 0 and math.isfinite(obj.sigma), "sigma", ">= 0")
         need(obj.interval >= 1, "interval", ">= 1")

@@ -81,7 +81,6 @@ def metrics_table(returns: dict[str, np.ndarray]) -> tuple[str, dict[str, dict]]
 def write_report(
     out: Path,
     returns: dict[str, np.ndarray],
-    wall_time: float | None = None,
     reference: dict[str, dict] | None = None,
 ) -> Path:
     """Writes figures, metrics.csv and REPORT.md into ``out``."""

@@ -144,6 +144,11 @@ def run_study(
     start = time.perf_counter()
     errors = [e for _, e in run_jobs(_run_one, jobs, workers, bar) if e]
     wall = time.perf_counter() - start
+    if jobs:
+        manifest = out / "study.json"
+        data = json.loads(manifest.read_text())
+        data["last_run"] = {"experiments": len(jobs), "workers": workers, "wall_time_s": wall}
+        atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
     returns = collect(out, configs, experiments)
     return StudyResult(returns, errors, wall, len(jobs))
 

@@ -529,3 +529,19 @@ def test_new_sample_score_in_an_empty_memory() -> None:
     res = LLR(2, 2, memory_size=5, neighbours=3, learning_rate=0.0, score="residual")
     res.update(np.array([3.0, -4.0]), 0.0, [1.0, 2.0])
     np.testing.assert_allclose(res.scores, [5.0])  # ||f(x) - target||^2 with f = 0
+
+
+def test_near_collinear_neighbours_get_no_slope_across_their_line():
+    """Samples along one line with 1e-9 jitter across it: the cut-off ignores that direction."""
+    rng = np.random.default_rng(0)
+    t = rng.uniform(-1, 1, 30)
+    xs = np.column_stack((t, 2.0 * t + 1e-9 * rng.normal(size=30)))
+    ys = 3.0 * t + 1e-6 * rng.normal(size=30)  # output noise that a naive fit would amplify
+    for rcond, bounded in ((1e-5, True), (0.0, False)):
+        llr = LLR(2, memory_size=30, neighbours=30, learning_rate=0.0, rcond=rcond)
+        for x, y in zip(xs, ys, strict=True):
+            llr.update(x, 0.0, y)
+        _, jac = llr.value_and_jacobian(np.array([0.05, 0.1]))
+        assert (np.abs(jac).max() < 10.0) == bounded, jac
+    with pytest.raises(ValueError, match="rcond"):
+        LLR(2, memory_size=30, neighbours=30, learning_rate=0.0, rcond=1.0)

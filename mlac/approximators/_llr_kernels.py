@@ -11,7 +11,7 @@ PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 #: Relative singular-value cut-off of the minimum-norm least-squares slope.
-RCOND = 1e-10
+RCOND = 1e-5  # the default relative singular-value cut-off of the local fits
 #: Most sweeps of the one-sided Jacobi SVD (2-3 suffice for 2-3 inputs).
 MAX_SWEEPS = 60
 _EPS = 2.220446049250313e-16
@@ -214,6 +214,11 @@ def _jacobi_svd(a: np.ndarray, v: np.ndarray, n: int) -> None:
 
 
 @njit(cache=True)
+def _scale(w: float) -> float:
+    return w if w > 0.0 else 1.0
+
+
+@njit(cache=True)
 def _fit(
     xw: np.ndarray,
     inputs_t: np.ndarray,
@@ -222,6 +227,8 @@ def _fit(
     kk: int,
     angle: np.ndarray,
     fallback: bool,
+    weights: np.ndarray,
+    rcond: float,
     dmat: np.ndarray,
     amat: np.ndarray,
     vmat: np.ndarray,
@@ -280,14 +287,16 @@ def _fit(
         for i in range(kk):
             s += outputs[ni[i], o]
         my[o] = s / kk
+    # The SVD works in the distance metric's units (columns scaled by the distance weights,
+    # zero weights taken as 1), so that the rcond cut-off does not depend on the input units.
     for i in range(kk):
         for j in range(d):
-            amat[i, j] = dmat[i, j] - md[j]
+            amat[i, j] = (dmat[i, j] - md[j]) * _scale(weights[j])
         r = ni[i]
         for o in range(m):
             yc[i, o] = outputs[r, o] - my[o]
     _jacobi_svd(amat, vmat, kk)
-    # Minimum-norm slope: S^T = V diag(1/sigma^2) (A V)^T Yc over sigma > RCOND*sigma_max.
+    # Minimum-norm slope: S^T = V diag(1/sigma^2) (A V)^T Yc over sigma > rcond*sigma_max.
     smax2 = 0.0
     for j in range(d):
         s2 = 0.0
@@ -296,7 +305,7 @@ def _fit(
         sig2[j] = s2
         smax2 = max(smax2, s2)
     if smax2 > 0.0:
-        cut2 = smax2 * (RCOND * RCOND)
+        cut2 = smax2 * (rcond * rcond)
         for j in range(d):
             s2 = sig2[j]
             if s2 <= cut2:
@@ -312,6 +321,7 @@ def _fit(
     for o in range(m):
         b = my[o]
         for j in range(d):
+            jac[o, j] *= _scale(weights[j])  # back to the slope in the input's units
             b -= jac[o, j] * md[j]
         y[o] = b
     return False
@@ -368,6 +378,7 @@ def llr_query(
     weights: np.ndarray,
     angle: np.ndarray,
     fallback: bool,
+    rcond: float,
     ws: np.ndarray,
     ni: np.ndarray,
     y: np.ndarray,
@@ -380,7 +391,26 @@ def llr_query(
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-    _fit(xw, inputs_t, outputs, ni, kk, angle, fallback, dmat, amat, vmat, yc, md, my, sig2, y, jac)
+    _fit(
+        xw,
+        inputs_t,
+        outputs,
+        ni,
+        kk,
+        angle,
+        fallback,
+        weights,
+        rcond,
+        dmat,
+        amat,
+        vmat,
+        yc,
+        md,
+        my,
+        sig2,
+        y,
+        jac,
+    )
     return OK
 
 
@@ -394,6 +424,7 @@ def llr_predict(
     weights: np.ndarray,
     angle: np.ndarray,
     fallback: bool,
+    rcond: float,
     ws: np.ndarray,
     ni: np.ndarray,
     out: np.ndarray,
@@ -417,6 +448,8 @@ def llr_predict(
             kk,
             angle,
             fallback,
+            weights,
+            rcond,
             dmat,
             amat,
             vmat,
@@ -444,6 +477,7 @@ def llr_update(
     weights: np.ndarray,
     angle: np.ndarray,
     fallback: bool,
+    rcond: float,
     score_mode: int,
     smoothing: float,
     learning_rate: float,
@@ -480,7 +514,24 @@ def llr_update(
     # 2. Fresh query: neighbours, fitted neighbour outputs, model output.
     kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
     fb = _fit(
-        xw, inputs_t, outputs, ni, kk, angle, fallback, dmat, amat, vmat, yc, md, my, sig2, fx, sl
+        xw,
+        inputs_t,
+        outputs,
+        ni,
+        kk,
+        angle,
+        fallback,
+        weights,
+        rcond,
+        dmat,
+        amat,
+        vmat,
+        yc,
+        md,
+        my,
+        sig2,
+        fx,
+        sl,
     )
     if fb:
         kk = 1

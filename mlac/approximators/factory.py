@@ -86,6 +86,7 @@ def make_approximator(
             output_bounds=output_bounds,
             nearest_fallback=config.nearest_fallback,
             score=config.score,
+            rcond=config.rcond,
         )
     except ConfigError:
         raise

@@ -68,6 +68,11 @@ class LLR(Approximator):
       nearest_fallback: Use the nearest neighbour outside the neighbours' box.
       score: "distance" (libacrl measure 2) or "residual" (measure 1).
       score_smoothing: Weight of the old score when a neighbour's score is updated, [0, 1].
+      rcond: Relative singular-value cut-off of the local least-squares fit, [0, 1): the
+        directions in which the neighbours spread less than ``rcond`` times their widest
+        spread (measured in the distance metric's units: inputs scaled by the distance
+        weights) get no slope.  Near-collinear neighbours -- samples along one trajectory --
+        otherwise give unbounded slopes, and a critic fitted to them can diverge.
     """
 
     def __init__(
@@ -85,6 +90,7 @@ class LLR(Approximator):
         nearest_fallback: bool = True,
         score: str = "distance",
         score_smoothing: float = 0.95,
+        rcond: float = _k.RCOND,
     ) -> None:
         self._init_common(in_dim, out_dim, learning_rate, trace_decay, angle_dims, output_bounds)
         d, m = self.in_dim, self.out_dim
@@ -117,6 +123,10 @@ class LLR(Approximator):
         smoothing = float(score_smoothing)
         if not 0.0 <= smoothing <= 1.0:
             raise ValueError(f"score_smoothing must lie in [0, 1], got {score_smoothing}")
+        rcond = float(rcond)
+        if not 0.0 <= rcond < 1.0:
+            raise ValueError(f"rcond must lie in [0, 1), got {rcond}")
+        self._rcond = rcond
         self._memory_size = n_mem
         self._k = k
         self._weights = np.ascontiguousarray(weights, dtype=np.float64)
@@ -267,6 +277,7 @@ class LLR(Approximator):
             self._weights,
             self.angle_dims,
             self._fallback,
+            self._rcond,
             self._ws,
             self._ni,
             y,
@@ -290,6 +301,7 @@ class LLR(Approximator):
             self._weights,
             self.angle_dims,
             self._fallback,
+            self._rcond,
             self._ws,
             self._ni,
             y,
@@ -314,6 +326,7 @@ class LLR(Approximator):
             self._weights,
             self.angle_dims,
             self._fallback,
+            self._rcond,
             self._ws,
             self._ni,
             out,
@@ -343,6 +356,7 @@ class LLR(Approximator):
             self._weights,
             self.angle_dims,
             self._fallback,
+            self._rcond,
             self._score_mode,
             self._smoothing,
             self.learning_rate,
