@@ -97,9 +97,13 @@ def write_report(
         f"Yardstick: doing nothing scores {DO_NOTHING_RETURN}; -1000 means swung up and balancing.",
         "",
     ]
-    if wall_time is not None:
+    manifest = out / "study.json"
+    last = json.loads(manifest.read_text()).get("last_run") if manifest.is_file() else None
+    if last:
         lines += [
-            f"Wall time of the experiments run by the last call: {wall_time / 60:.1f} min.",
+            f"The last call of `mlac reproduce` that ran experiments ran {last['experiments']} "
+            f"of them in {last['wall_time_s'] / 60:.1f} min with {last['workers']} worker "
+            "processes.",
             "",
         ]
     lines += ["## Metrics", "", _metrics_markdown(table), ""]
