@@ -120,9 +120,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     if result.returns:
         consolidate(out, result.returns)
         reference = load_reference_runs(Path(args.reference)) if args.reference else None
-        report = write_report(
-            out, result.returns, result.wall_time if result.ran else None, reference
-        )
+        report = write_report(out, result.returns, reference)
         print(
             f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; "
             f"{len(result.returns)} configuration(s) complete; report: {report}"
