@@ -57,7 +57,7 @@ def learning_curve(
     for label, value in (yardsticks or {}).items():
         if not xlim or shown_low - 200 <= value <= shown_high + 200:
             ax.axhline(value, color="0.5", lw=0.8, ls=":")
-            ax.annotate(label, (ax.get_xlim()[1], value), ha="right", va="bottom", fontsize=7)
+            ax.annotate(label, (ax.get_xlim()[0], value), ha="left", va="bottom", fontsize=7)
     ax.set_xlabel(x_label)
     ax.set_ylabel("return per episode")
     ax.set_title(title)

@@ -64,7 +64,8 @@ def study_configs(tunings: Sequence[str], episodes: int) -> dict[str, Experiment
 def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool) -> None:
     """Refuses a folder that holds results of other configurations (unless ``force``)."""
     manifest = out / "study.json"
-    saved = json.loads(manifest.read_text()).get("configs", {}) if manifest.is_file() else {}
+    data = json.loads(manifest.read_text()) if manifest.is_file() else {}
+    saved = data.get("configs", {})
     different = [
         name
         for name, config in configs.items()
@@ -82,7 +83,8 @@ def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool
         {name: {"hash": config_hash(c), "config": to_dict(c)} for name, c in configs.items()}
     )
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(manifest, json.dumps({"configs": saved}, indent=1) + "\n")
+    data["configs"] = saved
+    atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
 
 
 def _run_one(config_data: dict, seed: int, path: str, digest: str, report) -> tuple:

@@ -160,3 +160,13 @@ def test_each_claim_can_fail(change, broken):
     data[name][:, block] += shift
     findings = {f.key: f for f in analysis.check_findings(data)}
     assert not findings[broken].holds, findings[broken].evidence
+
+
+def test_the_manifest_keeps_the_last_run(tmp_path, monkeypatch):
+    import mlac.reproduce as reproduce
+
+    monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "rbf")])
+    tiny(tmp_path)
+    tiny(tmp_path)  # runs nothing, must not forget the last run's wall time
+    last = json.loads((tmp_path / "study.json").read_text())["last_run"]
+    assert last["experiments"] == 2 and last["wall_time_s"] > 0
