@@ -1,0 +1,78 @@
+"""Configuration: Table I presets, dotted names, TOML files, round trips and clear errors."""
+
+import pytest
+
+from mlac import config as cfg
+
+
+@pytest.mark.parametrize("tuning", cfg.TUNINGS)
+@pytest.mark.parametrize("algo", cfg.ALGORITHMS)
+@pytest.mark.parametrize("approx", cfg.APPROXIMATORS)
+def test_presets_round_trip(algo, approx, tuning):
+    preset = cfg.preset(algo, approx, tuning)
+    assert preset.agent.algo == algo and preset.critic.kind == approx
+    assert cfg.from_dict(cfg.to_dict(preset)) == preset
+
+
+def test_table_i_values():
+    quick = cfg.preset("mlac", "rbf", "quick")
+    assert quick.actor.learning_rate == 0.01 and quick.critic.isect == 0.9
+    assert quick.process.centres == (10, 10, 10) and quick.process.learning_rate == 0.9
+    assert quick.critic.lam == 0.65 and quick.actor.lam == 0.0 and quick.agent.gamma == 0.97
+    llr = cfg.preset("sac", "llr", "best")
+    assert (llr.critic.memory_size, llr.critic.neighbours) == (1000, 10)
+    assert llr.process.memory_size == 100 and llr.process.neighbours == 10
+
+
+def test_every_field_is_addressable_by_its_dotted_name():
+    preset = cfg.preset("rmac", "llr")
+    names = cfg.field_names(preset)
+    assert "agent.exploration.sigma" in names and "reference.neighbours" in names
+    for name in names:
+        node = preset
+        for part in name.split("."):
+            node = getattr(node, part)
+        assert cfg.set_field(preset, name, node) == preset  # set to its own value
+    changed = cfg.set_field(preset, "agent.exploration.interval", 1)
+    assert changed.agent.exploration.interval == 1 and preset.agent.exploration.interval == 3
+
+
+def test_changing_an_approximator_kind_starts_from_its_defaults():
+    changed = cfg.from_dict(
+        {"critic": {"kind": "rbf", "centres": [5, 5]}}, cfg.preset("sac", "llr")
+    )
+    assert isinstance(changed.critic, cfg.RBFConfig) and changed.critic.centres == (5, 5)
+
+
+def test_toml_files(tmp_path):
+    good = tmp_path / "good.toml"
+    good.write_text('[critic]\nneighbours = 12\n[agent]\nupdate_order = "code"\n')
+    loaded = cfg.load_toml(good, cfg.preset("mlac", "llr"))
+    assert loaded.critic.neighbours == 12 and loaded.agent.update_order == "code"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[critic\n")
+    with pytest.raises(cfg.ConfigError, match="not valid TOML"):
+        cfg.load_toml(bad, cfg.preset("mlac", "llr"))
+    with pytest.raises(cfg.ConfigError, match="cannot read configuration file"):
+        cfg.load_toml(tmp_path / "missing.toml", cfg.preset("mlac", "llr"))
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("critic.isect", 0.5, "unknown configuration field 'critic.isect'"),
+        ("episodes", 2.5, "episodes must be an integer"),
+        ("agent.exploration.sigma", -1.0, "sigma must be >= 0"),
+        ("actor.nearest_fallback", 1, "must be true or false"),
+        ("critic.score", "fifo", "must be one of 'distance', 'residual'"),
+        ("critic.rcond", 1.0, "rcond must be in [0, 1)"),
+    ],
+)
+def test_bad_fields(name, value, message):
+    with pytest.raises(cfg.ConfigError, match=message.replace("[", r"\[").replace(")", r"\)")):
+        cfg.set_field(cfg.preset("mlac", "llr"), name, value)
+
+
+def test_unknown_preset_names():
+    with pytest.raises(cfg.ConfigError, match="unknown algo 'ppo'; allowed: sac, mlac, rmac"):
+        cfg.preset("ppo", "llr")
