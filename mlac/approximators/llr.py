@@ -264,34 +264,10 @@ class LLR(Approximator):
 
     # ----------------------------------------------------------------- queries
 
-    def value(self, x: np.ndarray) -> np.ndarray:
-        """Returns y = f(x), shape (out_dim,)."""
+    def _query(self, x: np.ndarray, jac: np.ndarray) -> np.ndarray:
+        """The value at x; the slope goes into ``jac``."""
         x = self._input(x)
         y = np.empty(self.out_dim)
-        status = _k.llr_query(
-            x,
-            self._inputs_t,
-            self._outputs,
-            self._fill,
-            self._k,
-            self._weights,
-            self.angle_dims,
-            self._fallback,
-            self._rcond,
-            self._ws,
-            self._ni,
-            y,
-            self._jbuf,
-        )
-        if status:
-            self._raise_status(status, x, None, None)
-        return y
-
-    def value_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Returns y = f(x), shape (out_dim,), and dy/dx, shape (out_dim, in_dim)."""
-        x = self._input(x)
-        y = np.empty(self.out_dim)
-        jac = np.empty(self._jshape)
         status = _k.llr_query(
             x,
             self._inputs_t,
@@ -309,7 +285,16 @@ class LLR(Approximator):
         )
         if status:
             self._raise_status(status, x, None, None)
-        return y, jac
+        return y
+
+    def value(self, x: np.ndarray) -> np.ndarray:
+        """Returns y = f(x), shape (out_dim,)."""
+        return self._query(x, self._jbuf)
+
+    def value_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Returns y = f(x), shape (out_dim,), and dy/dx, shape (out_dim, in_dim)."""
+        jac = np.empty(self._jshape)
+        return self._query(x, jac), jac
 
     def predict(self, xs: np.ndarray) -> np.ndarray:
         """Returns f at each row of xs (shape (n, in_dim)) as shape (n, out_dim)."""
