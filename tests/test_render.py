@@ -98,3 +98,23 @@ def test_render_cli_from_a_trained_agent(tmp_path):
     assert main(["render", "--agent", str(run), "--out", str(out), "--size", "160x120"]) == 0
     assert out.stat().st_size > 1000
     assert main(["render", "--agent", str(run), "--size", "big"]) == 2
+
+
+def test_no_gl_backend_names_the_packages_to_install():
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import envs, numpy as np\n"
+        "from render import RenderError, Trajectory, render_frames\n"
+        "t = Trajectory('pendulum', 'swingup', 0.03, np.zeros((2, 1)), np.zeros((2, 1)),\n"
+        "               np.zeros((1, 1)), np.zeros(1), np.zeros((2, 2)))\n"
+        "try:\n"
+        "    next(render_frames(t, size=(64, 48)))\n"
+        "except RenderError as e:\n"
+        "    print(e)\n"
+    )
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert "no OpenGL context" in result.stdout and "apt-get install libegl1" in result.stdout
