@@ -9,7 +9,8 @@ from envs._gl import select_backend
 select_backend()  # must precede the first dm_control import
 
 from envs import pendulum  # noqa: E402
-from envs.environment import Environment, ModelInfo, flatten_observation, model_info  # noqa: E402
+from envs.environment import Environment, ModelInfo, model_info  # noqa: E402
+from mlac.spec import flatten_observation  # noqa: E402 - one definition, shared with the agents
 
 _DOMAINS = {"pendulum": pendulum}
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,11 +34,6 @@ class ModelInfo:
     angle_mask: np.ndarray
     observation_names: tuple[str, ...]
     reward_input_gradient: Callable[[np.ndarray, np.ndarray], np.ndarray] | None
-
-
-def flatten_observation(observation: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Concatenates an observation dictionary's entries, in order, into one float vector."""
-    return np.concatenate([np.ravel(v) for v in observation.values()]).astype(np.float64)
 
 
 def model_info(env: control.Environment) -> ModelInfo:

@@ -38,14 +38,9 @@ class TrainResult:
     out: Path
 
 
-def _run_seed(config_data: dict, seed: int, out: str, report: Callable | None) -> tuple:
+def _run_seed(config_data: dict, seed: int, out: str, report: Callable) -> tuple:
     config = from_dict(config_data)
-
-    def on_episode(result) -> None:
-        if report is not None:
-            report(result.episode_return)
-
-    result = run_experiment(config, seed, on_episode)
+    result = run_experiment(config, seed, lambda r: report(r.episode_return))
     if result.agent is not None:
         result.agent.save(Path(out) / f"agent-seed{seed}.npz")
     return seed, result.returns, result.wall_time, result.error
