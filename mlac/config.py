@@ -112,6 +112,11 @@ class AgentConfig:
         (the paper's Algorithm 1); "code": after it (the authors' code).
       mlac_gradient: "reward": the actor gradient is d/du [r(x, u) + gamma V(f(x, u))] at the
         policy action (the authors' code); "eq3": eq. (3) literally, dV/dx' df/du.
+      mlac_gradient_at: The policy action at which MLAC's gradient is taken: "current": the
+        output of the actor being updated, pi_theta_k(x_k) (Algorithm 1, line 10: the
+        gradient of the current actor); "selected": the action selected for x_k, which under
+        ``update_order = "algorithm1"`` came from the actor before its previous update.  The
+        two coincide under ``update_order = "code"``.
       saturation_threshold: Fraction of the action bound beyond which MLAC zeroes the
         process model's input Jacobian (the code: 0.92).
       zero_gradient_near_bounds: Where MLAC zeroes it: "rbf" (only for an RBF process
@@ -127,6 +132,7 @@ class AgentConfig:
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     update_order: Literal["algorithm1", "code"] = "algorithm1"
     mlac_gradient: Literal["reward", "eq3"] = "reward"
+    mlac_gradient_at: Literal["current", "selected"] = "current"
     saturation_threshold: float = 0.92
     zero_gradient_near_bounds: Literal["rbf", "always", "never"] = "rbf"
     rmac_reference: Literal["fresh", "stale"] = "fresh"

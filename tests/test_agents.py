@@ -10,6 +10,7 @@ from mlac.agents import MLAC, RMAC, load_agent, make_agent
 from mlac.agents.base import Exploration, td_error
 from mlac.approximators.base import Approximator
 from mlac.experiment import make_environment, run_experiment, task_info
+from mlac.loop import EnvironmentLoop
 from mlac.spec import TaskInfo
 
 PENDULUM = TaskInfo([-3.0], [3.0], [True, False], lambda x, u: -2.0 * u)
@@ -193,7 +194,7 @@ def test_same_seed_same_returns_and_seeds_differ():
     [
         ("sac", "rbf", 90),  # SAC-RBF first gets worse, then learns (ep. 50: about -1900)
         ("sac", "llr", 30),
-        ("mlac", "rbf", 30),
+        ("mlac", "rbf", 60),  # MLAC-RBF learns more slowly (ep. 51-60: about -3200)
         ("mlac", "llr", 30),
         ("rmac", "rbf", 30),
         ("rmac", "llr", 30),
@@ -226,3 +227,25 @@ def test_divergence_stops_with_a_clear_message():
     result = run_experiment(config, 0)
     assert result.error is not None and "seed 0 stopped in episode" in result.error
     assert len(result.returns) < 5
+
+
+@pytest.mark.parametrize("at", ["current", "selected"])
+def test_mlac_gradient_is_taken_at_the_chosen_policy_action(at, monkeypatch):
+    config = cfg.set_field(cfg.preset("mlac", "llr"), "agent.mlac_gradient_at", at)
+    env = make_environment(config, 0)
+    agent = make_agent(config, task_info(env), np.random.default_rng(0))
+    seen = []
+    original = MLAC.action_gradient
+
+    def spy(self, x, u_pol):
+        current = np.clip(self.actor.value(x), -3.0, 3.0)
+        seen.append((np.array_equal(u_pol, current), np.array_equal(u_pol, self._u_pol)))
+        return original(self, x, u_pol)
+
+    monkeypatch.setattr(MLAC, "action_gradient", spy)
+    EnvironmentLoop(env, agent).run_episode()
+    at_current, at_selected = np.array(seen).T
+    if at == "current":  # the actor's output after its last update
+        assert at_current.all() and not at_selected.all()
+    else:  # the action selected for x_k, from the actor before its previous update
+        assert at_selected.all() and not at_current.all()

@@ -17,6 +17,10 @@ class MLAC(Agent):
 
     with x' = f(x_k, u_pol) and dr/du from the task.  ``mlac_gradient = "eq3"`` uses eq. (3)
     literally: g = dV/dx'(x') df/du.  The actor moves by alpha_a * g * grad pi(x_k).
+    The gradient is taken at the saturated output of the actor being updated,
+    u_pol = pi_theta_k(x_k) (``mlac_gradient_at = "current"``; under Algorithm 1's order the
+    action applied at x_k came from the actor before its previous update, so the actor is
+    queried again), or at the selected action (``"selected"``).
     Input saturation (Section IV): df/du is zeroed for the inputs whose u_pol lies beyond
     ``saturation_threshold`` of the bound, for an RBF process model by default
     (``zero_gradient_near_bounds``).  The process model learns (x_k, u_k) -> x_{k+1} with
@@ -40,6 +44,7 @@ class MLAC(Agent):
         limit = options.saturation_threshold * (self._high - centre)
         self._centre_list, self._limit_list = centre.tolist(), limit.tolist()
         self._next_before_update = options.update_order == "algorithm1"
+        self._requery = self._next_before_update and options.mlac_gradient_at == "current"
         self._reward_gradient = self.task.reward_input_gradient
         self._use_reward = options.mlac_gradient == "reward"
         self._z = np.empty(self._n + self._m)  # the process model's input (x, u_pol)
@@ -78,9 +83,15 @@ class MLAC(Agent):
 
     def _learn(self) -> None:
         x = self._x_tm1
-        g = self.action_gradient(x, self._u_pol) if self.exploring else None
-        # Without an exploration draw the applied action is the policy action.
-        same_input = g is not None and self._du is self.exploration.zero
+        g = None
+        same_input = False
+        if self.exploring:
+            u_pol = self._u_pol
+            if self._requery and self._k > 0:  # the selected action predates the last update
+                u_pol = self._saturate(self.actor.value(x))
+            g = self.action_gradient(x, u_pol)
+            # Without an exploration draw the applied action is the selected policy action.
+            same_input = u_pol is self._u_pol and self._du is self.exploration.zero
         self._process_step(self.process, self.prediction if same_input else None)
         if self._next_before_update:
             self._next_policy = self.actor.value(self._x_t)
