@@ -123,6 +123,10 @@ class AgentConfig:
         model, the paper), "always", "never".
       rmac_reference: "fresh": eq. (5) with R(x_k) after the last reference update;
         "stale": the value from the previous step (the code).
+      rmac_inverse: "taylor": RMAC's action from the first-order Taylor inverse of the
+        process model around (x_k, u_{k-1}), as an increment on u_{k-1} (the paper);
+        "code": the authors' LLR variant, the model around (x_{k-1}, u_{k-1}) solved for
+        the absolute action (libacrl.md §9.9).
       greedy_final_episode: The last episode of an experiment runs without exploration (and
         without actor or reference-model updates).
     """
@@ -136,6 +140,7 @@ class AgentConfig:
     saturation_threshold: float = 0.92
     zero_gradient_near_bounds: Literal["rbf", "always", "never"] = "rbf"
     rmac_reference: Literal["fresh", "stale"] = "fresh"
+    rmac_inverse: Literal["taylor", "code"] = "taylor"
     greedy_final_episode: bool = True
 
 

@@ -140,6 +140,27 @@ def test_rmac_picks_the_best_corner_and_inverts_a_linear_model():
     np.testing.assert_allclose(agent._policy(x), [3.0])
 
 
+@pytest.mark.parametrize("inverse", ["taylor", "code"])
+def test_rmac_inverse_variants_agree_on_a_linear_model_and_differ_without_input_slope(inverse):
+    a = np.array([[1.0, 0.03], [0.1, 0.95]])
+    b = np.array([[0.01], [0.9]])
+    process = Linear(np.hstack((a, b)), [0.0, 0.0])
+    x_k, x = np.array([0.2, -0.5]), np.array([0.3, -1.0])
+    reference = Linear(np.zeros((2, 2)), a @ x + b[:, 0] * 1.7)
+    config = cfg.set_field(cfg.preset("rmac", "llr"), "agent.rmac_inverse", inverse)
+    agent = RMAC(
+        config,
+        PENDULUM,
+        {"critic": Linear([[0.0, 1.0]], [0.0]), "process": process, "reference": reference},
+        np.random.default_rng(0),
+    )
+    agent._x_tm1, agent._u = x_k, np.array([-0.4])  # the previous pair (x_k-1, u_k-1)
+    np.testing.assert_allclose(agent._policy(x), [1.7], atol=1e-12)
+    process.w[:, 2] = 0.0  # a model without input slope
+    expected = 0.0 if inverse == "code" else -0.4  # absolute: u = 0; increment: keeps u_k-1
+    np.testing.assert_allclose(agent._policy(x), [expected])
+
+
 def test_rmac_uses_every_corner_of_a_two_input_box():
     task = TaskInfo([-1.0, -2.0], [1.0, 2.0], [False, False])
     config = cfg.preset("rmac", "rbf")

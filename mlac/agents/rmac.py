@@ -15,7 +15,10 @@ class RMAC(Agent):
 
     Action (Section III-C): the first-order Taylor expansion of the process model around
     (x_k, u_{k-1}), f(x_k, u_{k-1}) + df/du (u_k - u_{k-1}) = R(x_k), solved for u_k in the
-    least-squares sense (several inputs) and saturated; u_{-1} = 0.
+    least-squares sense (several inputs) and saturated; u_{-1} = 0.  ``rmac_inverse = "code"``
+    is the authors' LLR variant (libacrl.md §9.9): the local model around the previous pair
+    (x_{k-1}, u_{k-1}), extrapolated to x_k, solved for the absolute action (minimum norm, so
+    a model without input slope gives u = 0 rather than u_{k-1}).
     Reference update, eq. (5): eta <- eta + alpha_r (x_r - R(x_k)) grad R(x_k), with x_r the
     prediction f(x_k, u) of highest value V over the corners u of the action box U_e (2^m of
     them; ties go to the first corner, lowest inputs).  ``rmac_reference = "stale"`` uses the
@@ -34,6 +37,7 @@ class RMAC(Agent):
         self._corner_inputs = np.hstack((np.zeros((len(self.corners), self._n)), self.corners))
         self._u_start = self._saturate(np.zeros(self._m))
         self._stale = self.options.rmac_reference == "stale"
+        self._absolute = self.options.rmac_inverse == "code"
         self._angle_index = np.flatnonzero(self._angles).tolist()
         self._reference_tm1 = np.zeros(self._n)
 
@@ -43,21 +47,38 @@ class RMAC(Agent):
     def _policy(self, x: np.ndarray) -> np.ndarray:
         target = self.reference.value(x)
         self._reference_tm1 = target
+        if self._absolute:  # the model around (x_k, u_k), extrapolated to x = x_k+1
+            x_k = self._x_tm1
+            f0, jacobian = self.process.value_and_jacobian(np.concatenate((x_k, self._u)))
+            b = jacobian[:, self._n :]
+            step = self._wrapped(x - x_k)
+            rhs = self._wrapped(target - f0) - jacobian[:, : self._n] @ step + b @ self._u
+            return self._saturate(self._solve(b, rhs))
         f0, jacobian = self.process.value_and_jacobian(np.concatenate((x, self._u)))
         return self._saturate(self._u + self.inverse_step(jacobian[:, self._n :], target - f0))
 
     def inverse_step(self, b: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The least-squares increment du with b du = error (angles of the error wrapped)."""
-        e = error.tolist()
+        return self._solve(b, self._wrapped(error))
+
+    def _wrapped(self, error: np.ndarray) -> np.ndarray:
+        """error with its angle entries wrapped to [-pi, pi)."""
+        if not self._angle_index:
+            return error
+        e = error.copy()
         for i in self._angle_index:
             e[i] = (e[i] + math.pi) % TWO_PI - math.pi
+        return e
+
+    def _solve(self, b: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """The minimum-norm least-squares solution v of b v = rhs (0 where b is zero)."""
         if self._m == 1:  # the closed form, in plain floats (this runs every step)
             column = b[:, 0].tolist()
             bb = sum(c * c for c in column)
             if bb <= 1e-300:
                 return np.zeros(1)
-            return np.array([sum(c * v for c, v in zip(column, e, strict=True)) / bb])
-        return np.linalg.lstsq(b, np.array(e), rcond=None)[0]
+            return np.array([sum(c * v for c, v in zip(column, rhs.tolist(), strict=True)) / bb])
+        return np.linalg.lstsq(b, rhs, rcond=None)[0]
 
     def best_reachable_state(self, x: np.ndarray) -> np.ndarray:
         """x_r: the predicted next state of highest value over the corners of the action box."""
