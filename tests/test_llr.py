@@ -545,3 +545,37 @@ def test_near_collinear_neighbours_get_no_slope_across_their_line():
         assert (np.abs(jac).max() < 10.0) == bounded, jac
     with pytest.raises(ValueError, match="rcond"):
         LLR(2, memory_size=30, neighbours=30, learning_rate=0.0, rcond=1.0)
+
+
+@pytest.mark.parametrize("fallback", [True, False])
+def test_update_after_a_query_at_the_same_input_reuses_it_with_the_same_result(fallback):
+    rng = np.random.default_rng(5)
+
+    def make() -> LLR:
+        return LLR(
+            2,
+            2,
+            memory_size=60,
+            neighbours=6,
+            learning_rate=0.3,
+            trace_decay=0.6,
+            distance_weights=(1.0, 0.1),
+            angle_dims=(True, False),
+            nearest_fallback=fallback,
+        )
+
+    fresh, reusing = make(), make()
+    for i in range(150):
+        x = np.array([rng.uniform(-math.pi, math.pi), rng.uniform(-5, 5)])
+        other = np.array([rng.uniform(-math.pi, math.pi), rng.uniform(-5, 5)])
+        error, target = rng.normal(size=2), rng.normal(size=2)
+        fresh.update(x, error, target)
+        fresh.update(other, error, target)
+        if i % 2:
+            reusing.predict(np.stack((other, x)))  # the last query was at x: reused
+        else:
+            reusing.value(other)  # stale after the update at x: not reused
+        reusing.update(x, error, target)
+        reusing.update(other, error, target)
+    for key, value in fresh.state_dict().items():
+        np.testing.assert_array_equal(reusing.state_dict()[key], value)

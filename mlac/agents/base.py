@@ -186,9 +186,9 @@ class Agent(ABC):
           The TD error delta_k (computed before the update).
         """
         pair = self._pair
-        pair[0] = self._x_tm1
-        pair[1] = self._x_t
-        v_tm1, v_t = self.critic.predict(pair)[:, 0].tolist()
+        pair[0] = self._x_t
+        pair[1] = self._x_tm1  # queried last: an LLR critic's update below reuses the search
+        v_t, v_tm1 = self.critic.predict(pair)[:, 0].tolist()
         if not (math.isfinite(v_tm1) and math.isfinite(v_t)):
             raise DivergenceError(f"the critic diverged: V(x_k) = {v_tm1}, V(x_k+1) = {v_t}")
         delta = td_error(self._r, self._discount, self.gamma, v_tm1, v_t)

@@ -83,18 +83,18 @@ class MLAC(Agent):
 
     def _learn(self) -> None:
         x = self._x_tm1
+        if self._next_before_update:  # Algorithm 1, line 9 (nothing has learnt yet this step)
+            self._next_policy = self.actor.value(self._x_t)
         g = None
         same_input = False
         if self.exploring:
             u_pol = self._u_pol
             if self._requery and self._k > 0:  # the selected action predates the last update
-                u_pol = self._saturate(self.actor.value(x))
+                u_pol = self._saturate(self.actor.value(x))  # (the actor update reuses this)
             g = self.action_gradient(x, u_pol)
             # Without an exploration draw the applied action is the selected policy action.
             same_input = u_pol is self._u_pol and self._du is self.exploration.zero
         self._process_step(self.process, self.prediction if same_input else None)
-        if self._next_before_update:
-            self._next_policy = self.actor.value(self._x_t)
         if g is not None:
             self.actor.update(x, g, self._u)
         if not self._next_before_update:

@@ -381,17 +381,22 @@ def llr_query(
     rcond: float,
     ws: np.ndarray,
     ni: np.ndarray,
+    meta: np.ndarray,
     y: np.ndarray,
     jac: np.ndarray,
 ) -> int:
-    """Value ``y`` and Jacobian ``jac`` of the LLR at x; returns a status code."""
+    """Value ``y`` and Jacobian ``jac`` of the LLR at x; returns a status code.
+
+    The neighbours, the fit and (in ``meta``) their count and the fallback flag stay in the
+    workspace, where ``llr_update`` can reuse them for the same x on an unchanged memory.
+    """
     d = inputs_t.shape[0]
     m = outputs.shape[1]
-    xw, nd, dmat, amat, vmat, yc, md, my, _, _, sig2, buf = _carve(ws, d, m, k)
+    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(ws, d, m, k)
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-    _fit(
+    fb = _fit(
         xw,
         inputs_t,
         outputs,
@@ -411,6 +416,10 @@ def llr_query(
         y,
         jac,
     )
+    meta[0] = kk
+    meta[1] = fb
+    fx[:] = y
+    sl[:, :] = jac
     return OK
 
 
@@ -427,12 +436,16 @@ def llr_predict(
     rcond: float,
     ws: np.ndarray,
     ni: np.ndarray,
+    meta: np.ndarray,
     out: np.ndarray,
 ) -> int:
-    """Values at each row of xs into ``out`` (n x m); returns a status code."""
+    """Values at each row of xs into ``out`` (n x m); returns a status code.
+
+    The workspace and ``meta`` keep the last row's neighbours and fit (as ``llr_query``).
+    """
     d = inputs_t.shape[0]
     m = outputs.shape[1]
-    xw, nd, dmat, amat, vmat, yc, md, my, _, sl, sig2, buf = _carve(ws, d, m, k)
+    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(ws, d, m, k)
     for r in range(xs.shape[0]):
         for j in range(d):
             if not math.isfinite(xs[r, j]):
@@ -440,7 +453,7 @@ def llr_predict(
     for r in range(xs.shape[0]):
         _prepare_query(xs[r], angle, xw)
         kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-        _fit(
+        fb = _fit(
             xw,
             inputs_t,
             outputs,
@@ -460,6 +473,9 @@ def llr_predict(
             out[r],
             sl,
         )
+        meta[0] = kk
+        meta[1] = fb
+        fx[:] = out[r]
     return OK
 
 
@@ -486,8 +502,13 @@ def llr_update(
     high: np.ndarray,
     ws: np.ndarray,
     ni: np.ndarray,
+    meta: np.ndarray,
+    reuse: bool,
 ) -> tuple[int, int]:
     """One LLR learning step (libacrl section 9.5-9.6); returns (status, new fill).
+
+    ``reuse``: the last query was at this x on the present memory, so its neighbours and
+    fit, still in the workspace and ``meta``, are used instead of a new search.
 
     Decays the traces, queries x, sets the neighbours' traces to 1, smooths the neighbours
     (outputs <- fitted values, scores <- smoothed distance or residual), inserts (x, target)
@@ -511,28 +532,32 @@ def llr_update(
     elif trace_decay != 1.0:
         for i in range(fill):
             traces[i] *= trace_decay
-    # 2. Fresh query: neighbours, fitted neighbour outputs, model output.
-    kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-    fb = _fit(
-        xw,
-        inputs_t,
-        outputs,
-        ni,
-        kk,
-        angle,
-        fallback,
-        weights,
-        rcond,
-        dmat,
-        amat,
-        vmat,
-        yc,
-        md,
-        my,
-        sig2,
-        fx,
-        sl,
-    )
+    # 2. Query: neighbours, fitted neighbour outputs, model output.
+    if reuse:
+        kk = meta[0]
+        fb = meta[1] != 0
+    else:
+        kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
+        fb = _fit(
+            xw,
+            inputs_t,
+            outputs,
+            ni,
+            kk,
+            angle,
+            fallback,
+            weights,
+            rcond,
+            dmat,
+            amat,
+            vmat,
+            yc,
+            md,
+            my,
+            sig2,
+            fx,
+            sl,
+        )
     if fb:
         kk = 1
     # 3.-4. Replacing traces and smoothing of the neighbours.

@@ -44,9 +44,11 @@ class LLR(Approximator):
        the axis-aligned box of its neighbours in every input, returns the nearest sample's
        output with a zero Jacobian instead. An empty memory gives 0 and a zero Jacobian.
 
-    ``update(x, error, target)`` (libacrl Sec. 9.5-9.6, without the cache and without the
-    trace exception of the most recent insertion): decays all traces by ``trace_decay``,
-    queries x afresh, sets each neighbour's trace to 1, overwrites each neighbour's output
+    ``update(x, error, target)`` (libacrl Sec. 9.5-9.6, without their stale cache and without
+    the trace exception of the most recent insertion): decays all traces by ``trace_decay``,
+    queries x afresh (reusing the neighbours and fit of the last query when it was at this
+    x and the memory has not changed since: the same result, one search less), sets each
+    neighbour's trace to 1, overwrites each neighbour's output
     with its fitted value and smooths its score
     (``score_smoothing * old + (1 - score_smoothing) * new``, new being its distance to x
     or its squared residual), inserts (x, target) into the next free row or, once full,
@@ -142,6 +144,8 @@ class LLR(Approximator):
         self._fill = 0
         self._ws = np.zeros(_k.workspace_size(d, m, k, n_mem))
         self._ni = np.zeros(k, dtype=np.int64)
+        self._meta = np.zeros(2, dtype=np.int64)  # neighbour count, fallback flag
+        self._queried: list[float] | None = None  # the last query, while the memory is as then
         self._xshape = (d,)
         self._yshape = (m,)
         self._jshape = (m, d)
@@ -280,11 +284,13 @@ class LLR(Approximator):
             self._rcond,
             self._ws,
             self._ni,
+            self._meta,
             y,
             jac,
         )
         if status:
             self._raise_status(status, x, None, None)
+        self._queried = x.tolist()
         return y
 
     def value(self, x: np.ndarray) -> np.ndarray:
@@ -314,11 +320,14 @@ class LLR(Approximator):
             self._rcond,
             self._ws,
             self._ni,
+            self._meta,
             out,
         )
         if status:
+            self._queried = None
             self._check_batch(xs)
             raise ValueError(f"{type(self).__name__} inputs must be finite")
+        self._queried = xs[-1].tolist() if xs.shape[0] else self._queried
         return out
 
     # ----------------------------------------------------------------- learning
@@ -328,6 +337,8 @@ class LLR(Approximator):
         x = self._input(x)
         e = self._output_vector(error, self._ebuf, "error")
         t = self._output_vector(target, self._tbuf, "target")
+        reuse = self._queried is not None and x.tolist() == self._queried
+        self._queried = None
         status, fill = _k.llr_update(
             x,
             e,
@@ -350,6 +361,8 @@ class LLR(Approximator):
             self.output_high,
             self._ws,
             self._ni,
+            self._meta,
+            reuse,
         )
         if status:
             self._raise_status(status, x, error, target)
@@ -361,6 +374,7 @@ class LLR(Approximator):
 
     def reset(self) -> None:
         """Empties the memory (start of an experiment)."""
+        self._queried = None
         self._inputs_t[:] = 0.0
         self._outputs[:] = 0.0
         self._scores[:] = 0.0
