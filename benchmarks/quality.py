@@ -1,9 +1,11 @@
 """Issue 4's quality benchmark: 10 seeds x 600 episodes of each Table I configuration.
 
 Usage: python benchmarks/quality.py [--seeds 10] [--episodes 600] [--out runs/quality]
-       [--only sac-rbf-best ...]
+       [--only mlac-llr-best ...] [--set NAME=VALUE ...] [--workers N]
 Prints, per configuration, the mean return of episodes 1-50 and 41-50, the last 50 learning
-episodes and the final greedy episode, with 95 % confidence intervals over seeds.
+episodes and the final greedy episode, with 95 % confidence intervals over seeds, then the
+issue's criteria with the measured value and whether each is met.  ``--set`` changes a field
+of every configuration (e.g. ``--set agent.update_order='"code"'``).
 """
 
 from __future__ import annotations
@@ -16,8 +18,21 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
+from mlac.cli import _toml_value
 from mlac.stats import mean_ci
 from mlac.train import train
+
+# (configuration, metric, threshold): the issue's criteria, each "mean >= threshold".
+CRITERIA = [
+    ("mlac-llr-quick", "ep41-50", -1300.0),
+    ("mlac-llr-best", "final", -880.0),
+    ("sac-rbf-best", "final", -1200.0),
+] + [
+    (f"{algo}-{approx}-{tuning}", "final", -1500.0)
+    for tuning in cfg.TUNINGS
+    for algo in cfg.ALGORITHMS
+    for approx in cfg.APPROXIMATORS
+]
 
 
 def main() -> None:
@@ -27,6 +42,7 @@ def main() -> None:
     parser.add_argument("--out", default="runs/quality")
     parser.add_argument("--workers", type=int)
     parser.add_argument("--only", nargs="*")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     args = parser.parse_args()
     rows = {}
     start = time.perf_counter()
@@ -37,6 +53,9 @@ def main() -> None:
                 if args.only and name not in args.only:
                     continue
                 config = cfg.set_field(cfg.preset(algo, approx, tuning), "episodes", args.episodes)
+                for item in args.set:
+                    field, _, value = item.partition("=")
+                    config = cfg.set_field(config, field, _toml_value(value))
                 result = train(
                     config, range(args.seeds), Path(args.out) / name, args.workers, progress=False
                 )
@@ -54,8 +73,15 @@ def main() -> None:
                 rows[name] = summary
                 print(name, json.dumps(summary), flush=True)
     print(f"total wall time {time.perf_counter() - start:.0f} s")
+    for name, metric, threshold in CRITERIA:
+        if name in rows:
+            value = rows[name][metric][0]
+            verdict = "met" if value >= threshold else "NOT met"
+            print(f"{name:16s} {metric:8s} {value:8.1f} >= {threshold:7.1f}  {verdict}")
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    (Path(args.out) / "summary.json").write_text(json.dumps(rows, indent=1) + "\n")
+    (Path(args.out) / "summary.json").write_text(
+        json.dumps({"set": args.set, "seeds": args.seeds, "rows": rows}, indent=1) + "\n"
+    )
 
 
 if __name__ == "__main__":

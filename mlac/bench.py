@@ -99,38 +99,48 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
     return costs
 
 
-def step_costs(warmup_episodes: int = 25, episodes: int = 5) -> dict[str, float]:
+def step_costs(warmup_episodes: int = 25, rounds: int = 20) -> dict[str, float]:
     """Per-control-step costs (environment included) of the six combinations, and of the
-    bare environment step, after ``warmup_episodes`` so that LLR memories are full."""
+    bare environment step, after ``warmup_episodes`` so that LLR memories are full.
+
+    The measurements are interleaved: each of ``rounds`` rounds times one bare episode and
+    one learning episode of every combination, and each cost is the fastest round, so that
+    a slow spell of the machine does not fall on one name only.
+    """
     from mlac import config as cfg
     from mlac.agents import make_agent
     from mlac.experiment import make_environment, task_info
     from mlac.loop import EnvironmentLoop
 
-    costs: dict[str, float] = {}
     env = make_environment(cfg.preset("sac", "rbf"), 0)
     action = np.array([1.0])
 
-    def bare_episode():
+    def bare_episode() -> float:
+        start = time.perf_counter()
         ts = env.reset()
+        steps = 0
         while not ts.last():
             ts = env.step(action)
+            steps += 1
+        return (time.perf_counter() - start) / steps
 
-    costs["step/env"] = _per_call(bare_episode, repeat=5) / 100
+    loops = {}
     for algo in ("sac", "mlac", "rmac"):
         for approx in ("rbf", "llr"):
             config = cfg.preset(algo, approx, "quick")
-            env = make_environment(config, 0)
-            agent = make_agent(config, task_info(env), np.random.default_rng(0))
-            loop = EnvironmentLoop(env, agent)
+            environment = make_environment(config, 0)
+            agent = make_agent(config, task_info(environment), np.random.default_rng(0))
+            loop = EnvironmentLoop(environment, agent)
             for _ in range(warmup_episodes):
                 loop.run_episode()
-            best = math.inf
-            for _ in range(episodes):
-                result = loop.run_episode()
-                best = min(best, result.wall_time / result.steps)
-            costs[f"step/{algo}-{approx}"] = best * 1e6
-    return costs
+            loops[f"step/{algo}-{approx}"] = loop
+    best = dict.fromkeys(["step/env", *loops], math.inf)
+    for _ in range(rounds):
+        best["step/env"] = min(best["step/env"], bare_episode())
+        for name, loop in loops.items():
+            result = loop.run_episode()
+            best[name] = min(best[name], result.wall_time / result.steps)
+    return {name: value * 1e6 for name, value in best.items()}
 
 
 def run(json_output: bool = False, quick: bool = False) -> dict[str, float]:
@@ -138,7 +148,7 @@ def run(json_output: bool = False, quick: bool = False) -> dict[str, float]:
     import json
 
     costs = approximator_costs(quick=quick)
-    costs.update(step_costs(warmup_episodes=3 if quick else 25, episodes=2 if quick else 5))
+    costs.update(step_costs(warmup_episodes=3 if quick else 25, rounds=3 if quick else 20))
     if json_output:
         print(json.dumps({k: round(v, 3) for k, v in costs.items()}))
     else:

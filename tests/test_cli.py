@@ -102,7 +102,7 @@ def test_bench_names(capsys):
     from mlac.bench import approximator_costs, step_costs
 
     costs = approximator_costs(quick=True)
-    costs.update(step_costs(warmup_episodes=1, episodes=1))
+    costs.update(step_costs(warmup_episodes=1, rounds=1))
     names = ["llr/query", "llr/update", "rbf/value_grad", "step/env"]
     names += [f"step/{a}-{b}" for a in ("sac", "mlac", "rmac") for b in ("rbf", "llr")]
     for name in names:

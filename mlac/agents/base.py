@@ -119,6 +119,7 @@ class Agent(ABC):
         self._r = 0.0
         self._discount = 1.0
         self._next_policy: np.ndarray | None = None
+        self._action: np.ndarray | None = None  # the last action returned by select_action
         self._last_observation = None
 
     # ------------------------------------------------------------------ the acme protocol
@@ -146,11 +147,19 @@ class Agent(ABC):
         self._next_policy = None
         self._u_pol = self._saturate(output)
         self._du = self.exploration.draw(self._k) if self.exploring else self.exploration.zero
-        return self._saturate(output + self._du)
+        if self._du is self.exploration.zero:
+            action = self._u_pol.copy()
+        else:
+            action = self._saturate(output + self._du)
+        self._action = action
+        return action
 
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
         """Records the applied action u_k, the reward r_{k+1} and x_{k+1}."""
-        self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
+        if action is self._action:  # as selected, saturated already
+            self._u = action.copy()
+        else:
+            self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
         self._r = float(next_timestep.reward)
         self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
         self._x_t = self._state(next_timestep.observation)
