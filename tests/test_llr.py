@@ -579,3 +579,16 @@ def test_update_after_a_query_at_the_same_input_reuses_it_with_the_same_result(f
         reusing.update(other, error, target)
     for key, value in fresh.state_dict().items():
         np.testing.assert_array_equal(reusing.state_dict()[key], value)
+
+
+def test_update_towards_is_an_update_by_the_prediction_error():
+    rng = np.random.default_rng(2)
+    kw = dict(memory_size=30, neighbours=5, learning_rate=0.4, nearest_fallback=False)
+    by_hand, towards = LLR(3, 2, **kw), LLR(3, 2, **kw)
+    for _ in range(80):
+        x, target = rng.normal(size=3), rng.normal(size=2)
+        by_hand.update(x, target - by_hand.value(x), target)
+        towards.value(rng.normal(size=3))  # a query elsewhere: no reuse
+        towards.update_towards(x, target)
+    for key, value in by_hand.state_dict().items():
+        np.testing.assert_array_equal(towards.state_dict()[key], value)

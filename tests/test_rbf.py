@@ -175,6 +175,17 @@ def test_update_without_traces():
     np.testing.assert_allclose(rbf.value(x), 1.0 * rbf.features(x) @ rbf.features(x))
 
 
+def test_update_towards_moves_by_the_prediction_error():
+    rbf = process_rbf(out_dim=2, learning_rate=0.3)
+    x, target = np.array([0.2, -3.0, 1.0]), np.array([0.5, 1.5])
+    rbf.update(x, np.array([1.0, -1.0]), target)
+    before = rbf.value(x)
+    theta = rbf.theta.copy()
+    rbf.update_towards(x, target)
+    phi = rbf.features(x)
+    np.testing.assert_allclose(rbf.theta - theta, 0.3 * np.outer(phi, target - before), atol=1e-14)
+
+
 @pytest.mark.parametrize("out_dim", [1, 2])
 def test_update_with_accumulating_traces_reset_traces_and_reset(out_dim):
     alpha, decay = 0.2, 0.6

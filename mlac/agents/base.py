@@ -225,8 +225,9 @@ class Agent(ABC):
         z = np.concatenate((self._x_tm1, self._u))
         target = self._unwrapped_next_state()
         if prediction is None:
-            prediction = process.value(z)
-        process.update(z, target - prediction, target)
+            process.update_towards(z, target)
+        else:
+            process.update(z, target - prediction, target)
 
     @abstractmethod
     def _policy(self, x: np.ndarray) -> np.ndarray:

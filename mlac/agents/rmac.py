@@ -94,7 +94,9 @@ class RMAC(Agent):
         x_r = self.best_reachable_state(x) if self.exploring else None
         self._next_policy = self._policy(self._x_t)  # Algorithm 1, lines 12-13
         if x_r is not None:
-            current = reference_x if self._stale else self.reference.value(x)
-            self.reference.update(x, x_r - current, x_r)
+            if self._stale:
+                self.reference.update(x, x_r - reference_x, x_r)
+            else:
+                self.reference.update_towards(x, x_r)
         self._process_step(self.process)
         self._critic_step()

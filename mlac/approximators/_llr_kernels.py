@@ -504,11 +504,13 @@ def llr_update(
     ni: np.ndarray,
     meta: np.ndarray,
     reuse: bool,
+    towards: bool,
 ) -> tuple[int, int]:
     """One LLR learning step (libacrl section 9.5-9.6); returns (status, new fill).
 
     ``reuse``: the last query was at this x on the present memory, so its neighbours and
     fit, still in the workspace and ``meta``, are used instead of a new search.
+    ``towards``: the error is target - f(x), f(x) from this step's fit (``error`` is unused).
 
     Decays the traces, queries x, sets the neighbours' traces to 1, smooths the neighbours
     (outputs <- fitted values, scores <- smoothed distance or residual), inserts (x, target)
@@ -522,7 +524,7 @@ def llr_update(
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT, fill
     for o in range(m):
-        if not math.isfinite(error[o]):
+        if not (towards or math.isfinite(error[o])):
             return BAD_ERROR, fill
         if not math.isfinite(target[o]):
             return BAD_TARGET, fill
@@ -616,7 +618,7 @@ def llr_update(
         # Only the neighbours and the new row have non-zero traces (all 1), and every other
         # stored output was clipped by an earlier update: touch just those rows.
         for o in range(m):
-            c = learning_rate * error[o]
+            c = learning_rate * (target[o] - fx[o] if towards else error[o])
             lo = low[o]
             hi = high[o]
             for i in range(kk + 1):
@@ -626,7 +628,7 @@ def llr_update(
                 outputs[r, o] = min(max(outputs[r, o] + c, lo), hi)
         return OK, fill
     for o in range(m):
-        c = learning_rate * error[o]
+        c = learning_rate * (target[o] - fx[o] if towards else error[o])
         lo = low[o]
         hi = high[o]
         if c != 0.0:

@@ -145,6 +145,14 @@ class Approximator(ABC):
     def update(self, x: np.ndarray, error: np.ndarray | float, target: np.ndarray | float) -> None:
         """Moves the parameters by alpha * error * trace (traces decayed by gamma*lambda)."""
 
+    def update_towards(self, x: np.ndarray, target: np.ndarray) -> None:
+        """A supervised step towards ``target`` at x: ``update(x, target - f(x), target)``.
+
+        The process model's update of Algorithm 1 (line 17) and the reference model's of
+        eq. (5); subclasses may do it with one evaluation of f(x) instead of two.
+        """
+        self.update(x, np.asarray(target, np.float64) - self.value(x), target)
+
     @abstractmethod
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces (start of an episode)."""

@@ -334,8 +334,14 @@ class LLR(Approximator):
 
     def update(self, x: np.ndarray, error: np.ndarray | float, target: np.ndarray | float) -> None:
         """Learning step: traces, neighbour smoothing, insertion of (x, target), alpha*error*z."""
+        self._update(x, self._output_vector(error, self._ebuf, "error"), target, False)
+
+    def update_towards(self, x: np.ndarray, target: np.ndarray) -> None:
+        """``update(x, target - f(x), target)`` with f(x) from the update's own fit."""
+        self._update(x, self._ebuf, target, True)
+
+    def _update(self, x: np.ndarray, e: np.ndarray, target: object, towards: bool) -> None:
         x = self._input(x)
-        e = self._output_vector(error, self._ebuf, "error")
         t = self._output_vector(target, self._tbuf, "target")
         reuse = self._queried is not None and x.tolist() == self._queried
         self._queried = None
@@ -363,9 +369,10 @@ class LLR(Approximator):
             self._ni,
             self._meta,
             reuse,
+            towards,
         )
         if status:
-            self._raise_status(status, x, error, target)
+            self._raise_status(status, x, e, target)
         self._fill = fill
 
     def reset_traces(self) -> None:
