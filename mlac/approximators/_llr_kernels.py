@@ -369,6 +369,38 @@ def workspace_size(d: int, m: int, k: int, n: int) -> int:
 
 
 @njit(cache=True)
+def _search_and_fit(
+    xw: np.ndarray,
+    inputs_t: np.ndarray,
+    outputs: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    fallback: bool,
+    rcond: float,
+    ws: np.ndarray,
+    ni: np.ndarray,
+    meta: np.ndarray,
+) -> None:
+    """The neighbours and local fit of the prepared query xw, kept in the workspace.
+
+    The value goes into the workspace's model output, the slope into its slope, and the
+    neighbour count and the fallback flag into ``meta``: what ``llr_update`` reuses.
+    """
+    _, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(
+        ws, inputs_t.shape[0], outputs.shape[1], k
+    )
+    kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
+    fb = _fit(
+        xw, inputs_t, outputs, ni, kk, angle, fallback, weights, rcond,
+        dmat, amat, vmat, yc, md, my, sig2, fx, sl,
+    )  # fmt: skip
+    meta[0] = kk
+    meta[1] = fb
+
+
+@njit(cache=True)
 def llr_query(
     x: np.ndarray,
     inputs_t: np.ndarray,
@@ -390,36 +422,12 @@ def llr_query(
     The neighbours, the fit and (in ``meta``) their count and the fallback flag stay in the
     workspace, where ``llr_update`` can reuse them for the same x on an unchanged memory.
     """
-    d = inputs_t.shape[0]
-    m = outputs.shape[1]
-    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(ws, d, m, k)
+    xw, _, _, _, _, _, _, _, fx, sl, _, _ = _carve(ws, inputs_t.shape[0], outputs.shape[1], k)
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
-    kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-    fb = _fit(
-        xw,
-        inputs_t,
-        outputs,
-        ni,
-        kk,
-        angle,
-        fallback,
-        weights,
-        rcond,
-        dmat,
-        amat,
-        vmat,
-        yc,
-        md,
-        my,
-        sig2,
-        y,
-        jac,
-    )
-    meta[0] = kk
-    meta[1] = fb
-    fx[:] = y
-    sl[:, :] = jac
+    _search_and_fit(xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta)
+    y[:] = fx
+    jac[:, :] = sl
     return OK
 
 
@@ -444,38 +452,17 @@ def llr_predict(
     The workspace and ``meta`` keep the last row's neighbours and fit (as ``llr_query``).
     """
     d = inputs_t.shape[0]
-    m = outputs.shape[1]
-    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(ws, d, m, k)
+    xw, _, _, _, _, _, _, _, fx, _, _, _ = _carve(ws, d, outputs.shape[1], k)
     for r in range(xs.shape[0]):
         for j in range(d):
             if not math.isfinite(xs[r, j]):
                 return BAD_INPUT
     for r in range(xs.shape[0]):
         _prepare_query(xs[r], angle, xw)
-        kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-        fb = _fit(
-            xw,
-            inputs_t,
-            outputs,
-            ni,
-            kk,
-            angle,
-            fallback,
-            weights,
-            rcond,
-            dmat,
-            amat,
-            vmat,
-            yc,
-            md,
-            my,
-            sig2,
-            out[r],
-            sl,
+        _search_and_fit(
+            xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta
         )
-        meta[0] = kk
-        meta[1] = fb
-        fx[:] = out[r]
+        out[r] = fx
     return OK
 
 
@@ -520,7 +507,7 @@ def llr_update(
     n_mem = inputs_t.shape[1]
     d = inputs_t.shape[0]
     m = outputs.shape[1]
-    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(ws, d, m, k)
+    xw, nd, dmat, _, _, _, md, my, fx, sl, _, _ = _carve(ws, d, m, k)
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT, fill
     for o in range(m):
@@ -535,31 +522,12 @@ def llr_update(
         for i in range(fill):
             traces[i] *= trace_decay
     # 2. Query: neighbours, fitted neighbour outputs, model output.
-    if reuse:
-        kk = meta[0]
-        fb = meta[1] != 0
-    else:
-        kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
-        fb = _fit(
-            xw,
-            inputs_t,
-            outputs,
-            ni,
-            kk,
-            angle,
-            fallback,
-            weights,
-            rcond,
-            dmat,
-            amat,
-            vmat,
-            yc,
-            md,
-            my,
-            sig2,
-            fx,
-            sl,
+    if not reuse:
+        _search_and_fit(
+            xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta
         )
+    kk = meta[0]
+    fb = meta[1] != 0
     if fb:
         kk = 1
     # 3.-4. Replacing traces and smoothing of the neighbours.
