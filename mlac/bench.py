@@ -72,7 +72,9 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
     costs["llr/update"] = _per_call(update)
     for memory in (20_000,) if quick else (20_000, 200_000):
         big = _full_llr(memory, 25, rng)
-        costs[f"llr/query/N={memory}"] = _per_call(lambda big=big: big.value_and_jacobian(x))
+        costs[f"llr/query/N={memory}"] = _per_call(
+            lambda big=big: big.value_and_jacobian(queries[next(i) & 63])
+        )
     rbf = RBF(
         (15, 10),
         (-PI, -8 * PI),

@@ -70,6 +70,9 @@ class LLRConfig:
         (mean neighbour distance) or "residual" (squared fit error).
       rcond: Relative singular-value cut-off of the local fits (in the distance metric's
         units); guards against unbounded slopes from near-collinear neighbours.
+      cache_size: Neighbour lists kept for repeated queries, repaired on every insertion:
+        a speed setting that never changes a result (0: no cache). Not the authors' stale
+        cache (libacrl Sec. 9.8).
     """
 
     kind: Literal["llr"] = "llr"
@@ -81,6 +84,7 @@ class LLRConfig:
     nearest_fallback: bool = True
     score: Literal["distance", "residual"] = "distance"
     rcond: float = 1e-5
+    cache_size: int = 4
 
 
 ApproximatorConfig = RBFConfig | LLRConfig
@@ -407,6 +411,7 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(1 <= obj.neighbours <= obj.memory_size, "neighbours", "in [1, memory_size]")
         need(all(w >= 0 for w in obj.distance_weights), "distance_weights", ">= 0")
         need(0 <= obj.rcond < 1, "rcond", "in [0, 1)")
+        need(obj.cache_size >= 0, "cache_size", ">= 0")
     if isinstance(obj, ExplorationConfig):
         need(obj.sigma >= 0 and math.isfinite(obj.sigma), "sigma", ">= 0")
         need(obj.interval >= 1, "interval", ">= 1")

@@ -592,3 +592,39 @@ def test_update_towards_is_an_update_by_the_prediction_error():
         towards.update_towards(x, target)
     for key, value in by_hand.state_dict().items():
         np.testing.assert_array_equal(towards.state_dict()[key], value)
+
+
+@pytest.mark.parametrize("fallback", [True, False])
+@pytest.mark.parametrize("memory_size,neighbours", [(12, 5), (40, 4), (200, 8)])
+def test_neighbour_cache_never_changes_a_result(memory_size, neighbours, fallback):
+    """Cached neighbour lists are repaired on every insertion, so every query and update
+    gives bit for bit what a fresh search gives. Three probes, queried every step, stay in
+    the cache for many updates while updates next to them replace their neighbours;
+    inputs on a coarse grid make exact duplicates and distance ties."""
+    rng = np.random.default_rng(memory_size + neighbours)
+    kw = dict(
+        memory_size=memory_size,
+        neighbours=neighbours,
+        learning_rate=0.3,
+        trace_decay=0.5,
+        distance_weights=(1.0, 0.5),
+        angle_dims=(True, False),
+        nearest_fallback=fallback,
+    )
+    fresh, cached = LLR(2, 2, cache_size=0, **kw), LLR(2, 2, cache_size=16, **kw)
+    grid = np.array([[a, w] for a in np.linspace(-math.pi, math.pi, 9)[:-1] for w in range(-3, 4)])
+    probes = grid[[0, 20, 41]]
+    for step in range(600):
+        x = probes[step % 3] + rng.integers(-2, 3, size=2) * (math.pi / 4, 1.0)
+        if rng.random() < 0.3:
+            x = x + rng.normal(0, 0.2, 2)
+        for q in probes:
+            for a, b in zip(fresh.value_and_jacobian(q), cached.value_and_jacobian(q)):
+                np.testing.assert_array_equal(b, a)
+        if step % 50 == 0:  # a batch elsewhere replaces one probe's entry
+            np.testing.assert_array_equal(cached.predict(grid[5:7]), fresh.predict(grid[5:7]))
+        error, target = rng.normal(size=2), rng.normal(size=2)
+        fresh.update(x, error, target)
+        cached.update(x, error, target)
+    for key, value in fresh.state_dict().items():
+        np.testing.assert_array_equal(cached.state_dict()[key], value)

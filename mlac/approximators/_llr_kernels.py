@@ -327,20 +327,32 @@ def _fit(
     return False
 
 
+#: Neighbours a cached list keeps beyond k, so that it stays exact when one of them moves.
+CACHE_SPARE = 2
+
+
+def list_size(k: int) -> int:
+    """Length of a neighbour list (k, and the spare entries of a cached list)."""
+    return k + CACHE_SPARE
+
+
 @njit(cache=True)
-def _carve(ws: np.ndarray, d: int, m: int, k: int) -> tuple:
+def _carve(ws: np.ndarray, d: int, m: int, k: int, c: int) -> tuple:
     """Splits the float workspace into the scratch arrays of one query (no copies).
 
-    Returns the wrapped query (d), neighbour distances (k), the neighbours' centred inputs
-    D (k x d), the SVD work matrix (k x d), V (d x d), the centred outputs (k x m), the
-    means of D (d) and of the outputs (m), the model output (m), the slope (m x d), the
-    squared singular values (d) and the distance buffer (the rest, >= memory size).
+    Returns the wrapped query (d), neighbour distances (k + CACHE_SPARE), the neighbours'
+    centred inputs D (k x d), the SVD work matrix (k x d), V (d x d), the centred outputs
+    (k x m), the means of D (d) and of the outputs (m), the model output (m), the slope
+    (m x d), the squared singular values (d), the float part of the neighbour cache
+    (c x (d + k + CACHE_SPARE): each entry's wrapped query, then its neighbour distances)
+    and the distance buffer (the rest, >= memory size).
     """
+    kc = k + CACHE_SPARE
     o = 0
     xw = ws[o : o + d]
     o += d
-    nd = ws[o : o + k]
-    o += k
+    nd = ws[o : o + kc]
+    o += kc
     dmat = ws[o : o + k * d].reshape((k, d))
     o += k * d
     amat = ws[o : o + k * d].reshape((k, d))
@@ -359,13 +371,152 @@ def _carve(ws: np.ndarray, d: int, m: int, k: int) -> tuple:
     o += m * d
     sig2 = ws[o : o + d]
     o += d
+    cache = ws[o : o + c * (d + kc)].reshape((c, d + kc))
+    o += c * (d + kc)
     buf = ws[o:]
-    return xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf
+    return xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf
 
 
-def workspace_size(d: int, m: int, k: int, n: int) -> int:
-    """Length of the float workspace ``_carve`` splits (d inputs, m outputs, k, memory n)."""
-    return 3 * d + k + 2 * k * d + d * d + k * m + 2 * m + m * d + n
+def workspace_size(d: int, m: int, k: int, n: int, c: int) -> int:
+    """Length of the float workspace ``_carve`` splits (d inputs, m outputs, k neighbours,
+    memory n, c cache entries)."""
+    kc = list_size(k)
+    return 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
+
+
+#: Layout of the integer ``meta`` array: the last search's neighbour count and fallback flag,
+#: the next cache entry to replace, the number of cache entries c, then c entries of
+#: (list length, or -1 when empty; k + CACHE_SPARE neighbour rows).
+META_COUNT, META_FALLBACK, META_NEXT, META_ENTRIES, META_HEADER = 0, 1, 2, 3, 4
+
+
+def meta_size(k: int, c: int) -> int:
+    """Length of the integer ``meta`` array for k neighbours and c cache entries."""
+    return META_HEADER + c * (list_size(k) + 1)
+
+
+@njit(cache=True)
+def _row_distance(a: np.ndarray, b: np.ndarray, weights: np.ndarray, angle: np.ndarray) -> float:
+    """The weighted L1 distance of two wrapped inputs, bit for bit as ``_distances``."""
+    dist = 0.0
+    for j in range(a.shape[0]):
+        t = abs(a[j] - b[j])
+        if angle[j]:
+            t = min(t, TWO_PI - t)
+        if j == 0:
+            dist = weights[j] * t
+        else:
+            dist += weights[j] * t
+    return dist
+
+
+@njit(cache=True)
+def _cached_search(
+    xw: np.ndarray,
+    inputs_t: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    nd: np.ndarray,
+    ni: np.ndarray,
+    dist: np.ndarray,
+    cache: np.ndarray,
+    meta: np.ndarray,
+) -> int:
+    """``_search`` through the neighbour cache: an entry for exactly xw gives its neighbours.
+
+    Each entry holds the L nearest rows of its query, sorted by (distance, row), with
+    min(fill, k) <= L <= k + CACHE_SPARE; ``_repair_cache`` keeps that true as rows change,
+    so a hit gives exactly what a fresh search would. A miss searches k + CACHE_SPARE
+    neighbours and stores them over the oldest entry. Returns min(fill, k).
+    """
+    d = xw.shape[0]
+    n_entries = meta[META_ENTRIES]
+    kc = k + CACHE_SPARE
+    for c in range(n_entries):
+        base = META_HEADER + c * (kc + 1)
+        if meta[base] < 0:
+            continue
+        same = True
+        for j in range(d):
+            if cache[c, j] != xw[j]:
+                same = False
+                break
+        if same:
+            kk = min(fill, k)
+            for i in range(kk):
+                ni[i] = meta[base + 1 + i]
+                nd[i] = cache[c, d + i]
+            return kk
+    if n_entries == 0:
+        return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
+    length = _search(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist)
+    c = meta[META_NEXT]
+    meta[META_NEXT] = (c + 1) % n_entries
+    base = META_HEADER + c * (kc + 1)
+    meta[base] = length
+    for j in range(d):
+        cache[c, j] = xw[j]
+    for i in range(length):
+        meta[base + 1 + i] = ni[i]
+        cache[c, d + i] = nd[i]
+    return min(length, k)
+
+
+@njit(cache=True)
+def _repair_cache(
+    xw: np.ndarray,
+    pos: int,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    cache: np.ndarray,
+    meta: np.ndarray,
+) -> None:
+    """Keeps the cached neighbour lists exact after row ``pos`` took the input xw.
+
+    A list of the L nearest rows is still the L nearest of the unchanged rows once ``pos``
+    is taken out of it; (distance to xw, pos) then goes in if it sorts before the list's
+    last entry (the last one dropping out of a full list). A list left with fewer than
+    min(fill, k) entries is dropped. ``fill``: the number of rows after the insertion.
+    """
+    d = xw.shape[0]
+    kc = k + CACHE_SPARE
+    for c in range(meta[META_ENTRIES]):
+        base = META_HEADER + c * (kc + 1)
+        length = meta[base]
+        if length < 0:
+            continue
+        for i in range(length):
+            if meta[base + 1 + i] == pos:
+                for q in range(i, length - 1):
+                    meta[base + 1 + q] = meta[base + 2 + q]
+                    cache[c, d + q] = cache[c, d + q + 1]
+                length -= 1
+                break
+        if length > 0:
+            dv = _row_distance(cache[c, :d], xw, weights, angle)
+            last_d = cache[c, d + length - 1]
+            last_r = meta[base + length]
+            if dv < last_d or (dv == last_d and pos < last_r):
+                p = length
+                if length == kc:
+                    p -= 1
+                else:
+                    length += 1
+                while p > 0:
+                    prev_d = cache[c, d + p - 1]
+                    prev_r = meta[base + p]
+                    if not (prev_d > dv or (prev_d == dv and prev_r > pos)):
+                        break
+                    cache[c, d + p] = prev_d
+                    meta[base + 1 + p] = prev_r
+                    p -= 1
+                cache[c, d + p] = dv
+                meta[base + 1 + p] = pos
+        meta[base] = length if length >= min(fill, k) else -1
 
 
 @njit(cache=True)
@@ -388,16 +539,16 @@ def _search_and_fit(
     The value goes into the workspace's model output, the slope into its slope, and the
     neighbour count and the fallback flag into ``meta``: what ``llr_update`` reuses.
     """
-    _, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, buf = _carve(
-        ws, inputs_t.shape[0], outputs.shape[1], k
+    _, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf = _carve(
+        ws, inputs_t.shape[0], outputs.shape[1], k, meta[META_ENTRIES]
     )
-    kk = _search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf)
+    kk = _cached_search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf, cache, meta)
     fb = _fit(
         xw, inputs_t, outputs, ni, kk, angle, fallback, weights, rcond,
         dmat, amat, vmat, yc, md, my, sig2, fx, sl,
     )  # fmt: skip
-    meta[0] = kk
-    meta[1] = fb
+    meta[META_COUNT] = kk
+    meta[META_FALLBACK] = fb
 
 
 @njit(cache=True)
@@ -422,7 +573,9 @@ def llr_query(
     The neighbours, the fit and (in ``meta``) their count and the fallback flag stay in the
     workspace, where ``llr_update`` can reuse them for the same x on an unchanged memory.
     """
-    xw, _, _, _, _, _, _, _, fx, sl, _, _ = _carve(ws, inputs_t.shape[0], outputs.shape[1], k)
+    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = _carve(
+        ws, inputs_t.shape[0], outputs.shape[1], k, meta[META_ENTRIES]
+    )
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     _search_and_fit(xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta)
@@ -452,7 +605,7 @@ def llr_predict(
     The workspace and ``meta`` keep the last row's neighbours and fit (as ``llr_query``).
     """
     d = inputs_t.shape[0]
-    xw, _, _, _, _, _, _, _, fx, _, _, _ = _carve(ws, d, outputs.shape[1], k)
+    xw, _, _, _, _, _, _, _, fx, _, _, _, _ = _carve(ws, d, outputs.shape[1], k, meta[META_ENTRIES])
     for r in range(xs.shape[0]):
         for j in range(d):
             if not math.isfinite(xs[r, j]):
@@ -507,7 +660,7 @@ def llr_update(
     n_mem = inputs_t.shape[1]
     d = inputs_t.shape[0]
     m = outputs.shape[1]
-    xw, nd, dmat, _, _, _, md, my, fx, sl, _, _ = _carve(ws, d, m, k)
+    xw, nd, dmat, _, _, _, md, my, fx, sl, _, cache, _ = _carve(ws, d, m, k, meta[META_ENTRIES])
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT, fill
     for o in range(m):
@@ -526,8 +679,8 @@ def llr_update(
         _search_and_fit(
             xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta
         )
-    kk = meta[0]
-    fb = meta[1] != 0
+    kk = meta[META_COUNT]
+    fb = meta[META_FALLBACK] != 0
     if fb:
         kk = 1
     # 3.-4. Replacing traces and smoothing of the neighbours.
@@ -581,6 +734,7 @@ def llr_update(
         outputs[pos, o] = target[o]
     scores[pos] = new_score
     traces[pos] = 1.0
+    _repair_cache(xw, pos, fill, k, weights, angle, cache, meta)
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
     if trace_decay == 0.0:
         # Only the neighbours and the new row have non-zero traces (all 1), and every other

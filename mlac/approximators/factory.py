@@ -87,6 +87,7 @@ def make_approximator(
             nearest_fallback=config.nearest_fallback,
             score=config.score,
             rcond=config.rcond,
+            cache_size=config.cache_size,
         )
     except ConfigError:
         raise

@@ -70,6 +70,11 @@ class LLR(Approximator):
       nearest_fallback: Use the nearest neighbour outside the neighbours' box.
       score: "distance" (libacrl measure 2) or "residual" (measure 1).
       score_smoothing: Weight of the old score when a neighbour's score is updated, [0, 1].
+      cache_size: Number of neighbour lists kept for repeated queries (0: none). A list is
+        repaired on every insertion, so a cached search gives exactly the neighbours a
+        fresh one would (unlike the authors' stale cache, libacrl Sec. 9.8), and the local
+        fit is always made afresh from the present outputs: the cache changes the cost of
+        a query, never its result.
       rcond: Relative singular-value cut-off of the local least-squares fit, [0, 1): the
         directions in which the neighbours spread less than ``rcond`` times their widest
         spread (measured in the distance metric's units: inputs scaled by the distance
@@ -93,6 +98,7 @@ class LLR(Approximator):
         score: str = "distance",
         score_smoothing: float = 0.95,
         rcond: float = _k.RCOND,
+        cache_size: int = 4,
     ) -> None:
         self._init_common(in_dim, out_dim, learning_rate, trace_decay, angle_dims, output_bounds)
         d, m = self.in_dim, self.out_dim
@@ -142,9 +148,15 @@ class LLR(Approximator):
         self._scores = np.zeros(n_mem)
         self._traces = np.zeros(n_mem)
         self._fill = 0
-        self._ws = np.zeros(_k.workspace_size(d, m, k, n_mem))
-        self._ni = np.zeros(k, dtype=np.int64)
-        self._meta = np.zeros(2, dtype=np.int64)  # neighbour count, fallback flag
+        cache = _as_count(cache_size, "cache_size")
+        if cache < 0:
+            raise ValueError(f"cache_size must be >= 0, got {cache_size}")
+        self._cache_size = cache
+        self._ws = np.zeros(_k.workspace_size(d, m, k, n_mem, cache))
+        self._ni = np.zeros(_k.list_size(k), dtype=np.int64)
+        self._meta = np.zeros(_k.meta_size(k, cache), dtype=np.int64)
+        self._meta[_k.META_ENTRIES] = cache
+        self._clear_cache()
         self._queried: list[float] | None = None  # the last query, while the memory is as then
         self._xshape = (d,)
         self._yshape = (m,)
@@ -175,6 +187,11 @@ class LLR(Approximator):
     def neighbours(self) -> int:
         """Neighbours per local model (k)."""
         return self._k
+
+    @property
+    def cache_size(self) -> int:
+        """Number of neighbour lists kept for repeated queries."""
+        return self._cache_size
 
     @property
     def nearest_fallback(self) -> bool:
@@ -375,6 +392,10 @@ class LLR(Approximator):
             self._raise_status(status, x, e, target)
         self._fill = fill
 
+    def _clear_cache(self) -> None:
+        """Empties the neighbour cache (the memory's inputs changed outside an update)."""
+        self._meta[_k.META_HEADER :: _k.list_size(self._k) + 1] = -1
+
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces (start of an episode)."""
         self._traces[:] = 0.0
@@ -382,6 +403,7 @@ class LLR(Approximator):
     def reset(self) -> None:
         """Empties the memory (start of an experiment)."""
         self._queried = None
+        self._clear_cache()
         self._inputs_t[:] = 0.0
         self._outputs[:] = 0.0
         self._scores[:] = 0.0
