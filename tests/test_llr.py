@@ -619,7 +619,7 @@ def test_neighbour_cache_never_changes_a_result(memory_size, neighbours, fallbac
         if rng.random() < 0.3:
             x = x + rng.normal(0, 0.2, 2)
         for q in probes:
-            for a, b in zip(fresh.value_and_jacobian(q), cached.value_and_jacobian(q)):
+            for a, b in zip(fresh.value_and_jacobian(q), cached.value_and_jacobian(q), strict=True):
                 np.testing.assert_array_equal(b, a)
         if step % 50 == 0:  # a batch elsewhere replaces one probe's entry
             np.testing.assert_array_equal(cached.predict(grid[5:7]), fresh.predict(grid[5:7]))
