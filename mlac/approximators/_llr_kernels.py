@@ -384,10 +384,10 @@ def workspace_size(d: int, m: int, k: int, n: int, c: int) -> int:
     return 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
 
 
-#: Layout of the integer ``meta`` array: the last search's neighbour count and fallback flag,
-#: the next cache entry to replace, the number of cache entries c, then c entries of
-#: (list length, or -1 when empty; k + CACHE_SPARE neighbour rows).
-META_COUNT, META_FALLBACK, META_NEXT, META_ENTRIES, META_HEADER = 0, 1, 2, 3, 4
+#: Layout of the integer ``meta`` array: the number of stored samples, the last search's
+#: neighbour count and fallback flag, the next cache entry to replace, the number of cache
+#: entries c, then c entries of (list length, or -1 when empty; k + CACHE_SPARE rows).
+META_FILL, META_COUNT, META_FALLBACK, META_NEXT, META_ENTRIES, META_HEADER = 0, 1, 2, 3, 4, 5
 
 
 def meta_size(k: int, c: int) -> int:
@@ -556,7 +556,6 @@ def llr_query(
     x: np.ndarray,
     inputs_t: np.ndarray,
     outputs: np.ndarray,
-    fill: int,
     k: int,
     weights: np.ndarray,
     angle: np.ndarray,
@@ -578,6 +577,7 @@ def llr_query(
     )
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
+    fill = meta[META_FILL]
     _search_and_fit(xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta)
     y[:] = fx
     jac[:, :] = sl
@@ -589,7 +589,6 @@ def llr_predict(
     xs: np.ndarray,
     inputs_t: np.ndarray,
     outputs: np.ndarray,
-    fill: int,
     k: int,
     weights: np.ndarray,
     angle: np.ndarray,
@@ -610,6 +609,7 @@ def llr_predict(
         for j in range(d):
             if not math.isfinite(xs[r, j]):
                 return BAD_INPUT
+    fill = meta[META_FILL]
     for r in range(xs.shape[0]):
         _prepare_query(xs[r], angle, xw)
         _search_and_fit(
@@ -628,7 +628,6 @@ def llr_update(
     outputs: np.ndarray,
     scores: np.ndarray,
     traces: np.ndarray,
-    fill: int,
     k: int,
     weights: np.ndarray,
     angle: np.ndarray,
@@ -636,17 +635,17 @@ def llr_update(
     rcond: float,
     score_mode: int,
     smoothing: float,
-    learning_rate: float,
-    trace_decay: float,
     low: np.ndarray,
     high: np.ndarray,
     ws: np.ndarray,
     ni: np.ndarray,
     meta: np.ndarray,
+    learning_rate: float,
+    trace_decay: float,
     reuse: bool,
     towards: bool,
-) -> tuple[int, int]:
-    """One LLR learning step (libacrl section 9.5-9.6); returns (status, new fill).
+) -> int:
+    """One LLR learning step (libacrl section 9.5-9.6); returns a status code.
 
     ``reuse``: the last query was at this x on the present memory, so its neighbours and
     fit, still in the workspace and ``meta``, are used instead of a new search.
@@ -662,12 +661,13 @@ def llr_update(
     m = outputs.shape[1]
     xw, nd, dmat, _, _, _, md, my, fx, sl, _, cache, _ = _carve(ws, d, m, k, meta[META_ENTRIES])
     if not _prepare_query(x, angle, xw):
-        return BAD_INPUT, fill
+        return BAD_INPUT
     for o in range(m):
         if not (towards or math.isfinite(error[o])):
-            return BAD_ERROR, fill
+            return BAD_ERROR
         if not math.isfinite(target[o]):
-            return BAD_TARGET, fill
+            return BAD_TARGET
+    fill = meta[META_FILL]
     # 1. Decay the traces.
     if trace_decay == 0.0:
         traces[:fill] = 0.0
@@ -721,6 +721,7 @@ def llr_update(
     if fill < n_mem:
         pos = fill
         fill += 1
+        meta[META_FILL] = fill
     else:
         pos = 0
         best = scores[0]
@@ -748,7 +749,7 @@ def llr_update(
                 if i < kk and r == pos:
                     continue  # the replaced row is the new sample
                 outputs[r, o] = min(max(outputs[r, o] + c, lo), hi)
-        return OK, fill
+        return OK
     for o in range(m):
         c = learning_rate * (target[o] - fx[o] if towards else error[o])
         lo = low[o]
@@ -759,4 +760,4 @@ def llr_update(
         elif lo > -np.inf or hi < np.inf:
             for i in range(fill):
                 outputs[i, o] = min(max(outputs[i, o], lo), hi)
-    return OK, fill
+    return OK

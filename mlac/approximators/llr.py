@@ -147,7 +147,6 @@ class LLR(Approximator):
         self._outputs = np.zeros((n_mem, m))
         self._scores = np.zeros(n_mem)
         self._traces = np.zeros(n_mem)
-        self._fill = 0
         cache = _as_count(cache_size, "cache_size")
         if cache < 0:
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
@@ -157,6 +156,16 @@ class LLR(Approximator):
         self._meta = np.zeros(_k.meta_size(k, cache), dtype=np.int64)
         self._meta[_k.META_ENTRIES] = cache
         self._clear_cache()
+        # The kernels' arguments that never change (the arrays are updated in place).
+        self._search_args = (
+            self._inputs_t, self._outputs, k, self._weights, self.angle_dims, self._fallback,
+            rcond, self._ws, self._ni, self._meta,
+        )  # fmt: skip
+        self._update_args = (
+            self._inputs_t, self._outputs, self._scores, self._traces, k, self._weights,
+            self.angle_dims, self._fallback, rcond, self._score_mode, smoothing,
+            self.output_low, self.output_high, self._ws, self._ni, self._meta,
+        )  # fmt: skip
         self._queried: list[float] | None = None  # the last query, while the memory is as then
         self._xshape = (d,)
         self._yshape = (m,)
@@ -168,7 +177,7 @@ class LLR(Approximator):
     def __repr__(self) -> str:
         return (
             f"LLR(in_dim={self.in_dim}, out_dim={self.out_dim}, memory_size={self._memory_size}, "
-            f"neighbours={self._k}, fill={self._fill})"
+            f"neighbours={self._k}, fill={self.fill})"
         )
 
     # ----------------------------------------------------------------- properties
@@ -176,7 +185,7 @@ class LLR(Approximator):
     @property
     def fill(self) -> int:
         """Number of samples stored."""
-        return self._fill
+        return int(self._meta[_k.META_FILL])
 
     @property
     def memory_size(self) -> int:
@@ -214,7 +223,7 @@ class LLR(Approximator):
         return self._weights.copy()
 
     def _view(self, a: np.ndarray) -> np.ndarray:
-        v = a[: self._fill]
+        v = a[: self.fill]
         v.flags.writeable = False
         return v
 
@@ -289,22 +298,7 @@ class LLR(Approximator):
         """The value at x; the slope goes into ``jac``."""
         x = self._input(x)
         y = np.empty(self.out_dim)
-        status = _k.llr_query(
-            x,
-            self._inputs_t,
-            self._outputs,
-            self._fill,
-            self._k,
-            self._weights,
-            self.angle_dims,
-            self._fallback,
-            self._rcond,
-            self._ws,
-            self._ni,
-            self._meta,
-            y,
-            jac,
-        )
+        status = _k.llr_query(x, *self._search_args, y, jac)
         if status:
             self._raise_status(status, x, None, None)
         self._queried = x.tolist()
@@ -325,21 +319,7 @@ class LLR(Approximator):
         if xs.ndim != 2 or xs.shape[1] != self.in_dim:
             xs = self._check_batch(xs)
         out = np.empty((xs.shape[0], self.out_dim))
-        status = _k.llr_predict(
-            xs,
-            self._inputs_t,
-            self._outputs,
-            self._fill,
-            self._k,
-            self._weights,
-            self.angle_dims,
-            self._fallback,
-            self._rcond,
-            self._ws,
-            self._ni,
-            self._meta,
-            out,
-        )
+        status = _k.llr_predict(xs, *self._search_args, out)
         if status:
             self._queried = None
             self._check_batch(xs)
@@ -362,35 +342,11 @@ class LLR(Approximator):
         t = self._output_vector(target, self._tbuf, "target")
         reuse = self._queried is not None and x.tolist() == self._queried
         self._queried = None
-        status, fill = _k.llr_update(
-            x,
-            e,
-            t,
-            self._inputs_t,
-            self._outputs,
-            self._scores,
-            self._traces,
-            self._fill,
-            self._k,
-            self._weights,
-            self.angle_dims,
-            self._fallback,
-            self._rcond,
-            self._score_mode,
-            self._smoothing,
-            self.learning_rate,
-            self.trace_decay,
-            self.output_low,
-            self.output_high,
-            self._ws,
-            self._ni,
-            self._meta,
-            reuse,
-            towards,
+        status = _k.llr_update(
+            x, e, t, *self._update_args, self.learning_rate, self.trace_decay, reuse, towards
         )
         if status:
             self._raise_status(status, x, e, target)
-        self._fill = fill
 
     def _clear_cache(self) -> None:
         """Empties the neighbour cache (the memory's inputs changed outside an update)."""
@@ -408,13 +364,13 @@ class LLR(Approximator):
         self._outputs[:] = 0.0
         self._scores[:] = 0.0
         self._traces[:] = 0.0
-        self._fill = 0
+        self._meta[_k.META_FILL] = 0
 
     # ----------------------------------------------------------------- state
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Returns the filled rows of the memory and the fill count as arrays."""
-        n = self._fill
+        n = self.fill
         return {
             "inputs": self._inputs_t[:, :n].T.copy(),
             "outputs": self._outputs[:n].copy(),
@@ -462,4 +418,4 @@ class LLR(Approximator):
         self._outputs[:n] = arrays["outputs"]
         self._scores[:n] = arrays["scores"]
         self._traces[:n] = arrays["traces"]
-        self._fill = n
+        self._meta[_k.META_FILL] = n
