@@ -11,6 +11,7 @@ from pathlib import Path
 import dm_env
 import numpy as np
 
+from mlac.agents._kernels import process_sample
 from mlac.approximators.base import Approximator
 from mlac.config import AgentConfig, ExperimentConfig, from_dict, to_dict
 from mlac.spec import TaskInfo, flatten_observation
@@ -107,8 +108,8 @@ class Agent(ABC):
         self.exploring = True
         self._low, self._high = task.action_low, task.action_high
         self._angles = task.angle_mask
-        self._angle_list = task.angle_mask.tolist()
-        self._pair = np.empty((2, task.state_dim))  # (x_k, x_k+1) for one batched critic call
+        self._pair = np.empty((2, task.state_dim))  # (x_k+1, x_k) for one batched critic call
+        self._z_process = np.empty(task.state_dim + task.action_dim)  # (x_k, u_k)
         self._n, self._m = task.state_dim, task.action_dim
         self._k = 0
         self._x_tm1: np.ndarray | None = None  # x_k
@@ -206,24 +207,14 @@ class Agent(ABC):
         self.critic.update(self._x_tm1, delta, v_tm1)
         return delta
 
-    def _unwrapped_next_state(self) -> np.ndarray:
-        """x_{k+1} with its angles continued from x_k (the process model's target)."""
-        return np.array(
-            [
-                a + ((b - a + math.pi) % TWO_PI - math.pi) if angle else b
-                for a, b, angle in zip(
-                    self._x_tm1.tolist(), self._x_t.tolist(), self._angle_list, strict=True
-                )
-            ]
-        )
-
     def _process_step(self, process: Approximator, prediction: np.ndarray | None = None) -> None:
         """The process-model update: target x_{k+1} (unwrapped) at the input (x_k, u_k).
 
         ``prediction`` is f(x_k, u_k) when the caller has it already.
         """
-        z = np.concatenate((self._x_tm1, self._u))
-        target = self._unwrapped_next_state()
+        z = self._z_process
+        target = np.empty(self._n)
+        process_sample(self._x_tm1, self._u, self._x_t, self._angles, z, target)
         if prediction is None:
             process.update_towards(z, target)
         else:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mlac.agents._kernels import chain_rule_gradient
 from mlac.agents.base import Agent
 
 
@@ -48,6 +49,9 @@ class MLAC(Agent):
         self._reward_gradient = self.task.reward_input_gradient
         self._use_reward = options.mlac_gradient == "reward"
         self._z = np.empty(self._n + self._m)  # the process model's input (x, u_pol)
+        self._zeroed = np.zeros(self._m, dtype=np.bool_)  # inputs whose df/du is zeroed
+        self._no_reward = np.zeros(self._m)
+        self._actor_pair = np.empty((2, self._n))  # (x_k+1, x_k) for one batched actor call
 
     def _policy(self, x: np.ndarray) -> np.ndarray:
         return self.actor.value(x)
@@ -63,34 +67,39 @@ class MLAC(Agent):
         z[self._n :] = u_pol
         x_next, jacobian = self.process.value_and_jacobian(z)
         self.prediction = x_next
-        b = jacobian[:, self._n :]
+        zeroed = self._zeroed
         if self._zero_near_bounds:
             bounds = zip(u_pol.tolist(), self._centre_list, self._limit_list, strict=True)
-            saturated = [abs(u - c) > limit for u, c, limit in bounds]
-            if any(saturated):
-                b = b.copy()
-                b[:, saturated] = 0.0
+            zeroed[:] = [abs(u - c) > limit for u, c, limit in bounds]
         _, dv = self.critic.value_and_jacobian(x_next)
-        dv_du = dv[0] @ b
+        g = np.empty(self._m)
         if self._use_reward:
             if self._reward_gradient is None:
                 raise ValueError(
                     "MLAC's default gradient needs the reward's input derivative, which this "
                     "task does not provide; set agent.mlac_gradient = 'eq3'"
                 )
-            return self.gamma * dv_du + self._reward_gradient(x, u_pol)
-        return dv_du
+            reward_gradient = np.asarray(self._reward_gradient(x, u_pol), dtype=np.float64)
+            chain_rule_gradient(dv, jacobian, self._n, zeroed, self.gamma, reward_gradient, g)
+        else:
+            chain_rule_gradient(dv, jacobian, self._n, zeroed, 1.0, self._no_reward, g)
+        return g
 
     def _learn(self) -> None:
         x = self._x_tm1
-        if self._next_before_update:  # Algorithm 1, line 9 (nothing has learnt yet this step)
+        u_pol = self._u_pol
+        requery = self.exploring and self._requery and self._k > 0
+        if requery:  # the selected action predates the last actor update: query it again,
+            pair = self._actor_pair  # with line 9's next action (the actor update reuses x_k)
+            pair[0] = self._x_t
+            pair[1] = x
+            self._next_policy, current = self.actor.predict(pair)
+            u_pol = self._saturate(current)
+        elif self._next_before_update:  # Algorithm 1, line 9 (nothing has learnt yet this step)
             self._next_policy = self.actor.value(self._x_t)
         g = None
         same_input = False
         if self.exploring:
-            u_pol = self._u_pol
-            if self._requery and self._k > 0:  # the selected action predates the last update
-                u_pol = self._saturate(self.actor.value(x))  # (the actor update reuses this)
             g = self.action_gradient(x, u_pol)
             # Without an exploration draw the applied action is the selected policy action.
             same_input = u_pol is self._u_pol and self._du is self.exploration.zero
