@@ -628,3 +628,13 @@ def test_neighbour_cache_never_changes_a_result(memory_size, neighbours, fallbac
         cached.update(x, error, target)
     for key, value in fresh.state_dict().items():
         np.testing.assert_array_equal(cached.state_dict()[key], value)
+
+
+def test_lowest_score_row_is_the_first_minimum() -> None:
+    from mlac.approximators._llr_kernels import _lowest_score_row
+
+    rng = np.random.default_rng(3)
+    for n in [*range(1, 40), 2000]:
+        for _ in range(20):
+            scores = np.round(rng.random(n), 1)  # many ties
+            assert _lowest_score_row(scores) == int(np.argmin(scores))
