@@ -256,14 +256,14 @@ def test_mlac_gradient_is_taken_at_the_chosen_policy_action(at, monkeypatch):
     env = make_environment(config, 0)
     agent = make_agent(config, task_info(env), np.random.default_rng(0))
     seen = []
-    original = MLAC.action_gradient
+    original = MLAC._chain_rule
 
-    def spy(self, x, u_pol):
+    def spy(self, x, u_pol, jacobian, dv):
         current = np.clip(self.actor.value(x), -3.0, 3.0)
         seen.append((np.array_equal(u_pol, current), np.array_equal(u_pol, self._u_pol)))
-        return original(self, x, u_pol)
+        return original(self, x, u_pol, jacobian, dv)
 
-    monkeypatch.setattr(MLAC, "action_gradient", spy)
+    monkeypatch.setattr(MLAC, "_chain_rule", spy)
     EnvironmentLoop(env, agent).run_episode()
     at_current, at_selected = np.array(seen).T
     if at == "current":  # the actor's output after its last update

@@ -386,6 +386,11 @@ def test_predict_equals_single_values() -> None:
     assert batch.shape == (60, 2)
     np.testing.assert_array_equal(batch, np.stack([llr.value(q) for q in queries]))
     assert llr.predict(np.zeros((0, 2))).shape == (0, 2)
+    values, jacobians = llr.predict_and_jacobians(queries)
+    singles = [llr.value_and_jacobian(q) for q in queries]
+    np.testing.assert_array_equal(values, batch)
+    np.testing.assert_array_equal(jacobians, np.stack([j for _, j in singles]))
+    assert llr.predict_and_jacobians(np.zeros((0, 2)))[1].shape == (0, 2, 2)
 
 
 def test_state_dict_round_trip() -> None:

@@ -262,6 +262,14 @@ def test_predict_matches_value(make, out_dim):
     assert ys.shape == (40, out_dim)
     np.testing.assert_array_equal(ys, np.stack([rbf.value(x) for x in xs]))
     assert rbf.predict(np.empty((0, rbf.in_dim))).shape == (0, out_dim)
+    values, jacobians = rbf.predict_and_jacobians(xs)
+    singles = [rbf.value_and_jacobian(x) for x in xs]
+    np.testing.assert_array_equal(values, np.stack([y for y, _ in singles]))
+    np.testing.assert_array_equal(jacobians, np.stack([j for _, j in singles]))
+    # The generic implementation of the interface gives the same.
+    generic = Approximator.predict_and_jacobians(rbf, xs)
+    np.testing.assert_array_equal(generic[0], values)
+    np.testing.assert_array_equal(generic[1], jacobians)
 
 
 @pytest.mark.parametrize(

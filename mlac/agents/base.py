@@ -189,16 +189,22 @@ class Agent(ABC):
         """u clipped to the action bounds (two ufuncs: np.clip's wrapper costs microseconds)."""
         return np.minimum(np.maximum(u, self._low), self._high)
 
-    def _critic_step(self) -> float:
+    def _critic_step(self, values: tuple[float, float] | None = None) -> float:
         """Eqs. (1a)-(1c): the TD error of the current critic, then the critic's update.
+
+        Args:
+          values: (V(x_k+1), V(x_k)) of the current critic when the caller has them, with
+            x_k its last query (an LLR critic's update then reuses the search).
 
         Returns:
           The TD error delta_k (computed before the update).
         """
-        pair = self._pair
-        pair[0] = self._x_t
-        pair[1] = self._x_tm1  # queried last: an LLR critic's update below reuses the search
-        v_t, v_tm1 = self.critic.predict(pair)[:, 0].tolist()
+        if values is None:
+            pair = self._pair
+            pair[0] = self._x_t
+            pair[1] = self._x_tm1  # queried last: an LLR critic's update reuses the search
+            values = self.critic.predict(pair)[:, 0].tolist()
+        v_t, v_tm1 = values
         if not (math.isfinite(v_tm1) and math.isfinite(v_t)):
             raise DivergenceError(f"the critic diverged: V(x_k) = {v_tm1}, V(x_k+1) = {v_t}")
         delta = td_error(self._r, self._discount, self.gamma, v_tm1, v_t)

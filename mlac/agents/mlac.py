@@ -52,26 +52,34 @@ class MLAC(Agent):
         self._zeroed = np.zeros(self._m, dtype=np.bool_)  # inputs whose df/du is zeroed
         self._no_reward = np.zeros(self._m)
         self._actor_pair = np.empty((2, self._n))  # (x_k+1, x_k) for one batched actor call
+        self._critic_states = np.empty((3, self._n))  # (x', x_k+1, x_k)
 
     def _policy(self, x: np.ndarray) -> np.ndarray:
         return self.actor.value(x)
 
     def action_gradient(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
-        """The actor's error g at state x and saturated policy action u_pol (shape (m,)).
+        """The actor's error g at state x and saturated policy action u_pol (shape (m,))."""
+        jacobian = self._predict_next_state(x, u_pol)
+        _, dv = self.critic.value_and_jacobian(self.prediction)
+        return self._chain_rule(x, u_pol, jacobian, dv)
 
-        The prediction f(x, u_pol) is kept in ``prediction`` (the process update reuses it
-        when the applied action equals u_pol).
-        """
+    def _predict_next_state(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
+        """x' = f(x, u_pol), kept in ``prediction`` (the process update reuses it when the
+        applied action is u_pol); returns the Jacobian df/d(x, u) there."""
         z = self._z
         z[: self._n] = x
         z[self._n :] = u_pol
-        x_next, jacobian = self.process.value_and_jacobian(z)
-        self.prediction = x_next
+        self.prediction, jacobian = self.process.value_and_jacobian(z)
+        return jacobian
+
+    def _chain_rule(
+        self, x: np.ndarray, u_pol: np.ndarray, jacobian: np.ndarray, dv: np.ndarray
+    ) -> np.ndarray:
+        """g from df/d(x, u) at (x, u_pol) and the critic's gradient dV/dx' at x', (1, n)."""
         zeroed = self._zeroed
         if self._zero_near_bounds:
             bounds = zip(u_pol.tolist(), self._centre_list, self._limit_list, strict=True)
             zeroed[:] = [abs(u - c) > limit for u, c, limit in bounds]
-        _, dv = self.critic.value_and_jacobian(x_next)
         g = np.empty(self._m)
         if self._use_reward:
             if self._reward_gradient is None:
@@ -98,9 +106,19 @@ class MLAC(Agent):
         elif self._next_before_update:  # Algorithm 1, line 9 (nothing has learnt yet this step)
             self._next_policy = self.actor.value(self._x_t)
         g = None
+        td_values = None
         same_input = False
         if self.exploring:
-            g = self.action_gradient(x, u_pol)
+            jacobian = self._predict_next_state(x, u_pol)
+            # The critic does not change before its own update (line 19): one call gives
+            # V and dV/dx at x' for the gradient and V(x_k+1), V(x_k) for the TD error.
+            states = self._critic_states
+            states[0] = self.prediction
+            states[1] = self._x_t
+            states[2] = x
+            values, jacobians = self.critic.predict_and_jacobians(states)
+            td_values = values[1:, 0].tolist()
+            g = self._chain_rule(x, u_pol, jacobian, jacobians[0])
             # Without an exploration draw the applied action is the selected policy action.
             same_input = u_pol is self._u_pol and self._du is self.exploration.zero
         self._process_step(self.process, self.prediction if same_input else None)
@@ -108,4 +126,4 @@ class MLAC(Agent):
             self.actor.update(x, g, self._u)
         if not self._next_before_update:
             self._next_policy = self.actor.value(self._x_t)
-        self._critic_step()
+        self._critic_step(td_values)

@@ -598,13 +598,18 @@ def llr_predict(
     ni: np.ndarray,
     meta: np.ndarray,
     out: np.ndarray,
+    jacs: np.ndarray,
 ) -> int:
-    """Values at each row of xs into ``out`` (n x m); returns a status code.
+    """Values at each row of xs into ``out`` (n x m) and, if ``jacs`` has n rows (not 0),
+    their Jacobians into ``jacs`` (n x m x d); returns a status code.
 
     The workspace and ``meta`` keep the last row's neighbours and fit (as ``llr_query``).
     """
     d = inputs_t.shape[0]
-    xw, _, _, _, _, _, _, _, fx, _, _, _, _ = _carve(ws, d, outputs.shape[1], k, meta[META_ENTRIES])
+    with_jacobians = jacs.shape[0] > 0
+    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = _carve(
+        ws, d, outputs.shape[1], k, meta[META_ENTRIES]
+    )
     for r in range(xs.shape[0]):
         for j in range(d):
             if not math.isfinite(xs[r, j]):
@@ -616,6 +621,8 @@ def llr_predict(
             xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta
         )
         out[r] = fx
+        if with_jacobians:
+            jacs[r] = sl
     return OK
 
 

@@ -219,13 +219,15 @@ def predict(
     iscr: np.ndarray,
     theta: np.ndarray,
     ys: np.ndarray,
-    jac: np.ndarray,
+    jacs: np.ndarray,
+    with_jacobians: bool,
 ) -> int:
-    """Fills ys[k, o] = sum_i theta[o, i] phi_i(xs[k]) for every row; returns OK or BAD_INPUT."""
+    """Fills ys[k, o] = sum_i theta[o, i] phi_i(xs[k]) for every row and, if asked, the
+    Jacobians into jacs[k] (else jacs[0] is scratch); returns OK or BAD_INPUT."""
     for k in range(xs.shape[0]):
         if not _basis_1d(xs[k], cent, prec, meta, pq, iscr):
             return BAD_INPUT
-        _contract(theta, meta, pq, iscr, ys[k], jac, False)
+        _contract(theta, meta, pq, iscr, ys[k], jacs[k if with_jacobians else 0], with_jacobians)
     return OK
 
 

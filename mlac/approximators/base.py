@@ -51,7 +51,8 @@ class Approximator(ABC):
     * ``value_and_jacobian(x)`` -- y and the input Jacobian dy/dx, shape
       ``(out_dim, in_dim)`` (used for the MLAC policy gradient, eq. (3), and the
       RMAC Taylor inverse);
-    * ``predict(X)`` -- batched outputs, shape ``(n, out_dim)``;
+    * ``predict(X)`` -- batched outputs, shape ``(n, out_dim)``, and
+      ``predict_and_jacobians(X)`` -- with their Jacobians, shape ``(n, out_dim, in_dim)``;
     * ``update(x, error, target)`` -- the gradient step with eligibility traces,
       ``z <- gamma*lambda*z + grad_params f(x)``, ``params <- params + alpha*error*z``
       (eqs. (1b)-(1c), (2), (5) and the process-model update); ``target`` is the
@@ -140,6 +141,14 @@ class Approximator(ABC):
     @abstractmethod
     def predict(self, xs: np.ndarray) -> np.ndarray:
         """Returns f at each row of xs (shape (n, in_dim)) as shape (n, out_dim)."""
+
+    def predict_and_jacobians(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Returns f and dy/dx at each row of xs (shape (n, in_dim)): shapes (n, out_dim) and
+        (n, out_dim, in_dim). Subclasses may do it in one call."""
+        pairs = [self.value_and_jacobian(x) for x in np.asarray(xs, np.float64)]
+        values = np.array([y for y, _ in pairs]).reshape(len(pairs), self.out_dim)
+        jacobians = np.array([j for _, j in pairs]).reshape(len(pairs), self.out_dim, self.in_dim)
+        return values, jacobians
 
     @abstractmethod
     def update(self, x: np.ndarray, error: np.ndarray | float, target: np.ndarray | float) -> None:

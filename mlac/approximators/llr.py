@@ -171,6 +171,7 @@ class LLR(Approximator):
         self._yshape = (m,)
         self._jshape = (m, d)
         self._jbuf = np.zeros((m, d))
+        self._no_jacobians = np.zeros((0, m, d))
         self._ebuf = np.zeros(m)
         self._tbuf = np.zeros(m)
 
@@ -315,17 +316,26 @@ class LLR(Approximator):
 
     def predict(self, xs: np.ndarray) -> np.ndarray:
         """Returns f at each row of xs (shape (n, in_dim)) as shape (n, out_dim)."""
+        return self._predict(xs, self._no_jacobians)[0]
+
+    def predict_and_jacobians(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Returns f and dy/dx at each row of xs: shapes (n, out_dim), (n, out_dim, in_dim)."""
+        return self._predict(xs, None)
+
+    def _predict(self, xs: np.ndarray, jacs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         xs = np.ascontiguousarray(xs, dtype=np.float64)
         if xs.ndim != 2 or xs.shape[1] != self.in_dim:
             xs = self._check_batch(xs)
         out = np.empty((xs.shape[0], self.out_dim))
-        status = _k.llr_predict(xs, *self._search_args, out)
+        if jacs is None:
+            jacs = np.empty((xs.shape[0], self.out_dim, self.in_dim))
+        status = _k.llr_predict(xs, *self._search_args, out, jacs)
         if status:
             self._queried = None
             self._check_batch(xs)
             raise ValueError(f"{type(self).__name__} inputs must be finite")
         self._queried = xs[-1].tolist() if xs.shape[0] else self._queried
-        return out
+        return out, jacs
 
     # ----------------------------------------------------------------- learning
 

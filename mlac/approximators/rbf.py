@@ -128,6 +128,7 @@ class RBF(Approximator):
         self._iscr = np.zeros((3, in_dim), dtype=np.int64)
         self._phi = np.zeros(n_features)
         self._jac = np.zeros((self.out_dim, in_dim))
+        self._jac_batch = self._jac[None]  # the scratch Jacobian of a batch without Jacobians
         self._err = np.zeros(self.out_dim)
         self._in_shape = (in_dim,)
 
@@ -287,14 +288,31 @@ class RBF(Approximator):
         Raises:
           ValueError: If xs has the wrong shape or is not finite.
         """
+        return self._predict(xs, False)[0]
+
+    def predict_and_jacobians(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Returns theta^T phi and its Jacobian (as ``value_and_jacobian``) at each row of xs:
+        shapes (n, out_dim) and (n, out_dim, in_dim).
+
+        Raises:
+          ValueError: If xs has the wrong shape or is not finite.
+        """
+        return self._predict(xs, True)
+
+    def _predict(self, xs: np.ndarray, with_jacobians: bool) -> tuple[np.ndarray, np.ndarray]:
         xs = self._check_batch(xs)
         ys = np.empty((xs.shape[0], self.out_dim))
+        jacs = (
+            np.empty((xs.shape[0], self.out_dim, self.in_dim))
+            if with_jacobians
+            else self._jac_batch
+        )
         if _k.predict(
             xs, self._cent, self._prec, self._meta, self._pq, self._iscr, self._theta, ys,
-            self._jac,
+            jacs, with_jacobians,
         ):  # fmt: skip
             raise ValueError(f"{type(self).__name__} inputs must be finite")
-        return ys
+        return ys, jacs
 
     # -------------------------------------------------------------------- learning
     def update(self, x: np.ndarray, error: np.ndarray | float, target: np.ndarray | float) -> None:
