@@ -521,7 +521,7 @@ def _repair_cache(
 
 @njit(cache=True)
 def _search_and_fit(
-    xw: np.ndarray,
+    views: tuple,
     inputs_t: np.ndarray,
     outputs: np.ndarray,
     fill: int,
@@ -530,18 +530,16 @@ def _search_and_fit(
     angle: np.ndarray,
     fallback: bool,
     rcond: float,
-    ws: np.ndarray,
     ni: np.ndarray,
     meta: np.ndarray,
 ) -> None:
-    """The neighbours and local fit of the prepared query xw, kept in the workspace.
+    """The neighbours and local fit of the prepared query (the workspace ``views`` of
+    ``_carve``, the query in its first), kept in the workspace.
 
     The value goes into the workspace's model output, the slope into its slope, and the
     neighbour count and the fallback flag into ``meta``: what ``llr_update`` reuses.
     """
-    _, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf = _carve(
-        ws, inputs_t.shape[0], outputs.shape[1], k, meta[META_ENTRIES]
-    )
+    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf = views
     kk = _cached_search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf, cache, meta)
     fb = _fit(
         xw, inputs_t, outputs, ni, kk, angle, fallback, weights, rcond,
@@ -572,13 +570,12 @@ def llr_query(
     The neighbours, the fit and (in ``meta``) their count and the fallback flag stay in the
     workspace, where ``llr_update`` can reuse them for the same x on an unchanged memory.
     """
-    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = _carve(
-        ws, inputs_t.shape[0], outputs.shape[1], k, meta[META_ENTRIES]
-    )
+    views = _carve(ws, inputs_t.shape[0], outputs.shape[1], k, meta[META_ENTRIES])
+    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = views
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     fill = meta[META_FILL]
-    _search_and_fit(xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta)
+    _search_and_fit(views, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ni, meta)
     y[:] = fx
     jac[:, :] = sl
     return OK
@@ -607,9 +604,8 @@ def llr_predict(
     """
     d = inputs_t.shape[0]
     with_jacobians = jacs.shape[0] > 0
-    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = _carve(
-        ws, d, outputs.shape[1], k, meta[META_ENTRIES]
-    )
+    views = _carve(ws, d, outputs.shape[1], k, meta[META_ENTRIES])
+    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = views
     for r in range(xs.shape[0]):
         for j in range(d):
             if not math.isfinite(xs[r, j]):
@@ -618,7 +614,7 @@ def llr_predict(
     for r in range(xs.shape[0]):
         _prepare_query(xs[r], angle, xw)
         _search_and_fit(
-            xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta
+            views, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ni, meta
         )
         out[r] = fx
         if with_jacobians:
@@ -697,7 +693,8 @@ def llr_update(
     n_mem = inputs_t.shape[1]
     d = inputs_t.shape[0]
     m = outputs.shape[1]
-    xw, nd, dmat, _, _, _, md, my, fx, sl, _, cache, _ = _carve(ws, d, m, k, meta[META_ENTRIES])
+    views = _carve(ws, d, m, k, meta[META_ENTRIES])
+    xw, nd, dmat, _, _, _, md, my, fx, sl, _, cache, _ = views
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     for o in range(m):
@@ -715,7 +712,7 @@ def llr_update(
     # 2. Query: neighbours, fitted neighbour outputs, model output.
     if not reuse:
         _search_and_fit(
-            xw, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ws, ni, meta
+            views, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ni, meta
         )
     kk = meta[META_COUNT]
     fb = meta[META_FALLBACK] != 0
