@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -336,19 +337,112 @@ def list_size(k: int) -> int:
     return k + CACHE_SPARE
 
 
-@njit(cache=True)
-def _carve(ws: np.ndarray, d: int, m: int, k: int, c: int) -> tuple:
-    """Splits the float workspace into the scratch arrays of one query (no copies).
+#: The integer array ``meta``: a header, then the angle mask (d), the neighbour rows of the
+#: last search (k + CACHE_SPARE) and the cache entries (c of (list length, or -1 when empty;
+#: k + CACHE_SPARE rows), from ``META_CACHE_AT``). Header: the number of stored samples, the
+#: last search's neighbour count and fallback flag, the next cache entry to replace, then
+#: the fixed sizes and settings.
+(
+    META_FILL, META_COUNT, META_FALLBACK, META_NEXT, META_ENTRIES, META_K, META_ROBUST,
+    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_HEADER,
+) = range(13)  # fmt: skip
 
-    Returns the wrapped query (d), neighbour distances (k + CACHE_SPARE), the neighbours'
-    centred inputs D (k x d), the SVD work matrix (k x d), V (d x d), the centred outputs
-    (k x m), the means of D (d) and of the outputs (m), the model output (m), the slope
-    (m x d), the squared singular values (d), the float part of the neighbour cache
-    (c x (d + k + CACHE_SPARE): each entry's wrapped query, then its neighbour distances)
-    and the distance buffer (the rest, >= memory size).
+#: The float array ``ws`` holds the settings (distance weights (d), output bounds (m, m),
+#: rcond, score smoothing), the memory (inputs transposed (d x N), outputs (N x m), scores
+#: (N), traces (N)) and the scratch of one query (see ``_views``).
+_SETTINGS = 2  # rcond, score smoothing
+
+
+def layout(d: int, m: int, k: int, n: int, c: int) -> tuple[int, int]:
+    """Lengths of ``ws`` and ``meta`` for d inputs, m outputs, k neighbours, memory n and c
+    cache entries."""
+    kc = list_size(k)
+    settings = d + 2 * m + _SETTINGS
+    memory = d * n + n * m + 2 * n
+    scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
+    return settings + memory + scratch, META_HEADER + d + kc + c * (kc + 1)
+
+
+def init_meta(
+    meta: np.ndarray, d: int, m: int, k: int, n: int, c: int, robust: bool, score: int
+) -> None:
+    """Writes the sizes and settings into a zeroed ``meta`` (all cache entries empty)."""
+    kc = list_size(k)
+    meta[META_ENTRIES] = c
+    meta[META_K] = k
+    meta[META_ROBUST] = robust
+    meta[META_SCORE] = score
+    meta[META_D] = d
+    meta[META_M] = m
+    meta[META_N] = n
+    meta[META_CACHE_AT] = META_HEADER + d + kc
+    meta[meta[META_CACHE_AT] :: kc + 1] = -1
+
+
+def init_settings(
+    ws: np.ndarray,
+    meta: np.ndarray,
+    weights: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    angle: np.ndarray,
+    rcond: float,
+    smoothing: float,
+) -> None:
+    """Writes the distance weights, output bounds, angle mask, rcond and score smoothing."""
+    d, m = int(meta[META_D]), int(meta[META_M])
+    ws[:d] = weights
+    ws[d : d + m] = low
+    ws[d + m : d + 2 * m] = high
+    ws[d + 2 * m : d + 2 * m + _SETTINGS] = rcond, smoothing
+    meta[META_HEADER : META_HEADER + d] = angle
+
+
+Views = namedtuple(
+    "Views",
+    "weights low high rcond smoothing inputs_t outputs scores traces angle ni "
+    "xw nd dmat amat vmat yc md my fx sl sig2 cache buf",
+)
+
+
+@njit(cache=True)
+def _views(ws: np.ndarray, meta: np.ndarray) -> Views:
+    """Splits ``ws`` and ``meta`` into named views (no copies).
+
+    Settings: the distance weights (d), the output bounds low and high (m each), rcond and
+    the score smoothing (floats). Memory: the inputs (d x N, one contiguous row per input),
+    outputs (N x m), scores and traces (N). From ``meta``: the angle mask (d) and the
+    neighbour rows ni (k + CACHE_SPARE). Scratch of one query: the wrapped query (d),
+    neighbour distances (k + CACHE_SPARE), the neighbours' centred inputs D (k x d), the SVD
+    work matrix (k x d), V (d x d), the centred outputs (k x m), the means of D (d) and of
+    the outputs (m), the model output (m), the slope (m x d), the squared singular values
+    (d), the float part of the neighbour cache (c x (d + k + CACHE_SPARE): each entry's
+    wrapped query, then its neighbour distances) and the distance buffer (N).
     """
+    d = meta[META_D]
+    m = meta[META_M]
+    n = meta[META_N]
+    k = meta[META_K]
+    c = meta[META_ENTRIES]
     kc = k + CACHE_SPARE
     o = 0
+    weights = ws[o : o + d]
+    o += d
+    low = ws[o : o + m]
+    o += m
+    high = ws[o : o + m]
+    o += m
+    rcond = ws[o]
+    smoothing = ws[o + 1]
+    o += _SETTINGS
+    inputs_t = ws[o : o + d * n].reshape((d, n))
+    o += d * n
+    outputs = ws[o : o + n * m].reshape((n, m))
+    o += n * m
+    scores = ws[o : o + n]
+    o += n
+    traces = ws[o : o + n]
+    o += n
     xw = ws[o : o + d]
     o += d
     nd = ws[o : o + kc]
@@ -373,26 +467,13 @@ def _carve(ws: np.ndarray, d: int, m: int, k: int, c: int) -> tuple:
     o += d
     cache = ws[o : o + c * (d + kc)].reshape((c, d + kc))
     o += c * (d + kc)
-    buf = ws[o:]
-    return xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf
-
-
-def workspace_size(d: int, m: int, k: int, n: int, c: int) -> int:
-    """Length of the float workspace ``_carve`` splits (d inputs, m outputs, k neighbours,
-    memory n, c cache entries)."""
-    kc = list_size(k)
-    return 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
-
-
-#: Layout of the integer ``meta`` array: the number of stored samples, the last search's
-#: neighbour count and fallback flag, the next cache entry to replace, the number of cache
-#: entries c, then c entries of (list length, or -1 when empty; k + CACHE_SPARE rows).
-META_FILL, META_COUNT, META_FALLBACK, META_NEXT, META_ENTRIES, META_HEADER = 0, 1, 2, 3, 4, 5
-
-
-def meta_size(k: int, c: int) -> int:
-    """Length of the integer ``meta`` array for k neighbours and c cache entries."""
-    return META_HEADER + c * (list_size(k) + 1)
+    buf = ws[o : o + n]
+    angle = meta[META_HEADER : META_HEADER + d]
+    ni = meta[META_HEADER + d : META_HEADER + d + kc]
+    return Views(
+        weights, low, high, rcond, smoothing, inputs_t, outputs, scores, traces, angle, ni,
+        xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf,
+    )  # fmt: skip
 
 
 @njit(cache=True)
@@ -435,7 +516,7 @@ def _cached_search(
     n_entries = meta[META_ENTRIES]
     kc = k + CACHE_SPARE
     for c in range(n_entries):
-        base = META_HEADER + c * (kc + 1)
+        base = meta[META_CACHE_AT] + c * (kc + 1)
         if meta[base] < 0:
             continue
         same = True
@@ -454,7 +535,7 @@ def _cached_search(
     length = _search(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist)
     c = meta[META_NEXT]
     meta[META_NEXT] = (c + 1) % n_entries
-    base = META_HEADER + c * (kc + 1)
+    base = meta[META_CACHE_AT] + c * (kc + 1)
     meta[base] = length
     for j in range(d):
         cache[c, j] = xw[j]
@@ -485,7 +566,7 @@ def _repair_cache(
     d = xw.shape[0]
     kc = k + CACHE_SPARE
     for c in range(meta[META_ENTRIES]):
-        base = META_HEADER + c * (kc + 1)
+        base = meta[META_CACHE_AT] + c * (kc + 1)
         length = meta[base]
         if length < 0:
             continue
@@ -520,30 +601,19 @@ def _repair_cache(
 
 
 @njit(cache=True)
-def _search_and_fit(
-    views: tuple,
-    inputs_t: np.ndarray,
-    outputs: np.ndarray,
-    fill: int,
-    k: int,
-    weights: np.ndarray,
-    angle: np.ndarray,
-    fallback: bool,
-    rcond: float,
-    ni: np.ndarray,
-    meta: np.ndarray,
-) -> None:
-    """The neighbours and local fit of the prepared query (the workspace ``views`` of
-    ``_carve``, the query in its first), kept in the workspace.
+def _search_and_fit(v: Views, meta: np.ndarray) -> None:
+    """The neighbours and local fit of the prepared query ``v.xw``, kept in the workspace.
 
     The value goes into the workspace's model output, the slope into its slope, and the
     neighbour count and the fallback flag into ``meta``: what ``llr_update`` reuses.
     """
-    xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf = views
-    kk = _cached_search(xw, inputs_t, fill, k, weights, angle, nd, ni, buf, cache, meta)
+    kk = _cached_search(
+        v.xw, v.inputs_t, meta[META_FILL], meta[META_K], v.weights, v.angle, v.nd, v.ni,
+        v.buf, v.cache, meta,
+    )  # fmt: skip
     fb = _fit(
-        xw, inputs_t, outputs, ni, kk, angle, fallback, weights, rcond,
-        dmat, amat, vmat, yc, md, my, sig2, fx, sl,
+        v.xw, v.inputs_t, v.outputs, v.ni, kk, v.angle, meta[META_ROBUST] != 0, v.weights,
+        v.rcond, v.dmat, v.amat, v.vmat, v.yc, v.md, v.my, v.sig2, v.fx, v.sl,
     )  # fmt: skip
     meta[META_COUNT] = kk
     meta[META_FALLBACK] = fb
@@ -551,74 +621,43 @@ def _search_and_fit(
 
 @njit(cache=True)
 def llr_query(
-    x: np.ndarray,
-    inputs_t: np.ndarray,
-    outputs: np.ndarray,
-    k: int,
-    weights: np.ndarray,
-    angle: np.ndarray,
-    fallback: bool,
-    rcond: float,
-    ws: np.ndarray,
-    ni: np.ndarray,
-    meta: np.ndarray,
-    y: np.ndarray,
-    jac: np.ndarray,
+    x: np.ndarray, ws: np.ndarray, meta: np.ndarray, y: np.ndarray, jac: np.ndarray
 ) -> int:
-    """Value ``y`` and Jacobian ``jac`` of the LLR at x; returns a status code.
+    """Value ``y`` and Jacobian ``jac`` of the LLR (``ws``, ``meta``) at x; returns a status.
 
     The neighbours, the fit and (in ``meta``) their count and the fallback flag stay in the
     workspace, where ``llr_update`` can reuse them for the same x on an unchanged memory.
     """
-    views = _carve(ws, inputs_t.shape[0], outputs.shape[1], k, meta[META_ENTRIES])
-    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = views
-    if not _prepare_query(x, angle, xw):
+    v = _views(ws, meta)
+    if not _prepare_query(x, v.angle, v.xw):
         return BAD_INPUT
-    fill = meta[META_FILL]
-    _search_and_fit(views, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ni, meta)
-    y[:] = fx
-    jac[:, :] = sl
+    _search_and_fit(v, meta)
+    y[:] = v.fx
+    jac[:, :] = v.sl
     return OK
 
 
 @njit(cache=True)
 def llr_predict(
-    xs: np.ndarray,
-    inputs_t: np.ndarray,
-    outputs: np.ndarray,
-    k: int,
-    weights: np.ndarray,
-    angle: np.ndarray,
-    fallback: bool,
-    rcond: float,
-    ws: np.ndarray,
-    ni: np.ndarray,
-    meta: np.ndarray,
-    out: np.ndarray,
-    jacs: np.ndarray,
+    xs: np.ndarray, ws: np.ndarray, meta: np.ndarray, out: np.ndarray, jacs: np.ndarray
 ) -> int:
     """Values at each row of xs into ``out`` (n x m) and, if ``jacs`` has n rows (not 0),
     their Jacobians into ``jacs`` (n x m x d); returns a status code.
 
     The workspace and ``meta`` keep the last row's neighbours and fit (as ``llr_query``).
     """
-    d = inputs_t.shape[0]
+    v = _views(ws, meta)
     with_jacobians = jacs.shape[0] > 0
-    views = _carve(ws, d, outputs.shape[1], k, meta[META_ENTRIES])
-    xw, _, _, _, _, _, _, _, fx, sl, _, _, _ = views
     for r in range(xs.shape[0]):
-        for j in range(d):
+        for j in range(xs.shape[1]):
             if not math.isfinite(xs[r, j]):
                 return BAD_INPUT
-    fill = meta[META_FILL]
     for r in range(xs.shape[0]):
-        _prepare_query(xs[r], angle, xw)
-        _search_and_fit(
-            views, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ni, meta
-        )
-        out[r] = fx
+        _prepare_query(xs[r], v.angle, v.xw)
+        _search_and_fit(v, meta)
+        out[r] = v.fx
         if with_jacobians:
-            jacs[r] = sl
+            jacs[r] = v.sl
     return OK
 
 
@@ -658,21 +697,7 @@ def llr_update(
     x: np.ndarray,
     error: np.ndarray,
     target: np.ndarray,
-    inputs_t: np.ndarray,
-    outputs: np.ndarray,
-    scores: np.ndarray,
-    traces: np.ndarray,
-    k: int,
-    weights: np.ndarray,
-    angle: np.ndarray,
-    fallback: bool,
-    rcond: float,
-    score_mode: int,
-    smoothing: float,
-    low: np.ndarray,
-    high: np.ndarray,
     ws: np.ndarray,
-    ni: np.ndarray,
     meta: np.ndarray,
     learning_rate: float,
     trace_decay: float,
@@ -690,11 +715,15 @@ def llr_update(
     into the next free row or over the lowest-score row, adds learning_rate * error * trace
     to every stored output and clips the outputs to [low, high].
     """
+    v = _views(ws, meta)
+    inputs_t, outputs, scores, traces = v.inputs_t, v.outputs, v.scores, v.traces
+    xw, nd, dmat, md, my, fx, sl, ni = v.xw, v.nd, v.dmat, v.md, v.my, v.fx, v.sl, v.ni
+    low, high, weights, angle = v.low, v.high, v.weights, v.angle
+    score_mode = meta[META_SCORE]
+    k = meta[META_K]
     n_mem = inputs_t.shape[1]
     d = inputs_t.shape[0]
     m = outputs.shape[1]
-    views = _carve(ws, d, m, k, meta[META_ENTRIES])
-    xw, nd, dmat, _, _, _, md, my, fx, sl, _, cache, _ = views
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     for o in range(m):
@@ -711,16 +740,14 @@ def llr_update(
             traces[i] *= trace_decay
     # 2. Query: neighbours, fitted neighbour outputs, model output.
     if not reuse:
-        _search_and_fit(
-            views, inputs_t, outputs, fill, k, weights, angle, fallback, rcond, ni, meta
-        )
+        _search_and_fit(v, meta)
     kk = meta[META_COUNT]
     fb = meta[META_FALLBACK] != 0
     if fb:
         kk = 1
     # 3.-4. Replacing traces and smoothing of the neighbours.
-    w_old = smoothing
-    w_new = 1.0 - smoothing
+    w_old = v.smoothing
+    w_new = 1.0 - v.smoothing
     dsum = 0.0
     for i in range(kk):
         r = ni[i]
@@ -765,7 +792,7 @@ def llr_update(
         outputs[pos, o] = target[o]
     scores[pos] = new_score
     traces[pos] = 1.0
-    _repair_cache(xw, pos, fill, k, weights, angle, cache, meta)
+    _repair_cache(xw, pos, fill, k, weights, angle, v.cache, meta)
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
     if trace_decay == 0.0:
         # Only the neighbours and the new row have non-zero traces (all 1), and every other

@@ -134,38 +134,34 @@ class LLR(Approximator):
         rcond = float(rcond)
         if not 0.0 <= rcond < 1.0:
             raise ValueError(f"rcond must lie in [0, 1), got {rcond}")
-        self._rcond = rcond
-        self._memory_size = n_mem
-        self._k = k
-        self._weights = np.ascontiguousarray(weights, dtype=np.float64)
-        self.angle_dims = np.ascontiguousarray(self.angle_dims, dtype=np.bool_)
-        self._fallback = bool(nearest_fallback)
-        self._score = score
-        self._score_mode = _SCORES[score]
-        self._smoothing = smoothing
-        self._inputs_t = np.zeros((d, n_mem))  # transposed: one contiguous row per input
-        self._outputs = np.zeros((n_mem, m))
-        self._scores = np.zeros(n_mem)
-        self._traces = np.zeros(n_mem)
         cache = _as_count(cache_size, "cache_size")
         if cache < 0:
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
+        self._rcond = rcond
+        self._memory_size = n_mem
+        self._k = k
+        self.angle_dims = np.ascontiguousarray(self.angle_dims, dtype=np.bool_)
+        self._fallback = bool(nearest_fallback)
+        self._score = score
+        self._smoothing = smoothing
         self._cache_size = cache
-        self._ws = np.zeros(_k.workspace_size(d, m, k, n_mem, cache))
-        self._ni = np.zeros(_k.list_size(k), dtype=np.int64)
-        self._meta = np.zeros(_k.meta_size(k, cache), dtype=np.int64)
-        self._meta[_k.META_ENTRIES] = cache
-        self._clear_cache()
-        # The kernels' arguments that never change (the arrays are updated in place).
-        self._search_args = (
-            self._inputs_t, self._outputs, k, self._weights, self.angle_dims, self._fallback,
-            rcond, self._ws, self._ni, self._meta,
+        # Everything the kernels use lives in two arrays (one float, one integer), so that a
+        # kernel call passes few arguments: settings, memory and scratch (``_k._views``).
+        ws_size, meta_size = _k.layout(d, m, k, n_mem, cache)
+        self._ws = np.zeros(ws_size)
+        self._meta = np.zeros(meta_size, dtype=np.int64)
+        _k.init_meta(self._meta, d, m, k, n_mem, cache, self._fallback, _SCORES[score])
+        _k.init_settings(
+            self._ws, self._meta, weights, self.output_low, self.output_high, self.angle_dims,
+            rcond, smoothing,
         )  # fmt: skip
-        self._update_args = (
-            self._inputs_t, self._outputs, self._scores, self._traces, k, self._weights,
-            self.angle_dims, self._fallback, rcond, self._score_mode, smoothing,
-            self.output_low, self.output_high, self._ws, self._ni, self._meta,
-        )  # fmt: skip
+        views = _k._views(self._ws, self._meta)
+        self._weights = views.weights
+        self.output_low, self.output_high = views.low, views.high
+        self._inputs_t = views.inputs_t  # transposed: one contiguous row per input
+        self._outputs = views.outputs
+        self._scores = views.scores
+        self._traces = views.traces
         self._queried: list[float] | None = None  # the last query, while the memory is as then
         self._xshape = (d,)
         self._yshape = (m,)
@@ -299,7 +295,7 @@ class LLR(Approximator):
         """The value at x; the slope goes into ``jac``."""
         x = self._input(x)
         y = np.empty(self.out_dim)
-        status = _k.llr_query(x, *self._search_args, y, jac)
+        status = _k.llr_query(x, self._ws, self._meta, y, jac)
         if status:
             self._raise_status(status, x, None, None)
         self._queried = x.tolist()
@@ -329,7 +325,7 @@ class LLR(Approximator):
         out = np.empty((xs.shape[0], self.out_dim))
         if jacs is None:
             jacs = np.empty((xs.shape[0], self.out_dim, self.in_dim))
-        status = _k.llr_predict(xs, *self._search_args, out, jacs)
+        status = _k.llr_predict(xs, self._ws, self._meta, out, jacs)
         if status:
             self._queried = None
             self._check_batch(xs)
@@ -353,14 +349,14 @@ class LLR(Approximator):
         reuse = self._queried is not None and x.tolist() == self._queried
         self._queried = None
         status = _k.llr_update(
-            x, e, t, *self._update_args, self.learning_rate, self.trace_decay, reuse, towards
+            x, e, t, self._ws, self._meta, self.learning_rate, self.trace_decay, reuse, towards
         )
         if status:
             self._raise_status(status, x, e, target)
 
     def _clear_cache(self) -> None:
         """Empties the neighbour cache (the memory's inputs changed outside an update)."""
-        self._meta[_k.META_HEADER :: _k.list_size(self._k) + 1] = -1
+        self._meta[self._meta[_k.META_CACHE_AT] :: _k.list_size(self._k) + 1] = -1
 
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces (start of an episode)."""
