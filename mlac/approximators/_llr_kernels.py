@@ -405,7 +405,7 @@ Views = namedtuple(
 )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _views(ws: np.ndarray, meta: np.ndarray) -> Views:
     """Splits ``ws`` and ``meta`` into named views (no copies).
 
