@@ -31,6 +31,8 @@ class LLR(Approximator):
     1. finds the k = min(fill, neighbours) nearest samples by the weighted L1 distance
        ``sum_j w_j |x_j - input_ij|`` (angle differences wrapped to [-pi, pi)), by exact
        brute force, sorted by distance with ties going to the lower row (libacrl Sec. 9.2);
+       a repeated query takes its neighbours from the cache (``cache_size``), which every
+       insertion keeps exact;
     2. fits a linear model y = b + S D to them in query-centred coordinates
        D_i = input_i - x (angles wrapped), by least squares with a bias (paper Sec. IV-B
        steps 1-3, libacrl Sec. 9.3). The slope is the minimum-norm solution of the
