@@ -36,8 +36,8 @@ class LLR(Approximator):
     2. fits a linear model y = b + S D to them in query-centred coordinates
        D_i = input_i - x (angles wrapped), by least squares with a bias (paper Sec. IV-B
        steps 1-3, libacrl Sec. 9.3). The slope is the minimum-norm solution of the
-       mean-centred system (an SVD pseudo-inverse with a 1e-10 relative singular-value
-       cut-off), so duplicate or collinear neighbours, or fewer neighbours than the
+       mean-centred system (an SVD pseudo-inverse with the relative singular-value
+       cut-off ``rcond``), so duplicate or collinear neighbours, or fewer neighbours than the
        in_dim + 1 parameters, give a finite model (duplicates: slope 0 and their mean;
        one sample: its output). With full rank this is the authors' OLS with a bias column;
        unlike their code a rank-deficient fit is not set to 0 (libacrl Sec. 9.3 item 4);
