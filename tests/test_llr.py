@@ -643,3 +643,106 @@ def test_lowest_score_row_is_the_first_minimum() -> None:
         for _ in range(20):
             scores = np.round(rng.random(n), 1)  # many ties
             assert _lowest_score_row(scores) == int(np.argmin(scores))
+
+
+def _cache_entries_are_exact(llr: LLR) -> bool:
+    """Every live cache entry holds the first L rows of the full (distance, row) order."""
+    from mlac.approximators import _llr_kernels as kernels
+
+    meta, fill, k = llr._meta, llr.fill, llr.neighbours
+    kc = kernels.list_size(k)
+    cache = kernels.views(llr._ws, meta).cache
+    for e in range(meta[kernels.META_ENTRIES]):
+        base = meta[kernels.META_CACHE_AT] + e * (kc + 1)
+        length = meta[base]
+        if length < 0:
+            continue
+        q = cache[e, : llr.in_dim]
+        diff = np.abs(llr.inputs - q)
+        diff[:, llr.angle_dims] = np.minimum(diff, 2 * math.pi - diff)[:, llr.angle_dims]
+        dist = diff @ llr.distance_weights
+        order = np.lexsort((np.arange(fill), dist))[:length]
+        if length < min(fill, k) or not np.array_equal(meta[base + 1 : base + 1 + length], order):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_neighbour_cache_under_random_settings_and_operations(seed):
+    """Random sizes, weights (some zero), angles, scores, trace decays and bounds; queries,
+    batches, query-then-update, updates towards a target, resets, (truncated) loads: the
+    cached LLR equals the uncached one after every operation and its entries stay exact."""
+    rng = np.random.default_rng(seed)
+    d, m = int(rng.integers(1, 4)), int(rng.integers(1, 3))
+    n_mem = int(rng.integers(d + 1, 30))
+    angle = rng.random(d) < 0.5
+    kw = dict(
+        memory_size=n_mem,
+        neighbours=int(rng.integers(d + 1, n_mem + 1)),
+        learning_rate=0.3,
+        trace_decay=float(rng.choice([0.0, 0.5, 1.0])),
+        distance_weights=rng.choice([0.0, 0.5, 1.0], size=d),
+        angle_dims=angle,
+        nearest_fallback=bool(rng.random() < 0.5),
+        score=str(rng.choice(["distance", "residual"])),
+        output_bounds=None if rng.random() < 0.5 else (-1.0, 1.0),
+    )
+    fresh, cached = (
+        LLR(d, m, cache_size=0, **kw),
+        LLR(d, m, cache_size=int(rng.choice([1, 3, 8])), **kw),
+    )
+    step = np.where(angle, math.pi / 4, 1.0)
+
+    def point() -> np.ndarray:
+        x = rng.integers(-2, 3, size=d) * step
+        return x + rng.normal(0, 0.3, d) if rng.random() < 0.2 else x
+
+    for _ in range(150):
+        op = rng.random()
+        if op < 0.3:
+            x = point()
+            for a, b in zip(fresh.value_and_jacobian(x), cached.value_and_jacobian(x), strict=True):
+                np.testing.assert_array_equal(b, a)
+        elif op < 0.4:
+            xs = np.stack([point() for _ in range(3)])
+            for a, b in zip(
+                fresh.predict_and_jacobians(xs), cached.predict_and_jacobians(xs), strict=True
+            ):
+                np.testing.assert_array_equal(b, a)
+        elif op < 0.93:
+            x, target = point(), rng.normal(size=m).round(1)
+            if rng.random() < 0.5:  # a query first: the update reuses it
+                np.testing.assert_array_equal(cached.value(x), fresh.value(x))
+            if rng.random() < 0.3:
+                fresh.update_towards(x, target)
+                cached.update_towards(x, target)
+            else:
+                error = rng.normal(size=m).round(1)
+                fresh.update(x, error, target)
+                cached.update(x, error, target)
+        elif op < 0.96:
+            fresh.reset()
+            cached.reset()
+        else:
+            state = fresh.state_dict()
+            keep = int(rng.integers(0, state["fill"] + 1))
+            state = {key: v[:keep] if key != "fill" else np.array(keep) for key, v in state.items()}
+            fresh.load_state_dict(state)
+            cached.load_state_dict(state)
+        for key, value in fresh.state_dict().items():
+            np.testing.assert_array_equal(cached.state_dict()[key], value)
+        assert _cache_entries_are_exact(cached)
+
+
+def test_copies_and_pickles_are_independent_working_llrs():
+    import copy
+    import pickle
+
+    llr = LLR(2, 1, memory_size=10, neighbours=3, learning_rate=0.5)
+    for x in np.random.default_rng(0).normal(size=(12, 2)):
+        llr.update(x, 0.1, 1.0)
+    for clone in (copy.deepcopy(llr), pickle.loads(pickle.dumps(llr))):
+        clone.update(np.array([9.0, 9.0]), 0.0, 2.0)
+        assert clone.state_dict()["inputs"].tolist().count([9.0, 9.0]) == 1
+        assert [9.0, 9.0] not in llr.state_dict()["inputs"].tolist()
+        np.testing.assert_array_equal(clone.inputs, clone.state_dict()["inputs"])

@@ -35,8 +35,10 @@ def process_sample(
 
 @njit(cache=True, fastmath={"contract"})
 def _dot_column(dv: np.ndarray, jacobian: np.ndarray, column: int) -> float:
-    """sum_i dv[0, i] * jacobian[i, column], accumulated with fused multiply-adds where the
-    CPU has them: bit for bit numpy's ``dv[0] @ jacobian[:, column]``."""
+    """sum_i dv[0, i] * jacobian[i, column], accumulated in order with fused multiply-adds
+    where the CPU has them. For the few states of the shipped tasks (n <= 3) that is bit for
+    bit numpy's ``dv[0] @ jacobian[:, column]``, which the agents used before (larger
+    products can differ from numpy's in the last bit, which BLAS sums in its own order)."""
     s = 0.0
     for i in range(dv.shape[1]):
         s += dv[0, i] * jacobian[i, column]

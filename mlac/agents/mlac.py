@@ -58,7 +58,11 @@ class MLAC(Agent):
         return self.actor.value(x)
 
     def action_gradient(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
-        """The actor's error g at state x and saturated policy action u_pol (shape (m,))."""
+        """The actor's error g at state x and saturated policy action u_pol (shape (m,)).
+
+        The learning step computes the same g with one critic call for x' and the TD
+        error's states; this is the stand-alone form. Sets ``prediction`` to f(x, u_pol).
+        """
         jacobian = self._predict_next_state(x, u_pol)
         _, dv = self.critic.value_and_jacobian(self.prediction)
         return self._chain_rule(x, u_pol, jacobian, dv)

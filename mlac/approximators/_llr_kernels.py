@@ -340,16 +340,17 @@ def list_size(k: int) -> int:
 #: The integer array ``meta``: a header, then the angle mask (d), the neighbour rows of the
 #: last search (k + CACHE_SPARE) and the cache entries (c of (list length, or -1 when empty;
 #: k + CACHE_SPARE rows), from ``META_CACHE_AT``). Header: the number of stored samples, the
-#: last search's neighbour count and fallback flag, the next cache entry to replace, then
-#: the fixed sizes and settings.
+#: last search's neighbour count and whether it fell back to the nearest sample, the next
+#: cache entry to replace, then the fixed sizes and settings (``META_USE_FALLBACK``: the
+#: ``nearest_fallback`` setting); ``META_HEADER`` is the header's length.
 (
-    META_FILL, META_COUNT, META_FALLBACK, META_NEXT, META_ENTRIES, META_K, META_ROBUST,
+    META_FILL, META_COUNT, META_FELL_BACK, META_NEXT, META_ENTRIES, META_K, META_USE_FALLBACK,
     META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_HEADER,
 ) = range(13)  # fmt: skip
 
 #: The float array ``ws`` holds the settings (distance weights (d), output bounds (m, m),
 #: rcond, score smoothing), the memory (inputs transposed (d x N), outputs (N x m), scores
-#: (N), traces (N)) and the scratch of one query (see ``_views``).
+#: (N), traces (N)) and the scratch of one query (see ``views``).
 _SETTINGS = 2  # rcond, score smoothing
 
 
@@ -370,7 +371,7 @@ def init_meta(
     kc = list_size(k)
     meta[META_ENTRIES] = c
     meta[META_K] = k
-    meta[META_ROBUST] = robust
+    meta[META_USE_FALLBACK] = robust
     meta[META_SCORE] = score
     meta[META_D] = d
     meta[META_M] = m
@@ -406,7 +407,7 @@ Views = namedtuple(
 
 
 @njit(cache=True, inline="always")
-def _views(ws: np.ndarray, meta: np.ndarray) -> Views:
+def views(ws: np.ndarray, meta: np.ndarray) -> Views:
     """Splits ``ws`` and ``meta`` into named views (no copies).
 
     Settings: the distance weights (d), the output bounds low and high (m each), rcond and
@@ -612,11 +613,11 @@ def _search_and_fit(v: Views, meta: np.ndarray) -> None:
         v.buf, v.cache, meta,
     )  # fmt: skip
     fb = _fit(
-        v.xw, v.inputs_t, v.outputs, v.ni, kk, v.angle, meta[META_ROBUST] != 0, v.weights,
+        v.xw, v.inputs_t, v.outputs, v.ni, kk, v.angle, meta[META_USE_FALLBACK] != 0, v.weights,
         v.rcond, v.dmat, v.amat, v.vmat, v.yc, v.md, v.my, v.sig2, v.fx, v.sl,
     )  # fmt: skip
     meta[META_COUNT] = kk
-    meta[META_FALLBACK] = fb
+    meta[META_FELL_BACK] = fb
 
 
 @njit(cache=True)
@@ -628,7 +629,7 @@ def llr_query(
     The neighbours, the fit and (in ``meta``) their count and the fallback flag stay in the
     workspace, where ``llr_update`` can reuse them for the same x on an unchanged memory.
     """
-    v = _views(ws, meta)
+    v = views(ws, meta)
     if not _prepare_query(x, v.angle, v.xw):
         return BAD_INPUT
     _search_and_fit(v, meta)
@@ -646,7 +647,7 @@ def llr_predict(
 
     The workspace and ``meta`` keep the last row's neighbours and fit (as ``llr_query``).
     """
-    v = _views(ws, meta)
+    v = views(ws, meta)
     with_jacobians = jacs.shape[0] > 0
     for r in range(xs.shape[0]):
         for j in range(xs.shape[1]):
@@ -663,7 +664,8 @@ def llr_predict(
 
 @njit(cache=True)
 def _lowest_score_row(scores: np.ndarray) -> int:
-    """The row of the smallest score, the lowest row on ties.
+    """The row of the smallest score, the lowest row on ties (scores are finite: a NaN,
+    which only a diverged run could make, may be passed over differently from ``np.argmin``).
 
     Blocks of 8: a branch-free minimum per block, and a search inside a block only when it
     beats the best so far (about 5x faster than one compare-and-branch per row).
@@ -715,7 +717,7 @@ def llr_update(
     into the next free row or over the lowest-score row, adds learning_rate * error * trace
     to every stored output and clips the outputs to [low, high].
     """
-    v = _views(ws, meta)
+    v = views(ws, meta)
     inputs_t, outputs, scores, traces = v.inputs_t, v.outputs, v.scores, v.traces
     xw, nd, dmat, md, my, fx, sl, ni = v.xw, v.nd, v.dmat, v.md, v.my, v.fx, v.sl, v.ni
     low, high, weights, angle = v.low, v.high, v.weights, v.angle
@@ -742,7 +744,7 @@ def llr_update(
     if not reuse:
         _search_and_fit(v, meta)
     kk = meta[META_COUNT]
-    fb = meta[META_FALLBACK] != 0
+    fb = meta[META_FELL_BACK] != 0
     if fb:
         kk = 1
     # 3.-4. Replacing traces and smoothing of the neighbours.

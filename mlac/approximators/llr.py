@@ -59,6 +59,9 @@ class LLR(Approximator):
     then adds ``learning_rate * error * trace`` to every stored output (one trace per row
     serves all outputs) and clips the outputs to ``output_bounds``. Queries are not clipped.
 
+    The settings are fixed at construction: the kernels keep their own copy of them, so
+    rebinding ``output_low``, ``output_high`` or ``angle_dims`` afterwards has no effect.
+
     Args:
       in_dim: Number of inputs.
       out_dim: Number of outputs.
@@ -148,7 +151,7 @@ class LLR(Approximator):
         self._smoothing = smoothing
         self._cache_size = cache
         # Everything the kernels use lives in two arrays (one float, one integer), so that a
-        # kernel call passes few arguments: settings, memory and scratch (``_k._views``).
+        # kernel call passes few arguments: settings, memory and scratch (``_k.views``).
         ws_size, meta_size = _k.layout(d, m, k, n_mem, cache)
         self._ws = np.zeros(ws_size)
         self._meta = np.zeros(meta_size, dtype=np.int64)
@@ -157,13 +160,7 @@ class LLR(Approximator):
             self._ws, self._meta, weights, self.output_low, self.output_high, self.angle_dims,
             rcond, smoothing,
         )  # fmt: skip
-        views = _k._views(self._ws, self._meta)
-        self._weights = views.weights
-        self.output_low, self.output_high = views.low, views.high
-        self._inputs_t = views.inputs_t  # transposed: one contiguous row per input
-        self._outputs = views.outputs
-        self._scores = views.scores
-        self._traces = views.traces
+        self._bind_views()
         self._queried: list[float] | None = None  # the last query, while the memory is as then
         self._xshape = (d,)
         self._yshape = (m,)
@@ -172,6 +169,21 @@ class LLR(Approximator):
         self._no_jacobians = np.zeros((0, m, d))
         self._ebuf = np.zeros(m)
         self._tbuf = np.zeros(m)
+
+    def _bind_views(self) -> None:
+        """Points the array attributes at the kernels' memory (after construction or a copy:
+        ``copy.deepcopy`` and pickle copy each array on its own)."""
+        views = _k.views(self._ws, self._meta)
+        self._weights = views.weights
+        self.output_low, self.output_high = views.low, views.high
+        self._inputs_t = views.inputs_t  # transposed: one contiguous row per input
+        self._outputs = views.outputs
+        self._scores = views.scores
+        self._traces = views.traces
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     def __repr__(self) -> str:
         return (
