@@ -49,11 +49,8 @@ def _train(args: argparse.Namespace) -> int:
     config = cfg.preset(args.algo, args.approx, args.tuning)
     if args.config:
         config = cfg.load_toml(args.config, config)
-    for item in args.set or []:
-        name, _, value = item.partition("=")
-        if not _:
-            raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
-        config = cfg.set_field(config, name, _toml_value(value))
+    for name, value in _assignments(args.set):
+        config = cfg.set_field(config, name, value)
     if args.episodes is not None:
         config = cfg.set_field(config, "episodes", args.episodes)
     if args.seeds is not None and args.seeds < 1:
@@ -79,6 +76,17 @@ def _train(args: argparse.Namespace) -> int:
         )
         print(f"video: {video}")
     return 1 if result.errors else 0
+
+
+def _assignments(items: Sequence[str] | None) -> list[tuple[str, object]]:
+    """The (dotted name, value) pairs of ``--set NAME=VALUE`` options (values read as TOML)."""
+    pairs = []
+    for item in items or []:
+        name, equals, value = item.partition("=")
+        if not equals:
+            raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
+        pairs.append((name, _toml_value(value)))
+    return pairs
 
 
 def _toml_value(text: str):
@@ -111,7 +119,14 @@ def _reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     try:
         result = run_study(
-            out, tunings, args.experiments, args.episodes, args.workers, args.force, not args.quiet
+            out,
+            tunings,
+            args.experiments,
+            args.episodes,
+            args.workers,
+            args.force,
+            not args.quiet,
+            overrides=_assignments(args.set),
         )
     except StudyError as e:
         raise UsageError(str(e)) from None
@@ -189,6 +204,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--experiments", type=int, default=30, help="per configuration (30)")
     rep.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
     rep.add_argument("--out", default="runs/paper", help="output folder (runs/paper)")
+    rep.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="set a field of every configuration by its dotted name",
+    )
     rep.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
     rep.add_argument("--force", action="store_true", help="discard results of other configs")
     rep.add_argument(

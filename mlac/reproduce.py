@@ -51,12 +51,21 @@ class StudyResult:
     ran: int
 
 
-def study_configs(tunings: Sequence[str], episodes: int) -> dict[str, ExperimentConfig]:
-    """The study's configurations by name ``<tuning>_<algo>_<approx>``."""
+def study_configs(
+    tunings: Sequence[str], episodes: int, overrides: Sequence[tuple[str, object]] = ()
+) -> dict[str, ExperimentConfig]:
+    """The study's configurations by name ``<tuning>_<algo>_<approx>``: Table I, with the
+    (dotted name, value) ``overrides`` applied to every one.
+
+    Raises:
+      ConfigError: When an override names no field of a configuration or has a bad value.
+    """
     configs = {}
     for tuning in tunings:
         for algo, approx in COMBINATIONS:
             config = cfg.set_field(cfg.preset(algo, approx, tuning), "episodes", episodes)
+            for name, value in overrides:
+                config = cfg.set_field(config, name, value)
             configs[f"{tuning}_{algo}_{approx}"] = config
     return configs
 
@@ -104,8 +113,11 @@ def run_study(
     force: bool = False,
     progress: bool = True,
     stream=None,
+    overrides: Sequence[tuple[str, object]] = (),
 ) -> StudyResult:
     """Runs every experiment of the study that is not already on disk.
+
+    ``overrides``: (dotted name, value) pairs set in every configuration (``--set``).
 
     Each finished experiment is one small file ``<out>/<name>/seed-XX.npz`` written
     atomically, so an interrupted study resumes where it stopped; a corrupt or truncated
@@ -121,7 +133,7 @@ def run_study(
         raise StudyError(f"experiments and episodes must be >= 1, got {experiments}, {episodes}")
     stream = stream or sys.stderr
     out = Path(out)
-    configs = study_configs(tunings, episodes)
+    configs = study_configs(tunings, episodes, overrides)
     _check_manifest(out, configs, force)
     for stale in out.glob("*/.*.tmp.npz"):  # left by a killed run
         stale.unlink()

@@ -170,3 +170,19 @@ def test_the_manifest_keeps_the_last_run(tmp_path, monkeypatch):
     tiny(tmp_path)  # runs nothing, must not forget the last run's wall time
     last = json.loads((tmp_path / "study.json").read_text())["last_run"]
     assert last["experiments"] == 2 and last["wall_time_s"] > 0
+
+
+def test_set_changes_every_configuration_of_the_study(tmp_path, monkeypatch, capsys):
+    import mlac.reproduce as reproduce
+
+    configs = study_configs(["quick", "best"], 600, [("agent.exploration.interval", 1)])
+    assert {c.agent.exploration.interval for c in configs.values()} == {1}
+    assert configs["best_sac_rbf"].actor.isect == 0.9  # the rest is Table I
+    monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "rbf")])
+    argv = ["reproduce", "--tuning", "quick", "--experiments", "1", "--episodes", "3", "--quiet"]
+    out = ["--out", str(tmp_path), "--reference", ""]
+    assert main([*argv, *out, "--set", "agent.exploration.interval=1"]) == 0
+    manifest = json.loads((tmp_path / "study.json").read_text())
+    assert manifest["configs"]["quick_sac_rbf"]["config"]["agent"]["exploration"]["interval"] == 1
+    assert main([*argv, *out, "--set", "agent.no_such_field=1"]) == 2
+    assert "no_such_field" in capsys.readouterr().err
