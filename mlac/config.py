@@ -276,6 +276,11 @@ def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
 # --------------------------------------------------------------------------- conversion
 
 
+#: Fields that change how fast an experiment runs, never its results: the digest that
+#: identifies a configuration's results (``mlac.results.config_hash``) leaves them out.
+SPEED_ONLY_FIELDS = frozenset({"cache_size"})
+
+
 def to_dict(config: Any) -> dict[str, Any]:
     """A configuration as plain JSON-compatible data (tuples become lists)."""
     return json.loads(json.dumps(dataclasses.asdict(config)))

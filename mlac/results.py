@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.config import ExperimentConfig, to_dict
+from mlac.config import SPEED_ONLY_FIELDS, ExperimentConfig, to_dict
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -21,9 +21,17 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def config_hash(config: ExperimentConfig) -> str:
-    """A short digest of a resolved configuration (equal configs, equal digests)."""
-    text = json.dumps(to_dict(config), sort_keys=True)
+    """A short digest of what determines a configuration's results: equal for configurations
+    that differ only in ``SPEED_ONLY_FIELDS`` (so results stay valid across such settings)."""
+    text = json.dumps(_results_fields(to_dict(config)), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _results_fields(data: object) -> object:
+    """``data`` (nested dicts) without the speed-only fields."""
+    if isinstance(data, dict):
+        return {k: _results_fields(v) for k, v in data.items() if k not in SPEED_ONLY_FIELDS}
+    return data
 
 
 class CorruptResult(ValueError):

@@ -186,3 +186,26 @@ def test_set_changes_every_configuration_of_the_study(tmp_path, monkeypatch, cap
     assert manifest["configs"]["quick_sac_rbf"]["config"]["agent"]["exploration"]["interval"] == 1
     assert main([*argv, *out, "--set", "agent.no_such_field=1"]) == 2
     assert "no_such_field" in capsys.readouterr().err
+
+
+def test_speed_only_fields_do_not_change_the_results_digest():
+    from mlac import config as cfg
+    from mlac.results import config_hash
+
+    base = cfg.preset("mlac", "llr", "quick")
+    assert config_hash(cfg.set_field(base, "critic.cache_size", 0)) == config_hash(base)
+    assert config_hash(cfg.set_field(base, "critic.rcond", 1e-4)) != config_hash(base)
+
+
+def test_the_committed_study_belongs_to_the_current_configurations():
+    """``mlac reproduce`` resumes the committed study instead of refusing or recomputing it."""
+    from pathlib import Path
+
+    from mlac.results import config_hash
+
+    manifest = Path(__file__).parent.parent / "runs" / "paper" / "study.json"
+    saved = json.loads(manifest.read_text())["configs"]
+    configs = study_configs(["quick", "best"], 600)
+    assert sorted(saved) == sorted(configs)
+    for name, config in configs.items():
+        assert saved[name]["hash"] == config_hash(config), name
