@@ -142,7 +142,6 @@ class LLR(Approximator):
         cache = _as_count(cache_size, "cache_size")
         if cache < 0:
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
-        self._rcond = rcond
         self._memory_size = n_mem
         self._k = k
         self.angle_dims = np.ascontiguousarray(self.angle_dims, dtype=np.bool_)
