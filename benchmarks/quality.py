@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.cli import _toml_value
-from mlac.stats import mean_ci
-from mlac.train import train
+from mlac.app.cli import _toml_value
+from mlac.app.stats import mean_ci
+from mlac.app.train import train
 
 # (configuration, metric, threshold): the criteria, each "mean >= threshold".
 CRITERIA = [

@@ -1,4 +1,8 @@
-"""dm-control tasks over the MJCF plants in ``models/``, loaded like ``dm_control.suite``."""
+"""dm-control tasks over the MJCF plants in ``models/``, loaded like ``dm_control.suite``.
+
+``envs`` imports nothing of ``mlac``: it states what a model-based agent needs to know of a
+task (``ModelInfo``, ``flatten_observation``) and ``mlac.spec`` adapts to it.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +13,7 @@ from envs._gl import select_backend
 select_backend()  # must precede the first dm_control import
 
 from envs import pendulum  # noqa: E402
-from envs.environment import Environment, ModelInfo, model_info  # noqa: E402
-from mlac.spec import flatten_observation  # noqa: E402 - one definition, shared with the agents
+from envs.environment import Environment, ModelInfo, flatten_observation, model_info  # noqa: E402
 
 _DOMAINS = {"pendulum": pendulum}
 

@@ -3,19 +3,31 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from dm_control.rl import control
 
 
+def flatten_observation(observation: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
+    """The flattened observation: the entries of an observation dictionary, each raveled,
+    concatenated in the dictionary's order, as float64 (an array passes through raveled).
+
+    This order is the contract of ``ModelInfo``; agents flatten observations the same way.
+    """
+    if isinstance(observation, np.ndarray):
+        return observation.astype(np.float64, copy=False).reshape(-1)
+    x = np.concatenate(tuple(observation.values()), axis=None)
+    return x if x.dtype == np.float64 else x.astype(np.float64)
+
+
 @dataclass(frozen=True)
 class ModelInfo:
     """What a model-based agent needs beyond the dm_env TimeStep.
 
-    All arrays refer to the *flattened* observation: the observation's entries concatenated
-    in their (ordered) dictionary order, each raveled.
+    All arrays refer to the *flattened* observation (``flatten_observation``): the
+    observation's entries concatenated in their (ordered) dictionary order, each raveled.
 
     Attributes:
       action_low: Lower action bounds, shape (m,) -- the actuators' ``ctrlrange``.

@@ -1,180 +1,108 @@
-"""Typed configuration: dataclasses with defaults, Table I presets, TOML and dotted overrides."""
+"""Typed configuration: an experiment's settings, Table I presets, TOML and dotted overrides."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
-import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
+
+from mlac.agents import AGENTS, SETTINGS, AgentConfig, ExplorationConfig, MLACConfig
+from mlac.approximators.factory import LLRConfig, RBFConfig
+from mlac.errors import ConfigError
 
 try:  # Python >= 3.11
     import tomllib
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+__all__ = [
+    "ALGORITHMS",
+    "APPROXIMATORS",
+    "ROLES",
+    "TUNINGS",
+    "ConfigError",
+    "ExperimentConfig",
+    "LLRConfig",
+    "RBFConfig",
+    "field_names",
+    "from_dict",
+    "load_toml",
+    "preset",
+    "set_field",
+    "to_dict",
+]
+
 ALGORITHMS = ("sac", "mlac", "rmac")
 APPROXIMATORS = ("rbf", "llr")
 TUNINGS = ("quick", "best")
+#: The approximators each algorithm has (its roles); a configuration holds only these.
+ROLES: dict[str, tuple[str, ...]] = {algo: AGENTS[algo].ROLES for algo in ALGORITHMS}
+_ALL_ROLES = ("critic", "actor", "process", "reference")
 
-
-class ConfigError(ValueError):
-    """A configuration names a field that does not exist or gives it a bad value."""
-
-
-@dataclass
-class RBFConfig:
-    """A normalized RBF network (the paper's eqs. (6)-(7)).
-
-    Attributes:
-      kind: Always "rbf".
-      learning_rate: alpha.
-      lam: Trace decay lambda; the traces decay by gamma*lambda per step.
-      centres: Number of centres per input dimension (state dimensions, then the action
-        dimensions for a process model).
-      isect: Height at which neighbouring Gaussians intersect, in (0, 1).
-      lower: Outer centres per input dimension, low side; empty: angles at -pi, actions at
-        the action bound, any other dimension must be given.
-      upper: Outer centres, high side (as ``lower``).
-      wrap_angles: Wrap angle inputs to [-pi, pi) before computing features (the authors'
-        code does not).
-    """
-
-    kind: Literal["rbf"] = "rbf"
-    learning_rate: float = 0.1
-    lam: float = 0.0
-    centres: tuple[int, ...] = (10, 10)
-    isect: float = 0.5
-    lower: tuple[float, ...] = ()
-    upper: tuple[float, ...] = ()
-    wrap_angles: bool = True
-
-
-@dataclass
-class LLRConfig:
-    """Local linear regression on a memory of samples (the paper's Section IV-B).
-
-    Attributes:
-      kind: Always "llr".
-      learning_rate: alpha.
-      lam: Trace decay lambda; the traces decay by gamma*lambda per update.
-      memory_size: N, the number of samples kept.
-      neighbours: k, the number of nearest neighbours of a local fit.
-      distance_weights: Weights of the L1 distance per input dimension; empty: all ones.
-      nearest_fallback: Fall back to the nearest neighbour outside the neighbours' bounding
-        box (libacrl's "robust" flag).
-      score: Redundancy score deciding which sample a full memory replaces: "distance"
-        (mean neighbour distance) or "residual" (squared fit error).
-      rcond: Relative singular-value cut-off of the local fits (in the distance metric's
-        units); guards against unbounded slopes from near-collinear neighbours.
-      cache_size: Neighbour lists kept for repeated queries, repaired on every insertion:
-        a speed setting that never changes a result (0: no cache). Not the authors' stale
-        cache (libacrl Sec. 9.8).
-    """
-
-    kind: Literal["llr"] = "llr"
-    learning_rate: float = 0.1
-    lam: float = 0.0
-    memory_size: int = 2000
-    neighbours: int = 20
-    distance_weights: tuple[float, ...] = ()
-    nearest_fallback: bool = True
-    score: Literal["distance", "residual"] = "distance"
-    rcond: float = 1e-5
-    cache_size: int = 4
-
-
-ApproximatorConfig = RBFConfig | LLRConfig
-
-
-@dataclass
-class ExplorationConfig:
-    """Gaussian exploration added to the policy action.
-
-    Attributes:
-      sigma: Standard deviation of each draw.
-      interval: A fresh draw every ``interval`` steps (k mod interval == 0) and zero in
-        between (the authors' code: 3); 1 is the paper's Algorithm 1 literally.
-    """
-
-    sigma: float = 1.0
-    interval: int = 3
-
-
-@dataclass
-class AgentConfig:
-    """Options shared by SAC, MLAC and RMAC, and the choices the paper leaves open.
-
-    Attributes:
-      algo: "sac", "mlac" or "rmac".
-      gamma: Discount factor.
-      exploration: The exploration schedule.
-      update_order: "algorithm1": the next action comes from the actor before its update
-        (the paper's Algorithm 1); "code": after it (the authors' code).
-      mlac_gradient: "reward": the actor gradient is d/du [r(x, u) + gamma V(f(x, u))] at the
-        policy action (the authors' code); "eq3": eq. (3) literally, dV/dx' df/du.
-      mlac_gradient_at: The policy action at which MLAC's gradient is taken: "current": the
-        output of the actor being updated, pi_theta_k(x_k) (Algorithm 1, line 10: the
-        gradient of the current actor); "selected": the action selected for x_k, which under
-        ``update_order = "algorithm1"`` came from the actor before its previous update.  The
-        two coincide under ``update_order = "code"``.
-      saturation_threshold: Fraction of the action bound beyond which MLAC zeroes the
-        process model's input Jacobian (the code: 0.92).
-      zero_gradient_near_bounds: Where MLAC zeroes it: "rbf" (only for an RBF process
-        model, the paper), "always", "never".
-      rmac_reference: "fresh": eq. (5) with R(x_k) after the last reference update;
-        "stale": the value from the previous step (the code).
-      rmac_inverse: "taylor": RMAC's action from the first-order Taylor inverse of the
-        process model around (x_k, u_{k-1}), as an increment on u_{k-1} (the paper);
-        "code": the authors' LLR variant, the model around (x_{k-1}, u_{k-1}) solved for
-        the absolute action (libacrl.md §9.9).
-      greedy_final_episode: The last episode of an experiment runs without exploration (and
-        without actor or reference-model updates).
-    """
-
-    algo: Literal["sac", "mlac", "rmac"] = "mlac"
-    gamma: float = 0.97
-    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
-    update_order: Literal["algorithm1", "code"] = "algorithm1"
-    mlac_gradient: Literal["reward", "eq3"] = "reward"
-    mlac_gradient_at: Literal["current", "selected"] = "current"
-    saturation_threshold: float = 0.92
-    zero_gradient_near_bounds: Literal["rbf", "always", "never"] = "rbf"
-    rmac_reference: Literal["fresh", "stale"] = "fresh"
-    rmac_inverse: Literal["taylor", "code"] = "taylor"
-    greedy_final_episode: bool = True
+#: Names of earlier versions -> their names now (one settings class per algorithm).
+RENAMED = {
+    "agent.algo": "algo",
+    "agent.mlac_gradient": "agent.gradient",
+    "agent.mlac_gradient_at": "agent.gradient_at",
+    "agent.rmac_reference": "agent.reference_error",
+    "agent.rmac_inverse": "agent.inverse",
+}
 
 
 @dataclass
 class ExperimentConfig:
-    """One learning experiment: a task, an agent and its approximators.
+    """One learning experiment: a task, an algorithm with its settings and its approximators.
+
+    Only the roles of ``algo`` are set (``ROLES``); the others are None and left out of
+    ``to_dict``, TOML files and ``config.json``.
 
     Attributes:
+      algo: "sac", "mlac" or "rmac"; chosen with the preset, it fixes the type of ``agent``
+        and which roles exist.
       domain: Domain name for ``envs.load``.
       task: Task name for ``envs.load``.
       task_kwargs: Keyword arguments of the task.
       environment_kwargs: Keyword arguments of the environment (e.g. ``n_sub_steps``).
       episodes: Episodes per learning experiment.
-      agent: The algorithm and its options.
-      critic: The critic V(x).
+      agent: The algorithm's settings (``SACConfig``, ``MLACConfig`` or ``RMACConfig``).
+      critic: The critic V(x) (every algorithm).
       actor: The actor pi(x) (SAC, MLAC).
       process: The process model f(x, u) (MLAC, RMAC).
       reference: The reference model R(x) (RMAC).
     """
 
+    algo: Literal["sac", "mlac", "rmac"] = "mlac"
     domain: str = "pendulum"
     task: str = "swingup"
     task_kwargs: dict[str, Any] = field(default_factory=dict)
     environment_kwargs: dict[str, Any] = field(default_factory=dict)
     episodes: int = 600
-    agent: AgentConfig = field(default_factory=AgentConfig)
-    critic: RBFConfig | LLRConfig = field(default_factory=LLRConfig)
-    actor: RBFConfig | LLRConfig = field(default_factory=LLRConfig)
-    process: RBFConfig | LLRConfig = field(default_factory=LLRConfig)
-    reference: RBFConfig | LLRConfig = field(default_factory=LLRConfig)
+    agent: AgentConfig = field(default_factory=MLACConfig)
+    critic: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
+    actor: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
+    process: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
+    reference: RBFConfig | LLRConfig | None = None
+
+    @property
+    def roles(self) -> tuple[str, ...]:
+        """The approximators of ``algo``."""
+        return ROLES[self.algo]
+
+
+def blank(algo: str) -> ExperimentConfig:
+    """The configuration of ``algo`` with default settings and a default LLR in each role.
+
+    Raises:
+      ConfigError: For an unknown algorithm.
+    """
+    _choice("algo", algo, ALGORITHMS)
+    roles = {role: LLRConfig() if role in ROLES[algo] else None for role in _ALL_ROLES}
+    return ExperimentConfig(algo=algo, agent=SETTINGS[algo](), **roles)
 
 
 # --------------------------------------------------------------------------- presets
@@ -187,7 +115,7 @@ _CRITIC_LAMBDA = 0.65
 
 # Table I of the paper, one row per (algorithm, approximator, tuning): the actor (or
 # reference model) and the critic as (alpha, N or RBF grid, k or isect), the process model
-# as (alpha, RBF grid, isect) for RBF.  ../shared/paper/table-1.md.
+# as (alpha, RBF grid, isect) for RBF.
 TABLE_I: dict[tuple[str, str, str], dict[str, tuple]] = {
     ("sac", "rbf", "quick"): {"actor": (0.1, (15, 10), 0.5), "critic": (0.3, (15, 10), 0.5)},
     ("sac", "rbf", "best"): {"actor": (0.05, (20, 10), 0.9), "critic": (0.4, (20, 10), 0.5)},
@@ -237,9 +165,10 @@ def _llr(alpha: float, memory: int, k: int, lam: float = 0.0) -> LLRConfig:
 def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     """The Table I configuration of an algorithm, approximator and tuning.
 
-    Parameters the paper does not give are the authors' code's (libacrl.md §3): gamma 0.97,
-    critic lambda 0.65 (actor, process and reference 0), exploration N(0, 1) every third
-    step, the LLR process model N = 100, k = 10, alpha = 0, residual score, no fallback.
+    Parameters the paper does not give are the authors' code's: gamma 0.97, critic lambda
+    0.65 (actor, process and reference 0), exploration N(0, 1) every third step, the LLR
+    process model N = 100, k = 10, alpha = 0, residual score, no fallback.  MLAC zeroes the
+    process model's input gradient near the bounds for an RBF process model (the paper).
 
     Raises:
       ConfigError: For an unknown algorithm, approximator or tuning.
@@ -249,23 +178,26 @@ def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     _choice("tuning", tuning, TUNINGS)
     row = TABLE_I[(algo, approx, tuning)]
     make = _rbf if approx == "rbf" else _llr
-    config = ExperimentConfig(agent=AgentConfig(algo=algo))
+    config = blank(algo)
+    if isinstance(config.agent, MLACConfig):
+        config.agent.zero_gradient_near_bounds = approx == "rbf"
     config.critic = make(*row["critic"], lam=_CRITIC_LAMBDA)
-    policy = row.get("actor", row.get("reference"))
-    config.actor = make(*policy)
-    config.reference = make(*policy)
-    if approx == "rbf":
-        config.process = _rbf(*row["process"]) if "process" in row else _rbf(0.5, (10, 10, 10), 0.7)
-    else:
-        config.process = LLRConfig(
-            learning_rate=0.0,
-            memory_size=100,
-            neighbours=10,
-            distance_weights=_W_PROCESS,
-            nearest_fallback=False,
-            score="residual",
-        )
+    for role in ("actor", "reference"):
+        if role in config.roles:
+            setattr(config, role, make(*row[role]))
+    if "process" in config.roles:
+        config.process = _rbf(*row["process"]) if approx == "rbf" else copy.copy(_LLR_PROCESS_MODEL)
     return config
+
+
+_LLR_PROCESS_MODEL = LLRConfig(
+    learning_rate=0.0,
+    memory_size=100,
+    neighbours=10,
+    distance_weights=_W_PROCESS,
+    nearest_fallback=False,
+    score="residual",
+)
 
 
 def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
@@ -277,29 +209,54 @@ def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
 
 
 #: Fields that change how fast an experiment runs, never its results: the digest that
-#: identifies a configuration's results (``mlac.results.config_hash``) leaves them out.
+#: identifies a configuration's results (``mlac.app.results.config_hash``) leaves them out.
 SPEED_ONLY_FIELDS = frozenset({"cache_size"})
 
 
 def to_dict(config: Any) -> dict[str, Any]:
-    """A configuration as plain JSON-compatible data (tuples become lists)."""
-    return json.loads(json.dumps(dataclasses.asdict(config)))
+    """A configuration as plain JSON-compatible data (tuples become lists; the roles an
+    algorithm does not have are left out)."""
+    data = json.loads(json.dumps(dataclasses.asdict(config)))
+    return {k: v for k, v in data.items() if v is not None}
 
 
 def from_dict(data: dict[str, Any], base: ExperimentConfig | None = None) -> ExperimentConfig:
     """Builds an ``ExperimentConfig`` from nested data (a TOML file, a saved config.json).
 
-    Fields not given keep the values of ``base`` (default: ``ExperimentConfig()``).  An
-    approximator table may change ``kind``; its other fields then start from that kind's
-    defaults.
+    Fields not given keep the values of ``base`` (default: ``blank(data["algo"])``, the
+    algorithm's defaults).  An approximator table may change ``kind``; its other fields then
+    start from that kind's defaults.  ``algo`` cannot change on top of a base (its preset
+    fixes the settings and roles).
 
     Raises:
-      ConfigError: For a field that does not exist or a value of the wrong type or range.
+      ConfigError: For a field that does not exist (a renamed one: with its new name), a
+        role the algorithm does not have, or a value of the wrong type or range.
     """
-    copy = from_plain(
-        to_dict(base if base is not None else ExperimentConfig()), ExperimentConfig, ""
-    )
-    return _merge(copy, data, "")
+    if not isinstance(data, dict):
+        raise ConfigError(f"a configuration must be a table, got {data!r}")
+    _check_renamed(data, "")
+    if base is None:
+        algo = data.get("algo", ExperimentConfig.algo)
+        _choice("algo", algo, ALGORITHMS)
+        base = blank(algo)
+    elif data.get("algo", base.algo) != base.algo:
+        raise ConfigError(
+            f"algo is {base.algo!r} in this configuration (its preset fixes the agent's settings "
+            f"and roles); start from the {data['algo']!r} preset instead (--algo)"
+        )
+    return _merge(copy.deepcopy(base), data, "")
+
+
+def _check_renamed(data: dict[str, Any], prefix: str) -> None:
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if name in RENAMED:
+            raise ConfigError(
+                f"configuration field '{name}' is now '{RENAMED[name]}' (each algorithm has "
+                f"its own settings)"
+            )
+        if isinstance(value, dict) and not prefix:
+            _check_renamed(value, f"{name}.")
 
 
 def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:
@@ -310,12 +267,16 @@ def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:
         _choice(f"{prefix}kind", data["kind"], tuple(kinds))
         obj = kinds[data["kind"]]()
     hints = typing.get_type_hints(type(obj))
-    names = [f.name for f in dataclasses.fields(obj)]
+    names = [f.name for f in dataclasses.fields(obj) if getattr(obj, f.name) is not None]
     for key, value in data.items():
+        if isinstance(obj, ExperimentConfig) and key in _ALL_ROLES and key not in obj.roles:
+            raise ConfigError(f"{obj.algo.upper()} has no {key}; its roles: {', '.join(obj.roles)}")
         if key not in names:
+            what = prefix.rstrip(".") or "the experiment"
+            if isinstance(obj, AgentConfig):
+                what += f" ({type(obj).__name__})"
             raise ConfigError(
-                f"unknown configuration field '{prefix}{key}'; fields of "
-                f"{prefix.rstrip('.') or 'the experiment'}: {', '.join(names)}"
+                f"unknown configuration field '{prefix}{key}'; fields of {what}: {', '.join(names)}"
             )
         current = getattr(obj, key)
         if dataclasses.is_dataclass(current):
@@ -326,38 +287,13 @@ def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:
     return obj
 
 
-def from_plain(data: dict[str, Any], cls: type, prefix: str) -> Any:
-    """Inverse of ``to_dict`` for a dataclass type (kinds resolved by their ``kind`` field)."""
-    hints = typing.get_type_hints(cls)
-    kwargs = {}
-    for f in dataclasses.fields(cls):
-        if f.name not in data:
-            continue
-        value, hint = data[f.name], hints[f.name]
-        target = _dataclass_of(hint, value)
-        if target is not None:
-            kwargs[f.name] = from_plain(value, target, f"{prefix}{f.name}.")
-        else:
-            kwargs[f.name] = _coerce(value, hint, f"{prefix}{f.name}")
-    return cls(**kwargs)
-
-
-def _dataclass_of(hint: Any, value: Any) -> type | None:
-    options = typing.get_args(hint) if _is_union(hint) else (hint,)
-    classes = [o for o in options if dataclasses.is_dataclass(o)]
-    if not classes:
-        return None
-    if len(classes) == 1:
-        return classes[0]
-    kind = value.get("kind") if isinstance(value, dict) else None
-    for c in classes:
-        if c().kind == kind:
-            return c
-    raise ConfigError(f"approximator kind {kind!r} unknown; allowed: rbf, llr")
-
-
-def _is_union(hint: Any) -> bool:
-    return typing.get_origin(hint) in (typing.Union, types.UnionType)
+#: Values of earlier versions that a field no longer takes, with what to write instead.
+_OLD_VALUES = {
+    "agent.zero_gradient_near_bounds": (
+        " (it is a switch now: the presets set it true for an RBF process model and false for"
+        " LLR; 'always' is true, 'never' false)"
+    ),
+}
 
 
 def _coerce(value: Any, hint: Any, name: str) -> Any:
@@ -371,7 +307,8 @@ def _coerce(value: Any, hint: Any, name: str) -> Any:
         return value
     if hint is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{name} must be true or false, got {value!r}")
+            hint_text = _OLD_VALUES.get(name, "")
+            raise ConfigError(f"{name} must be true or false, got {value!r}{hint_text}")
         return value
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -422,6 +359,7 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(obj.interval >= 1, "interval", ">= 1")
     if isinstance(obj, AgentConfig):
         need(0 <= obj.gamma < 1, "gamma", "in [0, 1)")
+    if isinstance(obj, MLACConfig):
         need(0 < obj.saturation_threshold <= 1, "saturation_threshold", "in (0, 1]")
     if isinstance(obj, ExperimentConfig):
         need(obj.episodes >= 1, "episodes", ">= 1")
@@ -459,6 +397,8 @@ def field_names(config: Any, prefix: str = "") -> list[str]:
     names = []
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
+        if value is None:
+            continue
         if dataclasses.is_dataclass(value):
             names.extend(field_names(value, f"{prefix}{f.name}."))
         else:

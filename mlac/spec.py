@@ -13,14 +13,15 @@ import numpy as np
 class TaskInfo:
     """The task as a model-based agent sees it (no MuJoCo, no ``envs``).
 
-    The application layer fills it from the environment (``envs.Environment.model_info``).
+    It adapts to the contract ``envs`` states (``envs.ModelInfo``): the application layer
+    fills it from the environment's model info (``from_model_info``).
 
     Attributes:
       action_low: Lower action bounds, shape (m,), finite.
       action_high: Upper action bounds, shape (m,), finite.
       angle_mask: Bool per element of the flattened observation: True for angles.
       reward_input_gradient: ``(x, u) -> dr/du`` of shape (m,), or None (then MLAC's default
-        gradient cannot be formed and MLAC needs ``mlac_gradient = "eq3"``).
+        gradient cannot be formed and MLAC needs ``agent.gradient = "eq3"``).
     """
 
     action_low: np.ndarray
@@ -78,7 +79,8 @@ class TaskInfo:
 
 
 def flatten_observation(observation: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
-    """An observation dictionary's entries concatenated in order (arrays pass through)."""
+    """An observation dictionary's entries, each raveled, concatenated in the dictionary's
+    order as float64 (arrays pass through): the order ``envs.ModelInfo`` states."""
     if isinstance(observation, np.ndarray):
         return observation.astype(np.float64, copy=False).reshape(-1)
     x = np.concatenate(tuple(observation.values()), axis=None)

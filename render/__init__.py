@@ -23,8 +23,7 @@ def render_agent(agent_path, out, camera="fixed", size=(640, 480), fps=30.0, slo
     """
     from pathlib import Path
 
-    from mlac.agents import load_agent
-    from mlac.experiment import make_environment, task_info
+    from mlac.app.experiment import load_agent, make_environment, task_info
 
     agent_path = Path(agent_path)
     if agent_path.is_dir():
@@ -32,11 +31,9 @@ def render_agent(agent_path, out, camera="fixed", size=(640, 480), fps=30.0, slo
         if not found:
             raise ValueError(f"{agent_path} holds no agent-seed<S>.npz file")
         agent_path = found[0]
-    agent = load_agent(agent_path)
-    env = make_environment(agent.config, 0)
-    agent = load_agent(agent_path, task_info(env))
-    trajectory = record_episode(
-        env, agent, agent.config.domain, agent.config.task, agent.config.task_kwargs
-    )
+    _, config = load_agent(agent_path)
+    env = make_environment(config, 0)
+    agent, _ = load_agent(agent_path, task_info(env))
+    trajectory = record_episode(env, agent, config.domain, config.task, config.task_kwargs)
     frames = render_frames(trajectory, camera, size, fps, slow_motion)
     return write_video(frames, out, fps), trajectory

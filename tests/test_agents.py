@@ -1,15 +1,17 @@
 """SAC, MLAC and RMAC: gradients, the RMAC inverse, persistence, determinism and learning."""
 
+import copy
 import math
 
+import dm_env
 import numpy as np
 import pytest
 
 from mlac import config as cfg
-from mlac.agents import MLAC, RMAC, load_agent, make_agent
+from mlac.agents import MLAC, RMAC, MLACConfig, make_agent
 from mlac.agents.base import Exploration, td_error
+from mlac.app.experiment import load_agent, make_environment, run_experiment, task_info
 from mlac.approximators.base import Approximator
-from mlac.experiment import make_environment, run_experiment, task_info
 from mlac.loop import EnvironmentLoop
 from mlac.spec import TaskInfo
 
@@ -55,6 +57,25 @@ def trained_agent(algo, approx, episodes=3, seed=0):
     return run_experiment(config, seed)
 
 
+def observation(x):
+    return {"angle": np.array([x[0]]), "velocity": np.array([x[1]])}
+
+
+def mlac_actor_error(settings, critic, process, x, u):
+    """MLAC's actor error g at (x, u): one learning step of an agent whose actor outputs u."""
+    agent = MLAC(
+        settings,
+        PENDULUM,
+        {"critic": critic, "actor": Linear(np.zeros((1, 2)), u), "process": process},
+        np.random.default_rng(0),
+    )
+    agent.observe_first(dm_env.restart(observation(x)))
+    action = agent.select_action(observation(x))
+    agent.observe(action, dm_env.transition(-1.0, observation(x + 0.01)))
+    agent.update()
+    return agent.actor_error
+
+
 def test_td_error_bootstraps_at_truncation_only():
     assert td_error(-1.0, 1.0, 0.97, 2.0, 3.0) == pytest.approx(-1.0 + 0.97 * 3.0 - 2.0)
     assert td_error(-1.0, 0.0, 0.97, 2.0, 3.0) == pytest.approx(-3.0)
@@ -89,7 +110,9 @@ def test_mlac_gradient_is_the_derivative_of_reward_plus_value(approx):
         left, right = objective(u[0] - 2 * h), objective(u[0] + 2 * h)
         if abs((right - left) / (4 * h) - fd) > 1e-6 * max(1.0, abs(fd)):
             continue
-        g = agent.action_gradient(x, u)
+        settings = MLACConfig(zero_gradient_near_bounds=False)
+        critic, process = copy.deepcopy(agent.critic), copy.deepcopy(agent.process)
+        g = mlac_actor_error(settings, critic, process, x, u)
         assert g[0] == pytest.approx(fd, rel=1e-5, abs=1e-6)
         checked += 1
     assert checked >= 10
@@ -97,24 +120,23 @@ def test_mlac_gradient_is_the_derivative_of_reward_plus_value(approx):
 
 def test_mlac_zeroes_the_model_gradient_near_the_bounds_for_rbf():
     agent = trained_agent("mlac", "rbf", episodes=2).agent
+    assert agent.settings.zero_gradient_near_bounds  # the preset's choice for RBF
     x = np.array([1.0, 2.0])
-    near = agent.action_gradient(x, np.array([2.9]))
-    assert near[0] == pytest.approx(-2 * 2.9)  # only dr/du is left
-    assert agent.action_gradient(x, np.array([2.7]))[0] != pytest.approx(-2 * 2.7)
+
+    def g(u):
+        critic, process = copy.deepcopy(agent.critic), copy.deepcopy(agent.process)
+        return mlac_actor_error(agent.settings, critic, process, x, np.array([u]))[0]
+
+    assert g(2.9) == pytest.approx(-2 * 2.9)  # only dr/du is left
+    assert g(2.7) != pytest.approx(-2 * 2.7)
+    assert not cfg.preset("mlac", "llr").agent.zero_gradient_near_bounds
 
 
 def test_eq3_gradient_has_no_reward_term():
-    config = cfg.set_field(cfg.preset("mlac", "rbf"), "agent.mlac_gradient", "eq3")
+    settings = cfg.set_field(cfg.preset("mlac", "rbf"), "agent.gradient", "eq3").agent
     critic = Linear([[-1.0, -0.5]], [0.0])
     process = Linear([[1.0, 0.0, 0.2], [0.0, 1.0, 0.7]], [0.0, 0.0])
-    actor = Linear([[0.0, 0.0]], [0.0])
-    agent = MLAC(
-        config,
-        PENDULUM,
-        {"critic": critic, "actor": actor, "process": process},
-        np.random.default_rng(0),
-    )
-    g = agent.action_gradient(np.zeros(2), np.array([1.0]))
+    g = mlac_actor_error(settings, critic, process, np.zeros(2), np.array([1.0]))
     assert g[0] == pytest.approx(-1.0 * 0.2 - 0.5 * 0.7)
 
 
@@ -127,7 +149,7 @@ def test_rmac_picks_the_best_corner_and_inverts_a_linear_model():
     desired = a @ x + b[:, 0] * 1.7  # reachable with u = 1.7
     reference = Linear(np.zeros((2, 2)), desired)
     agent = RMAC(
-        cfg.preset("rmac", "rbf"),
+        cfg.preset("rmac", "rbf").agent,
         PENDULUM,
         {"critic": critic, "process": process, "reference": reference},
         np.random.default_rng(0),
@@ -147,9 +169,9 @@ def test_rmac_inverse_variants_agree_on_a_linear_model_and_differ_without_input_
     process = Linear(np.hstack((a, b)), [0.0, 0.0])
     x_k, x = np.array([0.2, -0.5]), np.array([0.3, -1.0])
     reference = Linear(np.zeros((2, 2)), a @ x + b[:, 0] * 1.7)
-    config = cfg.set_field(cfg.preset("rmac", "llr"), "agent.rmac_inverse", inverse)
+    config = cfg.set_field(cfg.preset("rmac", "llr"), "agent.inverse", inverse)
     agent = RMAC(
-        config,
+        config.agent,
         PENDULUM,
         {"critic": Linear([[0.0, 1.0]], [0.0]), "process": process, "reference": reference},
         np.random.default_rng(0),
@@ -167,7 +189,7 @@ def test_rmac_uses_every_corner_of_a_two_input_box():
     process = Linear(np.hstack((np.eye(2), np.diag([1.0, -1.0]))), [0.0, 0.0])
     critic = Linear([[1.0, 1.0]], [0.0])
     agent = RMAC(
-        config,
+        config.agent,
         task,
         {"critic": critic, "process": process, "reference": Linear(np.eye(2), [0.0, 0.0])},
         np.random.default_rng(0),
@@ -178,11 +200,12 @@ def test_rmac_uses_every_corner_of_a_two_input_box():
 
 @pytest.mark.parametrize(("algo", "approx"), [("sac", "llr"), ("mlac", "rbf"), ("rmac", "llr")])
 def test_save_load_gives_the_same_greedy_actions(tmp_path, algo, approx):
-    agent = trained_agent(algo, approx, episodes=3).agent
-    path = agent.save(tmp_path / "agent.npz")
-    loaded = load_agent(path)
-    assert not loaded.exploring
-    env = make_environment(agent.config, 0)
+    result = trained_agent(algo, approx, episodes=3)
+    agent = result.agent
+    path = result.save_agent(tmp_path / "agent.npz")
+    loaded, config = load_agent(path)
+    assert not loaded.exploring and config == result.config
+    env = make_environment(config, 0)
     agent.exploring = False
     for ts_agent in (agent, loaded):
         ts_agent.observe_first(env.reset())
@@ -252,7 +275,7 @@ def test_divergence_stops_with_a_clear_message():
 
 @pytest.mark.parametrize("at", ["current", "selected"])
 def test_mlac_gradient_is_taken_at_the_chosen_policy_action(at, monkeypatch):
-    config = cfg.set_field(cfg.preset("mlac", "llr"), "agent.mlac_gradient_at", at)
+    config = cfg.set_field(cfg.preset("mlac", "llr"), "agent.gradient_at", at)
     env = make_environment(config, 0)
     agent = make_agent(config, task_info(env), np.random.default_rng(0))
     seen = []

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from mlac.cli import main
+from mlac.app.cli import main
 
 
 def read_returns(folder):
@@ -27,7 +27,7 @@ def test_train_smoke_all_combinations(tmp_path, algo, approx):
     assert sorted(returns) == [(s, e) for s in range(2) for e in range(3)]
     assert all(-20000 < v < 0 for v in returns.values())
     meta = json.loads((out / "config.json").read_text())
-    assert meta["config"]["agent"]["algo"] == algo and meta["seeds"] == [0, 1]
+    assert meta["config"]["algo"] == algo and meta["seeds"] == [0, 1]
     assert (out / "curve.png").stat().st_size > 1000
     assert (out / "agent-seed0.npz").is_file() and (out / "agent-seed1.npz").is_file()
 
@@ -71,7 +71,7 @@ def test_bad_configuration_is_one_message_and_exit_2(tmp_path, capsys, argv, mes
 
 def test_unknown_algorithm_exits_2():
     result = subprocess.run(
-        [sys.executable, "-m", "mlac.cli", "train", "--algo", "ppo", "--approx", "llr"],
+        [sys.executable, "-m", "mlac.app.cli", "train", "--algo", "ppo", "--approx", "llr"],
         capture_output=True,
         text=True,
     )
@@ -79,8 +79,8 @@ def test_unknown_algorithm_exits_2():
 
 
 def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch, capsys):
-    import mlac.train as train_module
-    from mlac.experiment import run_experiment
+    import mlac.app.train as train_module
+    from mlac.app.experiment import run_experiment
 
     def flaky(config, seed, on_episode=None):
         if seed == 1:

@@ -10,8 +10,54 @@ from mlac import config as cfg
 @pytest.mark.parametrize("approx", cfg.APPROXIMATORS)
 def test_presets_round_trip(algo, approx, tuning):
     preset = cfg.preset(algo, approx, tuning)
-    assert preset.agent.algo == algo and preset.critic.kind == approx
+    assert preset.algo == algo and preset.critic.kind == approx
     assert cfg.from_dict(cfg.to_dict(preset)) == preset
+
+
+@pytest.mark.parametrize("algo", cfg.ALGORITHMS)
+def test_a_configuration_holds_only_its_algorithms_settings_and_roles(algo):
+    preset = cfg.preset(algo, "llr")
+    data = cfg.to_dict(preset)
+    roles = {"sac": ["critic", "actor"], "mlac": ["critic", "actor", "process"]}
+    assert [r for r in ("critic", "actor", "process", "reference") if r in data] == roles.get(
+        algo, ["critic", "process", "reference"]
+    )
+    assert type(preset.agent).__name__ == f"{algo.upper()}Config"
+    other = {"sac": "agent.inverse", "mlac": "agent.reference_error", "rmac": "agent.gradient"}
+    with pytest.raises(cfg.ConfigError, match="unknown configuration field"):
+        cfg.set_field(preset, other[algo], "code")
+    missing = {"sac": "process", "mlac": "reference", "rmac": "actor"}[algo]
+    with pytest.raises(cfg.ConfigError, match=f"{algo.upper()} has no {missing}; its roles"):
+        cfg.set_field(preset, f"{missing}.learning_rate", 0.1)
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("agent.mlac_gradient", "agent.gradient"),
+        ("agent.mlac_gradient_at", "agent.gradient_at"),
+        ("agent.rmac_reference", "agent.reference_error"),
+        ("agent.rmac_inverse", "agent.inverse"),
+        ("agent.algo", "algo"),
+    ],
+)
+def test_old_names_point_to_the_new_ones(old, new):
+    with pytest.raises(cfg.ConfigError, match=f"'{old}' is now '{new}'"):
+        cfg.set_field(cfg.preset("mlac", "llr"), old, "x")
+
+
+def test_the_zeroing_rule_is_a_switch_the_preset_sets():
+    assert cfg.preset("mlac", "rbf").agent.zero_gradient_near_bounds
+    assert not cfg.preset("mlac", "llr").agent.zero_gradient_near_bounds
+    with pytest.raises(cfg.ConfigError, match="it is a switch now"):
+        cfg.set_field(cfg.preset("mlac", "llr"), "agent.zero_gradient_near_bounds", "always")
+
+
+def test_algo_is_fixed_by_the_preset():
+    with pytest.raises(cfg.ConfigError, match="start from the 'rmac' preset"):
+        cfg.set_field(cfg.preset("mlac", "llr"), "algo", "rmac")
+    rmac = cfg.from_dict({"algo": "rmac", "reference": {"neighbours": 7}})
+    assert rmac.actor is None and rmac.reference.neighbours == 7
 
 
 def test_table_i_values():
@@ -21,7 +67,9 @@ def test_table_i_values():
     assert quick.critic.lam == 0.65 and quick.actor.lam == 0.0 and quick.agent.gamma == 0.97
     llr = cfg.preset("sac", "llr", "best")
     assert (llr.critic.memory_size, llr.critic.neighbours) == (1000, 10)
-    assert llr.process.memory_size == 100 and llr.process.neighbours == 10
+    assert llr.process is None
+    mlac = cfg.preset("mlac", "llr", "best")
+    assert mlac.process.memory_size == 100 and mlac.process.neighbours == 10
 
 
 def test_every_field_is_addressable_by_its_dotted_name():

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from mlac.approximators.base import wrap_angle
+from mlac.angles import wrap_angle
 from mlac.approximators.llr import LLR
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from mlac import config as cfg
-from mlac.experiment import run_experiment
+from mlac.app.experiment import run_experiment
 
 STORED = Path(__file__).with_name("data") / "regression.json"
 CASES = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]

@@ -88,7 +88,7 @@ def test_bad_options_get_one_clear_message(trajectory, tmp_path):
 
 
 def test_render_cli_from_a_trained_agent(tmp_path):
-    from mlac.cli import main
+    from mlac.app.cli import main
 
     run = tmp_path / "run"
     argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "1", "--seed", "0"]

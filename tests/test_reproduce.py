@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from mlac import analysis
-from mlac.cli import main
-from mlac.reproduce import StudyError, collect, run_study, study_configs
-from mlac.stats import bootstrap_ci, iqm, mean_ci
+from mlac.app import analysis
+from mlac.app.cli import main
+from mlac.app.reproduce import StudyError, collect, run_study, study_configs
+from mlac.app.stats import bootstrap_ci, iqm, mean_ci
 
 
 def tiny(out, **kwargs):
@@ -19,7 +19,7 @@ def tiny(out, **kwargs):
 
 
 def test_tiny_study_through_the_cli(tmp_path, monkeypatch):
-    import mlac.reproduce as reproduce
+    import mlac.app.reproduce as reproduce
 
     # Two configurations x 2 experiments x 5 episodes.
     monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "rbf"), ("mlac", "llr")])
@@ -40,7 +40,7 @@ def test_tiny_study_through_the_cli(tmp_path, monkeypatch):
 
 
 def test_resume_gives_the_same_results_as_one_run(tmp_path, monkeypatch):
-    import mlac.reproduce as reproduce
+    import mlac.app.reproduce as reproduce
 
     monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "llr"), ("rmac", "rbf")])
     whole = tiny(tmp_path / "whole").returns
@@ -61,7 +61,7 @@ def test_resume_gives_the_same_results_as_one_run(tmp_path, monkeypatch):
 
 
 def test_a_folder_of_another_configuration_is_refused(tmp_path, monkeypatch):
-    import mlac.reproduce as reproduce
+    import mlac.app.reproduce as reproduce
 
     monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "rbf")])
     tiny(tmp_path)
@@ -163,7 +163,7 @@ def test_each_claim_can_fail(change, broken):
 
 
 def test_the_manifest_keeps_the_last_run(tmp_path, monkeypatch):
-    import mlac.reproduce as reproduce
+    import mlac.app.reproduce as reproduce
 
     monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "rbf")])
     tiny(tmp_path)
@@ -173,7 +173,7 @@ def test_the_manifest_keeps_the_last_run(tmp_path, monkeypatch):
 
 
 def test_set_changes_every_configuration_of_the_study(tmp_path, monkeypatch, capsys):
-    import mlac.reproduce as reproduce
+    import mlac.app.reproduce as reproduce
 
     configs = study_configs(["quick", "best"], 600, [("agent.exploration.interval", 1)])
     assert {c.agent.exploration.interval for c in configs.values()} == {1}
@@ -190,7 +190,7 @@ def test_set_changes_every_configuration_of_the_study(tmp_path, monkeypatch, cap
 
 def test_speed_only_fields_do_not_change_the_results_digest():
     from mlac import config as cfg
-    from mlac.results import config_hash
+    from mlac.app.results import config_hash
 
     base = cfg.preset("mlac", "llr", "quick")
     assert config_hash(cfg.set_field(base, "critic.cache_size", 0)) == config_hash(base)
@@ -201,7 +201,7 @@ def test_the_committed_study_belongs_to_the_current_configurations():
     """``mlac reproduce`` resumes the committed study instead of refusing or recomputing it."""
     from pathlib import Path
 
-    from mlac.results import config_hash
+    from mlac.app.results import config_hash
 
     manifest = Path(__file__).parent.parent / "runs" / "paper" / "study.json"
     saved = json.loads(manifest.read_text())["configs"]

@@ -1,33 +1,52 @@
-"""Agents: SAC, MLAC and RMAC, built from a configuration and a task description."""
+"""Agents: SAC, MLAC and RMAC, each with its settings, built from approximators and a task."""
 
 from __future__ import annotations
 
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mlac.agents.base import Agent, DivergenceError, read_agent_file
-from mlac.agents.mlac import MLAC
-from mlac.agents.rmac import RMAC
-from mlac.agents.sac import SAC
+from mlac.agents.base import Agent, AgentConfig, DivergenceError, ExplorationConfig
+from mlac.agents.mlac import MLAC, MLACConfig
+from mlac.agents.rmac import RMAC, RMACConfig
+from mlac.agents.sac import SAC, SACConfig
 from mlac.approximators.factory import make_approximator
-from mlac.config import ExperimentConfig
 from mlac.spec import TaskInfo
 
-AGENTS: dict[str, type[Agent]] = {"sac": SAC, "mlac": MLAC, "rmac": RMAC}
+if TYPE_CHECKING:
+    from mlac.config import ExperimentConfig
 
-__all__ = ["AGENTS", "MLAC", "RMAC", "SAC", "Agent", "DivergenceError", "load_agent", "make_agent"]
+#: The algorithms by name, each with its settings class (``SETTINGS``).
+AGENTS: dict[str, type[Agent]] = {"sac": SAC, "mlac": MLAC, "rmac": RMAC}
+SETTINGS: dict[str, type[AgentConfig]] = {"sac": SACConfig, "mlac": MLACConfig, "rmac": RMACConfig}
+
+__all__ = [
+    "AGENTS",
+    "MLAC",
+    "RMAC",
+    "SAC",
+    "SETTINGS",
+    "Agent",
+    "AgentConfig",
+    "DivergenceError",
+    "ExplorationConfig",
+    "MLACConfig",
+    "RMACConfig",
+    "SACConfig",
+    "make_agent",
+]
 
 
 def make_agent(config: ExperimentConfig, task: TaskInfo, rng: np.random.Generator) -> Agent:
-    """The agent of ``config.agent.algo`` with freshly initialised approximators.
+    """The agent of ``config.algo`` with its settings and freshly initialised approximators.
 
     Args:
-      config: The resolved experiment configuration.
+      config: The resolved experiment configuration (its ``agent`` settings and the
+        configurations of the algorithm's roles).
       task: Action bounds, angle mask and reward gradient of the task.
       rng: The generator of the agent's exploration.
     """
-    cls = AGENTS[config.agent.algo]
+    cls = AGENTS[config.algo]
     n, m, gamma = task.state_dim, task.action_dim, config.agent.gamma
     # The process and reference models output states whose angles continue the input's
     # (x_{k+1} unwrapped from x_k): not periodic in the input angle, so they see the wrapped
@@ -52,28 +71,4 @@ def make_agent(config: ExperimentConfig, task: TaskInfo, rng: np.random.Generato
         role: make_approximator(getattr(config, role), name=role, gamma=gamma, **shapes[role])
         for role in cls.ROLES
     }
-    return cls(config, task, approximators, rng)
-
-
-def load_agent(path: str | Path, task: TaskInfo | None = None, seed: int = 0) -> Agent:
-    """An agent saved by ``Agent.save``, ready to act (greedily: ``exploring`` is False).
-
-    Args:
-      path: The ``.npz`` file.
-      task: The task description to learn with (it carries the reward gradient, which is
-        not saved); default: the saved bounds and angle mask.
-      seed: Seed of the exploration generator, should learning continue.
-
-    Raises:
-      ValueError: When the file is missing or not a readable agent file.
-    """
-    config, saved_task, arrays = read_agent_file(path)
-    agent = make_agent(config, task or saved_task, np.random.default_rng(seed))
-    try:
-        agent.load_state(arrays)
-    except (KeyError, ValueError) as e:
-        raise ValueError(
-            f"{path}: the agent's arrays do not match its configuration ({e})"
-        ) from None
-    agent.exploring = False
-    return agent
+    return cls(config.agent, task, approximators, rng)

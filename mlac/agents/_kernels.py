@@ -3,13 +3,10 @@ overhead would dominate it)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-PI = math.pi
-TWO_PI = 2.0 * math.pi
+from mlac.angles import wrap_scalar
 
 
 @njit(cache=True)
@@ -28,7 +25,7 @@ def process_sample(
         a = x_tm1[i]
         b = x_t[i]
         z[i] = a
-        target[i] = a + ((b - a + PI) % TWO_PI - PI) if angle[i] else b
+        target[i] = a + wrap_scalar(b - a) if angle[i] else b
     for j in range(u.shape[0]):
         z[n + j] = u[j]
 

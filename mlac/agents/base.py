@@ -1,26 +1,51 @@
-"""What SAC, MLAC and RMAC share: the acme actor protocol, TD(lambda), exploration, model steps."""
+"""What SAC, MLAC and RMAC share: their common settings, the acme actor protocol, TD(lambda),
+exploration and the process-model step."""
 
 from __future__ import annotations
 
-import json
 import math
-import zipfile
 from abc import ABC, abstractmethod
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import dm_env
 import numpy as np
 
 from mlac.agents._kernels import process_sample
 from mlac.approximators.base import Approximator
-from mlac.config import AgentConfig, ExperimentConfig, from_dict, to_dict
+from mlac.errors import DivergenceError
 from mlac.spec import TaskInfo, flatten_observation
 
-TWO_PI = 2.0 * math.pi
+__all__ = ["Agent", "AgentConfig", "DivergenceError", "Exploration", "ExplorationConfig"]
 
 
-class DivergenceError(RuntimeError):
-    """A learning experiment produced a non-finite state, value or TD error."""
+@dataclass
+class ExplorationConfig:
+    """Gaussian exploration added to the policy action.
+
+    Attributes:
+      sigma: Standard deviation of each draw.
+      interval: A fresh draw every ``interval`` steps (k mod interval == 0) and zero in
+        between (the authors' code: 3); 1 is the paper's Algorithm 1 literally.
+    """
+
+    sigma: float = 1.0
+    interval: int = 3
+
+
+@dataclass
+class AgentConfig:
+    """The settings SAC, MLAC and RMAC share (each algorithm's settings class adds its own).
+
+    Attributes:
+      gamma: Discount factor.
+      exploration: The exploration schedule.
+      greedy_final_episode: The last episode of an experiment runs without exploration (and
+        without actor or reference-model updates).
+    """
+
+    gamma: float = 0.97
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    greedy_final_episode: bool = True
 
 
 def td_error(r_t: float, discount_t: float, gamma: float, v_tm1: float, v_t: float) -> float:
@@ -71,13 +96,21 @@ class Agent(ABC):
     The environment loop calls ``observe_first(timestep)`` at the start of an episode, then
     per step ``select_action(observation)``, ``observe(action, next_timestep)`` and
     ``update()``.  ``update`` learns from the last transition (x_k, u_k, r_{k+1}, x_{k+1}) as
-    in the paper's Algorithm 1 and prepares the policy action for x_{k+1}.
+    in the paper's Algorithm 1 and chooses the policy output for x_{k+1}, which the next
+    ``select_action`` returns: the agent holds it keyed by the step, so a loop may pass
+    copies of the observations.  A loop that does not learn may leave ``update`` out.
 
     Set ``exploring = False`` for a greedy episode: no exploration, and no actor or
     reference-model learning (the critic and the process model still learn).
 
     Subclasses define ``ROLES`` (the approximators they use), ``_policy(x)`` (the policy's
     output) and ``_learn()``.
+
+    Attributes:
+      settings: The algorithm's settings (``SACConfig``, ``MLACConfig``, ``RMACConfig``).
+      task: The task as the agent sees it.
+      approximators: Role -> approximator (critic, actor, process, reference).
+      td_error: The TD error delta_k of the last learning step (eq. (1a)).
     """
 
     ROLES: tuple[str, ...] = ()
@@ -85,7 +118,7 @@ class Agent(ABC):
 
     def __init__(
         self,
-        config: ExperimentConfig,
+        settings: AgentConfig,
         task: TaskInfo,
         approximators: dict[str, Approximator],
         rng: np.random.Generator,
@@ -93,35 +126,33 @@ class Agent(ABC):
         missing = [r for r in self.ROLES if r not in approximators]
         if missing:
             raise ValueError(f"{self.NAME} needs approximators for {', '.join(missing)}")
-        self.config = config
-        self.options: AgentConfig = config.agent
+        self.settings = settings
         self.task = task
         self.approximators = {r: approximators[r] for r in self.ROLES}
         self.critic = approximators["critic"]
-        self.gamma = float(self.options.gamma)
+        self.gamma = float(settings.gamma)
         self.exploration = Exploration(
-            self.options.exploration.sigma,
-            self.options.exploration.interval,
-            task.action_dim,
-            rng,
+            settings.exploration.sigma, settings.exploration.interval, task.action_dim, rng
         )
         self.exploring = True
+        self.td_error = math.nan
         self._low, self._high = task.action_low, task.action_high
         self._angles = task.angle_mask
         self._pair = np.empty((2, task.state_dim))  # (x_k+1, x_k) for one batched critic call
         self._z_process = np.empty(task.state_dim + task.action_dim)  # (x_k, u_k)
         self._n, self._m = task.state_dim, task.action_dim
-        self._k = 0
+        self._k = 0  # the step whose action is selected next
         self._x_tm1: np.ndarray | None = None  # x_k
         self._x_t: np.ndarray | None = None  # x_{k+1}
+        self._observed = False  # observe() has recorded x_{k+1}, update() has not yet run
         self._u_pol = np.zeros(self._m)  # saturated policy action at x_k
         self._du = np.zeros(self._m)  # exploration term at step k
+        self._explored = False  # whether _du is a fresh draw (not zero)
         self._u = np.zeros(self._m)  # applied (saturated) action u_k
         self._r = 0.0
         self._discount = 1.0
-        self._next_policy: np.ndarray | None = None
-        self._action: np.ndarray | None = None  # the last action returned by select_action
-        self._last_observation = None
+        self._next_policy: np.ndarray | None = None  # the policy output chosen for x_{k+1}
+        self._next_step = -1  # the step _next_policy belongs to
 
     # ------------------------------------------------------------------ the acme protocol
 
@@ -131,46 +162,52 @@ class Agent(ABC):
             approximator.reset_traces()
         self._k = 0
         self._x_tm1 = self._state(timestep.observation)
-        self._next_policy = None
-        self._last_observation = timestep.observation
+        self._observed = False
+        self._next_step = -1
         self._start_episode()
 
     def select_action(self, observation) -> np.ndarray:
         """The policy output at the observation plus exploration, saturated to the bounds.
 
-        The saturated policy output is kept as the policy action u_pol (MLAC's gradient is
-        taken there); the exploration is added to the unsaturated output, as in the code.
+        At a step for which the last ``update`` chose the policy output (Algorithm 1, line 9)
+        that output is used; the observation is then x_{k+1} of the last ``observe``.  The
+        saturated policy output is kept as the policy action u_pol (MLAC's gradient is taken
+        there); the exploration is added to the unsaturated output, as in the code.
         """
-        if self._next_policy is not None and observation is self._last_observation:
+        if self._observed:  # a loop that does not learn: choose for x_{k+1} as update would
+            self._next_policy = self._policy(self._state(observation))
+            self._next_step = self._k + 1
+            self._advance()
+        if self._next_step == self._k:
             output = self._next_policy
         else:
             output = self._policy(self._state(observation))
-        self._next_policy = None
         self._u_pol = self._saturate(output)
-        self._du = self.exploration.draw(self._k) if self.exploring else self.exploration.zero
-        if self._du is self.exploration.zero:
-            action = self._u_pol.copy()
-        else:
-            action = self._saturate(output + self._du)
-        self._action = action
-        return action
+        zero = self.exploration.zero
+        self._du = self.exploration.draw(self._k) if self.exploring else zero
+        self._explored = self._du is not zero
+        if self._explored:
+            return self._saturate(output + self._du)
+        return self._u_pol.copy()
 
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
-        """Records the applied action u_k, the reward r_{k+1} and x_{k+1}."""
-        if action is self._action:  # as selected, saturated already
-            self._u = action.copy()
-        else:
-            self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
+        """Records the applied action u_k (saturated), the reward r_{k+1} and x_{k+1}."""
+        self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
         self._r = float(next_timestep.reward)
         self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
         self._x_t = self._state(next_timestep.observation)
-        self._last_observation = next_timestep.observation
+        self._observed = True
 
     def update(self) -> None:
-        """Learns from the last transition and moves on to x_{k+1}."""
+        """Learns from the last transition (Algorithm 1) and moves on to x_{k+1}."""
         self._learn()
+        self._next_step = self._k + 1
+        self._advance()
+
+    def _advance(self) -> None:
         self._x_tm1 = self._x_t
         self._k += 1
+        self._observed = False
 
     # ------------------------------------------------------------------ shared pieces
 
@@ -211,6 +248,7 @@ class Agent(ABC):
         if not math.isfinite(delta):
             raise DivergenceError(f"the TD error became non-finite: {delta}")
         self.critic.update(self._x_tm1, delta, v_tm1)
+        self.td_error = delta
         return delta
 
     def _process_step(self, process: Approximator, prediction: np.ndarray | None = None) -> None:
@@ -236,45 +274,18 @@ class Agent(ABC):
 
     # ------------------------------------------------------------------ persistence
 
-    def save(self, path: str | Path) -> Path:
-        """Writes the agent to one ``.npz`` file: the approximators' arrays and, as JSON,
-        the resolved configuration and the task's bounds (no pickle)."""
-        path = Path(path)
-        arrays = {
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The approximators' learned arrays, named ``<role>/<key>``."""
+        return {
             f"{role}/{key}": value
             for role, approximator in self.approximators.items()
             for key, value in approximator.state_dict().items()
         }
-        meta = json.dumps({"config": to_dict(self.config), "task": self.task.to_json()})
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, __meta__=np.array(meta), **arrays)
-        tmp.replace(path)
-        return path
 
-    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
-        """Restores the approximators' arrays as written by ``save``."""
+    def load_state_dict(self, arrays: dict[str, np.ndarray]) -> None:
+        """Restores the approximators' arrays as returned by ``state_dict``."""
         for role, approximator in self.approximators.items():
             prefix = f"{role}/"
             approximator.load_state_dict(
                 {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
             )
-
-
-def read_agent_file(path: str | Path) -> tuple[ExperimentConfig, TaskInfo, dict[str, np.ndarray]]:
-    """Reads a file written by ``Agent.save``: (config, task info, arrays).
-
-    Raises:
-      ValueError: When the file is missing, not an agent file or corrupt.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"agent file {path} does not exist")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-        meta = json.loads(str(arrays.pop("__meta__")))
-        config = from_dict(meta["config"])
-        task = TaskInfo.from_json(meta["task"])
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
-        raise ValueError(f"{path} is not a readable mlac agent file ({e})") from None
-    return config, task, arrays

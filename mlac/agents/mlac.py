@@ -1,11 +1,42 @@
-"""Model-learning actor-critic (MLAC, the paper's Section III-B)."""
+"""Model-learning actor-critic (MLAC, the paper's Section III-B) and its settings."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from mlac.agents._kernels import chain_rule_gradient
-from mlac.agents.base import Agent
+from mlac.agents.base import Agent, AgentConfig
+
+
+@dataclass
+class MLACConfig(AgentConfig):
+    """MLAC's settings.
+
+    Attributes:
+      update_order: "algorithm1": the next action comes from the actor before its update
+        (the paper's Algorithm 1, line 9); "code": after it (the authors' code).
+      gradient: "reward": the actor's error is d/du [r(x, u) + gamma V(f(x, u))] at the
+        policy action (the authors' code); "eq3": eq. (3) literally, dV/dx' df/du.
+      gradient_at: The policy action at which the gradient is taken: "current": the output
+        of the actor being updated, pi_theta_k(x_k) (Algorithm 1, line 10: the gradient of
+        the current actor); "selected": the action selected for x_k, which under
+        ``update_order = "algorithm1"`` came from the actor before its previous update.  The
+        two coincide under ``update_order = "code"``.
+      saturation_threshold: Fraction of the action bound beyond which the process model's
+        input Jacobian is zeroed (the code: 0.92).
+      zero_gradient_near_bounds: Whether it is zeroed there (Section IV); the Table I
+        presets set it for an RBF process model (the paper) and not for LLR (the authors'
+        code zeroes it for both).
+    """
+
+    update_order: Literal["algorithm1", "code"] = "algorithm1"
+    gradient: Literal["reward", "eq3"] = "reward"
+    gradient_at: Literal["current", "selected"] = "current"
+    saturation_threshold: float = 0.92
+    zero_gradient_near_bounds: bool = False
 
 
 class MLAC(Agent):
@@ -32,22 +63,19 @@ class MLAC(Agent):
     ROLES = ("critic", "actor", "process")
     NAME = "MLAC"
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def __init__(self, settings: MLACConfig, *args, **kwargs) -> None:
+        super().__init__(settings, *args, **kwargs)
         self.actor = self.approximators["actor"]
         self.process = self.approximators["process"]
-        options = self.options
-        zero = options.zero_gradient_near_bounds
-        self._zero_near_bounds = zero == "always" or (
-            zero == "rbf" and self.config.process.kind == "rbf"
-        )
+        self.actor_error = np.zeros(self._m)
+        self._zero_near_bounds = settings.zero_gradient_near_bounds
         centre = 0.5 * (self._low + self._high)
-        limit = options.saturation_threshold * (self._high - centre)
+        limit = settings.saturation_threshold * (self._high - centre)
         self._centre_list, self._limit_list = centre.tolist(), limit.tolist()
-        self._next_before_update = options.update_order == "algorithm1"
-        self._requery = self._next_before_update and options.mlac_gradient_at == "current"
+        self._next_before_update = settings.update_order == "algorithm1"
+        self._requery = self._next_before_update and settings.gradient_at == "current"
         self._reward_gradient = self.task.reward_input_gradient
-        self._use_reward = options.mlac_gradient == "reward"
+        self._use_reward = settings.gradient == "reward"
         self._z = np.empty(self._n + self._m)  # the process model's input (x, u_pol)
         self._zeroed = np.zeros(self._m, dtype=np.bool_)  # inputs whose df/du is zeroed
         self._no_reward = np.zeros(self._m)
@@ -56,16 +84,6 @@ class MLAC(Agent):
 
     def _policy(self, x: np.ndarray) -> np.ndarray:
         return self.actor.value(x)
-
-    def action_gradient(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
-        """The actor's error g at state x and saturated policy action u_pol (shape (m,)).
-
-        The learning step computes the same g with one critic call for x' and the TD
-        error's states; this is the stand-alone form. Sets ``prediction`` to f(x, u_pol).
-        """
-        jacobian = self._predict_next_state(x, u_pol)
-        _, dv = self.critic.value_and_jacobian(self.prediction)
-        return self._chain_rule(x, u_pol, jacobian, dv)
 
     def _predict_next_state(self, x: np.ndarray, u_pol: np.ndarray) -> np.ndarray:
         """x' = f(x, u_pol), kept in ``prediction`` (the process update reuses it when the
@@ -89,7 +107,7 @@ class MLAC(Agent):
             if self._reward_gradient is None:
                 raise ValueError(
                     "MLAC's default gradient needs the reward's input derivative, which this "
-                    "task does not provide; set agent.mlac_gradient = 'eq3'"
+                    "task does not provide; set agent.gradient = 'eq3'"
                 )
             reward_gradient = np.asarray(self._reward_gradient(x, u_pol), dtype=np.float64)
             chain_rule_gradient(dv, jacobian, self._n, zeroed, self.gamma, reward_gradient, g)
@@ -123,10 +141,11 @@ class MLAC(Agent):
             values, jacobians = self.critic.predict_and_jacobians(states)
             td_values = values[1:, 0].tolist()
             g = self._chain_rule(x, u_pol, jacobian, jacobians[0])
-            # Without an exploration draw the applied action is the selected policy action.
-            same_input = u_pol is self._u_pol and self._du is self.exploration.zero
+            # Without a requery or an exploration draw, the prediction was made at (x_k, u_k).
+            same_input = not (requery or self._explored) and self._u.tolist() == u_pol.tolist()
         self._process_step(self.process, self.prediction if same_input else None)
         if g is not None:
+            self.actor_error = g
             self.actor.update(x, g, self._u)
         if not self._next_before_update:
             self._next_policy = self.actor.value(self._x_t)

@@ -1,13 +1,31 @@
-"""Reference-model actor-critic (RMAC, the paper's Section III-C)."""
+"""Reference-model actor-critic (RMAC, the paper's Section III-C) and its settings."""
 
 from __future__ import annotations
 
 import itertools
-import math
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
-from mlac.agents.base import TWO_PI, Agent
+from mlac.agents.base import Agent, AgentConfig
+from mlac.angles import wrap_angle
+
+
+@dataclass
+class RMACConfig(AgentConfig):
+    """RMAC's settings.
+
+    Attributes:
+      reference_error: "fresh": eq. (5) with R(x_k) after the last reference update;
+        "stale": the value from the previous step (the authors' code).
+      inverse: "taylor": the action from the first-order Taylor inverse of the process model
+        around (x_k, u_{k-1}), as an increment on u_{k-1} (the paper); "code": the authors'
+        LLR variant, the model around (x_{k-1}, u_{k-1}) solved for the absolute action.
+    """
+
+    reference_error: Literal["fresh", "stale"] = "fresh"
+    inverse: Literal["taylor", "code"] = "taylor"
 
 
 class RMAC(Agent):
@@ -15,13 +33,13 @@ class RMAC(Agent):
 
     Action (Section III-C): the first-order Taylor expansion of the process model around
     (x_k, u_{k-1}), f(x_k, u_{k-1}) + df/du (u_k - u_{k-1}) = R(x_k), solved for u_k in the
-    least-squares sense (several inputs) and saturated; u_{-1} = 0.  ``rmac_inverse = "code"``
-    is the authors' LLR variant (libacrl.md §9.9): the local model around the previous pair
+    least-squares sense (several inputs) and saturated; u_{-1} = 0.  ``inverse = "code"``
+    is the authors' LLR variant: the local model around the previous pair
     (x_{k-1}, u_{k-1}), extrapolated to x_k, solved for the absolute action (minimum norm, so
     a model without input slope gives u = 0 rather than u_{k-1}).
     Reference update, eq. (5): eta <- eta + alpha_r (x_r - R(x_k)) grad R(x_k), with x_r the
     prediction f(x_k, u) of highest value V over the corners u of the action box U_e (2^m of
-    them; ties go to the first corner, lowest inputs).  ``rmac_reference = "stale"`` uses the
+    them; ties go to the first corner, lowest inputs).  ``reference_error = "stale"`` uses the
     R(x_k) computed at the previous step instead (the authors' code).  The action for
     x_{k+1} is chosen with R and f as they were before this step's updates (Algorithm 1).
     """
@@ -29,15 +47,15 @@ class RMAC(Agent):
     ROLES = ("critic", "process", "reference")
     NAME = "RMAC"
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def __init__(self, settings: RMACConfig, *args, **kwargs) -> None:
+        super().__init__(settings, *args, **kwargs)
         self.process = self.approximators["process"]
         self.reference = self.approximators["reference"]
         self.corners = np.array(list(itertools.product(*zip(self._low, self._high, strict=True))))
         self._corner_inputs = np.hstack((np.zeros((len(self.corners), self._n)), self.corners))
         self._u_start = self._saturate(np.zeros(self._m))
-        self._stale = self.options.rmac_reference == "stale"
-        self._absolute = self.options.rmac_inverse == "code"
+        self._stale = settings.reference_error == "stale"
+        self._absolute = settings.inverse == "code"
         self._angle_index = np.flatnonzero(self._angles).tolist()
         self._reference_tm1 = np.zeros(self._n)
 
@@ -67,7 +85,7 @@ class RMAC(Agent):
             return error
         e = error.copy()
         for i in self._angle_index:
-            e[i] = (e[i] + math.pi) % TWO_PI - math.pi
+            e[i] = wrap_angle(e[i])
         return e
 
     def _solve(self, b: np.ndarray, rhs: np.ndarray) -> np.ndarray:

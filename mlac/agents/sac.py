@@ -1,10 +1,25 @@
-"""Standard actor-critic (SAC, the paper's Section III-A)."""
+"""Standard actor-critic (SAC, the paper's Section III-A) and its settings."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Literal
+
 import numpy as np
 
-from mlac.agents.base import Agent
+from mlac.agents.base import Agent, AgentConfig
+
+
+@dataclass
+class SACConfig(AgentConfig):
+    """SAC's settings.
+
+    Attributes:
+      update_order: "algorithm1": the next action comes from the actor before its update
+        (the paper's Algorithm 1, line 9); "code": after it (the authors' code).
+    """
+
+    update_order: Literal["algorithm1", "code"] = "algorithm1"
 
 
 class SAC(Agent):
@@ -18,10 +33,10 @@ class SAC(Agent):
     ROLES = ("critic", "actor")
     NAME = "SAC"
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def __init__(self, settings: SACConfig, *args, **kwargs) -> None:
+        super().__init__(settings, *args, **kwargs)
         self.actor = self.approximators["actor"]
-        self._next_before_update = self.options.update_order == "algorithm1"
+        self._next_before_update = settings.update_order == "algorithm1"
 
     def _policy(self, x: np.ndarray) -> np.ndarray:
         return self.actor.value(x)

@@ -1,7 +1,18 @@
 """Function approximators linear in their parameters: the interface, normalized RBF and LLR."""
 
-from mlac.approximators.base import Approximator, wrap_angle
+from mlac.angles import wrap_angle
+from mlac.approximators.base import Approximator
+from mlac.approximators.factory import ApproximatorConfig, LLRConfig, RBFConfig, make_approximator
 from mlac.approximators.llr import LLR
 from mlac.approximators.rbf import RBF
 
-__all__ = ["LLR", "RBF", "Approximator", "wrap_angle"]
+__all__ = [
+    "LLR",
+    "RBF",
+    "Approximator",
+    "ApproximatorConfig",
+    "LLRConfig",
+    "RBFConfig",
+    "make_approximator",
+    "wrap_angle",
+]

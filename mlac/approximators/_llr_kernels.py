@@ -8,8 +8,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from mlac.angles import TWO_PI, wrap_scalar
+
 PI = math.pi
-TWO_PI = 2.0 * math.pi
 
 #: Relative singular-value cut-off of the minimum-norm least-squares slope.
 RCOND = 1e-5  # the default relative singular-value cut-off of the local fits
@@ -29,14 +30,10 @@ SCORE_RESIDUAL = 1
 
 
 @njit(cache=True)
-def wrap_scalar(a: float) -> float:
-    """Wraps an angle to [-pi, pi), bit for bit as ``mlac.approximators.base.wrap_angle``."""
-    return (a + PI) % TWO_PI - PI
-
-
-@njit(cache=True)
 def _wrap_diff(d: float) -> float:
-    """Wraps a difference of two angles in [-pi, pi) (so d lies in (-2pi, 2pi)) to [-pi, pi)."""
+    """The difference d of two angles in [-pi, pi), so in (-2pi, 2pi), brought to [-pi, pi) by
+    one turn at most (the local fits' coordinates; cheaper than ``wrap_scalar``, and not
+    always equal to it in the last bit)."""
     if d >= PI:
         return d - TWO_PI
     if d < -PI:

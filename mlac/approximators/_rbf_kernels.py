@@ -7,6 +7,8 @@ import math
 import numpy as np
 from numba import njit
 
+from mlac.angles import wrap_scalar
+
 # Layout of the arrays shared by the kernels (built once by ``RBF.__init__``):
 #
 # * ``cent`` (sum_j N_j,): the 1-D centres of every input dimension, concatenated;
@@ -29,9 +31,6 @@ from numba import njit
 OK = 0
 BAD_INPUT = 1
 BAD_ERROR = 2
-
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True)
@@ -56,7 +55,7 @@ def _basis_1d(
         if not math.isfinite(xj):
             return False
         if meta[3, j] != 0:
-            xj = (xj + _PI) % _TWO_PI - _PI
+            xj = wrap_scalar(xj)
         nj = meta[0, j]
         off = meta[1, j]
         a = prec[j]

@@ -8,13 +8,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
-    """Wraps angles (floats or arrays) to [-pi, pi)."""
-    return (a + math.pi) % TWO_PI - math.pi
-
 
 def as_bool_mask(angle_dims: Sequence[bool] | np.ndarray | None, in_dim: int) -> np.ndarray:
     """Validates an angle mask: one bool per input dimension (None: no angles)."""

@@ -1,13 +1,82 @@
-"""Builds an approximator from its configuration and the dimensions of its role."""
+"""The approximators' configurations, and the factory that builds one for a role."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from mlac.approximators.base import Approximator
-from mlac.config import ConfigError, LLRConfig, RBFConfig
+from mlac.approximators.llr import LLR
+from mlac.approximators.rbf import RBF
+from mlac.errors import ConfigError
+
+
+@dataclass
+class RBFConfig:
+    """A normalized RBF network (the paper's eqs. (6)-(7)).
+
+    Attributes:
+      kind: Always "rbf".
+      learning_rate: alpha.
+      lam: Trace decay lambda; the traces decay by gamma*lambda per step.
+      centres: Number of centres per input dimension (state dimensions, then the action
+        dimensions for a process model).
+      isect: Height at which neighbouring Gaussians intersect, in (0, 1).
+      lower: Outer centres per input dimension, low side; empty: angles at -pi, actions at
+        the action bound, any other dimension must be given.
+      upper: Outer centres, high side (as ``lower``).
+      wrap_angles: Wrap angle inputs to [-pi, pi) before computing features (the authors'
+        code does not).
+    """
+
+    kind: Literal["rbf"] = "rbf"
+    learning_rate: float = 0.1
+    lam: float = 0.0
+    centres: tuple[int, ...] = (10, 10)
+    isect: float = 0.5
+    lower: tuple[float, ...] = ()
+    upper: tuple[float, ...] = ()
+    wrap_angles: bool = True
+
+
+@dataclass
+class LLRConfig:
+    """Local linear regression on a memory of samples (the paper's Section IV-B).
+
+    Attributes:
+      kind: Always "llr".
+      learning_rate: alpha.
+      lam: Trace decay lambda; the traces decay by gamma*lambda per update.
+      memory_size: N, the number of samples kept.
+      neighbours: k, the number of nearest neighbours of a local fit.
+      distance_weights: Weights of the L1 distance per input dimension; empty: all ones.
+      nearest_fallback: Fall back to the nearest neighbour outside the neighbours' bounding
+        box (libacrl's "robust" flag).
+      score: Redundancy score deciding which sample a full memory replaces: "distance"
+        (mean neighbour distance) or "residual" (squared fit error).
+      rcond: Relative singular-value cut-off of the local fits (in the distance metric's
+        units); guards against unbounded slopes from near-collinear neighbours.
+      cache_size: Neighbour lists kept for repeated queries, repaired on every insertion:
+        a speed setting that never changes a result (0: no cache). Not the authors' stale
+        cache, which reused neighbour lists without repairing them.
+    """
+
+    kind: Literal["llr"] = "llr"
+    learning_rate: float = 0.1
+    lam: float = 0.0
+    memory_size: int = 2000
+    neighbours: int = 20
+    distance_weights: tuple[float, ...] = ()
+    nearest_fallback: bool = True
+    score: Literal["distance", "residual"] = "distance"
+    rcond: float = 1e-5
+    cache_size: int = 4
+
+
+ApproximatorConfig = RBFConfig | LLRConfig
 
 
 def make_approximator(
@@ -41,9 +110,6 @@ def make_approximator(
     Raises:
       ConfigError: When the configuration does not fit the role's dimensions.
     """
-    from mlac.approximators.llr import LLR
-    from mlac.approximators.rbf import RBF
-
     in_dim = int(angle_dims.size)
     decay = gamma * config.lam
     wrapped = angle_dims if periodic else np.zeros(in_dim, np.bool_)

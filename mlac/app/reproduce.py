@@ -13,16 +13,16 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.config import ExperimentConfig, from_dict, to_dict
-from mlac.experiment import run_experiment
-from mlac.parallel import Progress, run_jobs
-from mlac.results import (
+from mlac.app.experiment import run_experiment
+from mlac.app.parallel import Progress, run_jobs
+from mlac.app.results import (
     CorruptResult,
     atomic_write_text,
     config_hash,
     read_experiment,
     write_experiment,
 )
+from mlac.config import ExperimentConfig, from_dict, to_dict
 
 COMBINATIONS = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]
 # Relative cost per step, measured with `mlac bench`: the slow ones start first.
@@ -150,7 +150,7 @@ def run_study(
                     continue
                 except CorruptResult as e:
                     print(f"mlac: recomputing {e}", file=stream)
-            cost = _COST[config.agent.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
+            cost = _COST[config.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
             jobs.append((cost, (to_dict(config), seed, str(path), digest)))
     jobs = [job for _, job in sorted(jobs, key=lambda j: -j[0])]
     workers = max(1, min(workers or os.cpu_count() or 1, max(len(jobs), 1)))

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from mlac.app.experiment import run_experiment
+from mlac.app.parallel import Progress, run_jobs
+from mlac.app.plots import DO_NOTHING_RETURN, learning_curve
+from mlac.app.results import atomic_write_text
 from mlac.config import ExperimentConfig, from_dict, to_dict
-from mlac.experiment import run_experiment
-from mlac.parallel import Progress, run_jobs
-from mlac.plots import DO_NOTHING_RETURN, learning_curve
-from mlac.results import atomic_write_text
 
 
 @dataclass
@@ -41,8 +41,7 @@ class TrainResult:
 def _run_seed(config_data: dict, seed: int, out: str, report: Callable) -> tuple:
     config = from_dict(config_data)
     result = run_experiment(config, seed, lambda r: report(r.episode_return))
-    if result.agent is not None:
-        result.agent.save(Path(out) / f"agent-seed{seed}.npz")
+    result.save_agent(Path(out) / f"agent-seed{seed}.npz")
     return seed, result.returns, result.wall_time, result.error
 
 
@@ -103,7 +102,7 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
     atomic_write_text(out / "config.json", json.dumps(meta, indent=2) + "\n")
     complete = [r for r in returns.values() if len(r) == config.episodes]
     if complete:
-        name = f"{config.agent.algo.upper()}-{config.critic.kind.upper()}"
+        name = f"{config.algo.upper()}-{config.critic.kind.upper()}"
         title = f"{name} on {config.domain}/{config.task}"
         learning_curve(
             {title: np.stack(complete)},

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mlac.stats import bootstrap_ci, iqm
+from mlac.app.stats import bootstrap_ci, iqm
 
 MUCH = 200.0  # a difference of returns called "much better" (and the bound of "slightly")
 LEVEL = 0.95

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.stats import mean_ci
+from mlac.app.stats import mean_ci
 
 DO_NOTHING_RETURN = -4934.8  # 100 steps hanging down at rest: 100 * -5 pi^2
 

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.analysis import EPISODE_MINUTES, check_findings, metrics
-from mlac.plots import DO_NOTHING_RETURN, learning_curve
-from mlac.results import atomic_write_text
+from mlac.app.analysis import EPISODE_MINUTES, check_findings, metrics
+from mlac.app.plots import DO_NOTHING_RETURN, learning_curve
+from mlac.app.results import atomic_write_text
 
 COLOURS = {"sac": "tab:blue", "mlac": "tab:red", "rmac": "tab:green"}
 LINES = {"llr": "-", "rbf": "--"}
@@ -170,7 +170,7 @@ def _reference_markdown(reference: dict[str, dict]) -> str:
 
 def load_reference_runs(folder: Path) -> dict[str, dict]:
     """Summaries of ``runs/libacrl/<name>/returns.csv`` runs next to libacrl.md §13's numbers."""
-    from mlac.analysis import estimate
+    from mlac.app.analysis import estimate
 
     paper = (
         json.loads((folder / "reference.json").read_text())

@@ -44,7 +44,7 @@ class UsageError(Exception):
 def _train(args: argparse.Namespace) -> int:
     """Runs learning experiments and writes the run folder."""
     from mlac import config as cfg
-    from mlac.train import train
+    from mlac.app.train import train
 
     config = cfg.preset(args.algo, args.approx, args.tuning)
     if args.config:
@@ -57,7 +57,7 @@ def _train(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
     seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 10))
     _check_environment(config)
-    out = args.out or f"runs/train/{config.agent.algo}-{args.approx}-{args.tuning}"
+    out = args.out or f"runs/train/{config.algo}-{args.approx}-{args.tuning}"
     result = train(config, seeds, out, workers=args.workers, progress=not args.quiet)
     finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
     for _, error in sorted(result.errors.items()):
@@ -100,7 +100,7 @@ def _toml_value(text: str):
 
 def _check_environment(config) -> None:
     """Builds the environment once so that a bad task or an unbounded action fails early."""
-    from mlac.experiment import make_environment, task_info
+    from mlac.app.experiment import make_environment, task_info
 
     try:
         task_info(make_environment(config, 0))
@@ -112,8 +112,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     """Runs (or resumes) the paper's studies, then writes figures, metrics and the report."""
     from pathlib import Path
 
-    from mlac.report import load_reference_runs, write_report
-    from mlac.reproduce import StudyError, consolidate, run_study
+    from mlac.app.report import load_reference_runs, write_report
+    from mlac.app.reproduce import StudyError, consolidate, run_study
 
     tunings = ["quick", "best"] if args.tuning == "both" else [args.tuning]
     out = Path(args.out)

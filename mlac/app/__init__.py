@@ -1,0 +1,1 @@
+"""The application around the algorithms: runner, training, study, report, statistics, CLI."""
