@@ -293,3 +293,56 @@ def test_mlac_gradient_is_taken_at_the_chosen_policy_action(at, monkeypatch):
         assert at_current.all() and not at_selected.all()
     else:  # the action selected for x_k, from the actor before its previous update
         assert at_selected.all() and not at_current.all()
+
+
+def _copying_episode(env, agent, learn: bool) -> float:
+    """An episode whose loop hands the agent copies of every observation and action."""
+    timestep = env.reset()
+    agent.observe_first(copy.deepcopy(timestep))
+    total = 0.0
+    while not timestep.last():
+        action = agent.select_action(copy.deepcopy(timestep.observation))
+        timestep = env.step(action)
+        agent.observe(action.copy(), copy.deepcopy(timestep))
+        if learn:
+            agent.update()
+        total += timestep.reward
+    return total
+
+
+@pytest.mark.parametrize(("algo", "approx"), [("sac", "rbf"), ("mlac", "llr"), ("rmac", "rbf")])
+def test_a_loop_that_copies_observations_gets_the_same_returns(algo, approx):
+    config = cfg.preset(algo, approx, "quick")
+    returns = []
+    for copying in (False, True):
+        env = make_environment(config, 0)
+        agent = make_agent(config, task_info(env), np.random.default_rng(0))
+        loop = EnvironmentLoop(env, agent)
+        if copying:
+            returns.append([_copying_episode(env, agent, learn=True) for _ in range(4)])
+        else:
+            returns.append([loop.run_episode().episode_return for _ in range(4)])
+    assert returns[0] == returns[1]
+
+
+def test_a_loop_without_updates_acts_as_the_learning_loop_would():
+    """Leaving ``update`` out moves the agent on all the same: its greedy actions are those of a
+    learning episode of the same, non-learning agent (RMAC's inverse reads the last pair)."""
+    config = cfg.set_field(cfg.preset("rmac", "llr"), "agent.inverse", "code")
+    env = make_environment(config, 0)
+    agent = make_agent(config, task_info(env), np.random.default_rng(0))
+    loop = EnvironmentLoop(env, agent)
+    for _ in range(3):
+        loop.run_episode()
+    recorded = []
+    loop.step_hooks.append(lambda _agent, action, _ts: recorded.append(action.copy()))
+    loop.run_episode(greedy=True, learn=False)
+    without = recorded[:]
+    recorded.clear()
+    frozen = copy.deepcopy(agent)
+    frozen.critic.learning_rate = frozen.process.learning_rate = 0.0
+    for approximator in frozen.approximators.values():
+        approximator.update = lambda *args, **kwargs: None
+        approximator.update_towards = lambda *args, **kwargs: None
+    EnvironmentLoop(env, frozen, step_hooks=loop.step_hooks).run_episode(greedy=True)
+    np.testing.assert_array_equal(np.array(without), np.array(recorded))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -10,6 +11,7 @@ from mlac.agents.base import Agent, AgentConfig, DivergenceError, ExplorationCon
 from mlac.agents.mlac import MLAC, MLACConfig
 from mlac.agents.rmac import RMAC, RMACConfig
 from mlac.agents.sac import SAC, SACConfig
+from mlac.approximators.base import Approximator
 from mlac.approximators.factory import make_approximator
 from mlac.spec import TaskInfo
 
@@ -34,6 +36,7 @@ __all__ = [
     "RMACConfig",
     "SACConfig",
     "make_agent",
+    "make_approximators",
 ]
 
 
@@ -46,7 +49,19 @@ def make_agent(config: ExperimentConfig, task: TaskInfo, rng: np.random.Generato
       task: Action bounds, angle mask and reward gradient of the task.
       rng: The generator of the agent's exploration.
     """
-    cls = AGENTS[config.algo]
+    return AGENTS[config.algo](config.agent, task, make_approximators(config, task), rng)
+
+
+def make_approximators(
+    config: ExperimentConfig, task: TaskInfo, implementations: Mapping[str, type] | None = None
+) -> dict[str, Approximator]:
+    """The approximators of ``config.algo``'s roles, sized for the task.
+
+    Args:
+      config: The resolved experiment configuration.
+      task: The task (state and action sizes, angles, action bounds).
+      implementations: The classes to build for "rbf" and "llr" (default: the fast ones).
+    """
     n, m, gamma = task.state_dim, task.action_dim, config.agent.gamma
     # The process and reference models output states whose angles continue the input's
     # (x_{k+1} unwrapped from x_k): not periodic in the input angle, so they see the wrapped
@@ -67,8 +82,13 @@ def make_agent(config: ExperimentConfig, task: TaskInfo, rng: np.random.Generato
         ),
         "reference": dict(angle_dims=task.angle_mask, out_dim=n, periodic=False),
     }
-    approximators = {
-        role: make_approximator(getattr(config, role), name=role, gamma=gamma, **shapes[role])
-        for role in cls.ROLES
+    return {
+        role: make_approximator(
+            getattr(config, role),
+            name=role,
+            gamma=gamma,
+            implementations=implementations,
+            **shapes[role],
+        )
+        for role in config.roles
     }
-    return cls(config.agent, task, approximators, rng)

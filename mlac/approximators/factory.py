@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -90,6 +91,7 @@ def make_approximator(
     action_high: np.ndarray | None = None,
     output_bounds: tuple[np.ndarray, np.ndarray] | None = None,
     periodic: bool = True,
+    implementations: Mapping[str, type] | None = None,
 ) -> Approximator:
     """An RBF or LLR approximator for one role (critic, actor, process or reference model).
 
@@ -106,10 +108,13 @@ def make_approximator(
       periodic: Whether the approximator treats the angle inputs as periodic (wrapped
         differences); False passes them as plain inputs (the angles still set the default
         RBF centre range, -pi to pi).
+      implementations: The classes to build for "rbf" and "llr" (default: the fast ``RBF``
+        and ``LLR``; ``mlac.reference`` builds its own from the same configuration).
 
     Raises:
       ConfigError: When the configuration does not fit the role's dimensions.
     """
+    classes = {"rbf": RBF, "llr": LLR, **(implementations or {})}
     in_dim = int(angle_dims.size)
     decay = gamma * config.lam
     wrapped = angle_dims if periodic else np.zeros(in_dim, np.bool_)
@@ -122,7 +127,7 @@ def make_approximator(
                     f"{'state' if action_low is None else 'state, then action'}), "
                     f"got {list(config.centres)}"
                 )
-            return RBF(
+            return classes["rbf"](
                 config.centres,
                 lower,
                 upper,
@@ -140,7 +145,7 @@ def make_approximator(
                 f"{name}.distance_weights must give one weight per input ({in_dim}), "
                 f"got {list(weights)}"
             )
-        return LLR(
+        return classes["llr"](
             in_dim,
             out_dim,
             memory_size=config.memory_size,

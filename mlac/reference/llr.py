@@ -8,13 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wraps angles to [-pi, pi): (a + pi) mod 2 pi - pi."""
-    return (a + math.pi) % TWO_PI - math.pi
-
+from mlac.angles import TWO_PI, wrap_angle
 
 #: Default relative singular-value cut-off of the local least-squares fit.
 RCOND = 1e-5

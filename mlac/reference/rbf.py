@@ -7,12 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wraps angles to [-pi, pi): (a + pi) mod 2 pi - pi."""
-    return (a + math.pi) % TWO_PI - math.pi
+from mlac.angles import wrap_angle
 
 
 def grid_centres(lower: np.ndarray, upper: np.ndarray, n_centres: Sequence[int]) -> np.ndarray:

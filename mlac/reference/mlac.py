@@ -1,0 +1,121 @@
+"""One learning step of the model-learning actor-critic (MLAC, Sec. III-B), top to bottom."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from mlac.reference.common import (
+    Function,
+    critic_update,
+    process_model_update,
+    saturate,
+    td_error,
+)
+from mlac.spec import TaskInfo
+
+
+class MLACStep(NamedTuple):
+    """What an MLAC step produces besides the updates.
+
+    Attributes:
+      td_error: delta_k (line 7).
+      policy_t: pi(x_{k+1}) (line 9), the unsaturated output for the next action.
+      actor_error: g, the actor's error at x_k (eq. (3)); None in a greedy step.
+    """
+
+    td_error: float
+    policy_t: np.ndarray
+    actor_error: np.ndarray | None
+
+
+def actor_error(
+    settings,
+    task: TaskInfo,
+    critic: Function,
+    process: Function,
+    x: np.ndarray,
+    u_pol: np.ndarray,
+) -> np.ndarray:
+    """MLAC's actor error g at state x and saturated policy action u_pol, eq. (3).
+
+    With ``settings.gradient = "reward"`` (the authors' code) g = d/du [r(x, u) + gamma
+    V(f(x, u))] = dr/du + gamma dV/dx'(x') df/du; with "eq3", g = dV/dx'(x') df/du, where
+    x' = f(x, u_pol).  With ``zero_gradient_near_bounds`` (Sec. IV-A), df/du is zero for the
+    inputs beyond ``saturation_threshold`` of the bound.
+    """
+    n = task.state_dim
+    x_pred, df_dxu = process.value_and_jacobian(np.concatenate((x, u_pol)))  # x' = f(x, u)
+    _, dv_dx = critic.value_and_jacobian(x_pred)  # dV/dx' at x', shape (1, n)
+    df_du = df_dxu[:, n:].copy()
+    if settings.zero_gradient_near_bounds:
+        centre = 0.5 * (task.action_low + task.action_high)
+        limit = settings.saturation_threshold * (task.action_high - centre)
+        df_du[:, np.abs(u_pol - centre) > limit] = 0.0
+    dv_du = dv_dx[0] @ df_du
+    if settings.gradient == "eq3":
+        return dv_du
+    return task.reward_input_gradient(x, u_pol) + settings.gamma * dv_du
+
+
+def mlac_step(
+    settings,
+    task: TaskInfo,
+    critic: Function,
+    actor: Function,
+    process: Function,
+    x_tm1: np.ndarray,
+    u_pol_tm1: np.ndarray,
+    u_tm1: np.ndarray,
+    r_t: float,
+    discount_t: float,
+    x_t: np.ndarray,
+    first_step: bool,
+    exploring: bool = True,
+) -> MLACStep:
+    """Learns from (x_k, u_k, r_{k+1}, x_{k+1}) and chooses pi(x_{k+1}) (Algorithm 1, MLAC).
+
+    Args:
+      settings: ``MLACConfig``.
+      task: Action bounds, angles and the reward's input derivative.
+      critic: V(x).
+      actor: pi(x).
+      process: The process model f(x, u) -> x'.
+      x_tm1: x_k.
+      u_pol_tm1: The saturated policy action selected at x_k (before exploration).
+      u_tm1: u_k, the applied (saturated) action.
+      r_t: r_{k+1}.
+      discount_t: 0 at a termination, else 1.
+      x_t: x_{k+1}.
+      first_step: Whether k = 0 (the actor has not changed since u_pol_tm1 was selected).
+      exploring: False in a greedy episode: no actor update.
+    """
+    # Line 7, eq. (1a): the TD error of the critic before its update.
+    v_tm1 = critic.value(x_tm1)[0]
+    v_t = critic.value(x_t)[0]
+    delta = td_error(r_t, discount_t, settings.gamma, v_tm1, v_t)
+    algorithm1 = settings.update_order == "algorithm1"
+    # Line 9: u_{k+1} <- pi(x_{k+1}), from the actor before its update (Algorithm 1's order).
+    if algorithm1:
+        policy_t = actor.value(x_t)
+    # Line 10, eq. (3): the actor moves along g, theta_a <- theta_a + alpha_a g grad pi(x_k),
+    # with g taken at the current actor's output at x_k (under Algorithm 1's order, u_pol_tm1
+    # came from the actor before its last update) or at the selected action.
+    g = None
+    if exploring:
+        current = algorithm1 and settings.gradient_at == "current" and not first_step
+        u_pol = (
+            saturate(actor.value(x_tm1), task.action_low, task.action_high)
+            if current
+            else u_pol_tm1
+        )
+        g = actor_error(settings, task, critic, process, x_tm1, u_pol)
+        actor.update(x_tm1, g, u_tm1)  # an LLR actor stores the applied action
+    if not algorithm1:  # the authors' code: the next action after line 10
+        policy_t = actor.value(x_t)
+    # Line 17: the process model, with the applied action.
+    process_model_update(process, x_tm1, u_tm1, x_t, task.angle_mask)
+    # Lines 19-20, eqs. (1b)-(1c): the critic.
+    critic_update(critic, x_tm1, delta, v_tm1)
+    return MLACStep(delta, policy_t, g)

@@ -1,0 +1,65 @@
+"""One learning step of the standard actor-critic (SAC, Sec. III-A), top to bottom."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from mlac.reference.common import Function, critic_update, td_error
+
+
+class SACStep(NamedTuple):
+    """What a SAC step produces besides the updates.
+
+    Attributes:
+      td_error: delta_k (line 7).
+      policy_t: pi(x_{k+1}) (line 9), the unsaturated output for the next action.
+    """
+
+    td_error: float
+    policy_t: np.ndarray
+
+
+def sac_step(
+    settings,
+    critic: Function,
+    actor: Function,
+    x_tm1: np.ndarray,
+    u_tm1: np.ndarray,
+    du_tm1: np.ndarray,
+    r_t: float,
+    discount_t: float,
+    x_t: np.ndarray,
+    exploring: bool = True,
+) -> SACStep:
+    """Learns from (x_k, u_k, r_{k+1}, x_{k+1}) and chooses pi(x_{k+1}) (Algorithm 1, SAC).
+
+    Args:
+      settings: ``SACConfig`` (gamma, update_order).
+      critic: V(x).
+      actor: pi(x).
+      x_tm1: x_k.
+      u_tm1: u_k, the applied (saturated) action.
+      du_tm1: Delta u_k, the exploration term added at x_k (unclipped).
+      r_t: r_{k+1}.
+      discount_t: 0 at a termination, else 1.
+      x_t: x_{k+1}.
+      exploring: False in a greedy episode: no actor update.
+    """
+    # Line 7, eq. (1a): the TD error of the critic before its update.
+    v_tm1 = critic.value(x_tm1)[0]
+    v_t = critic.value(x_t)[0]
+    delta = td_error(r_t, discount_t, settings.gamma, v_tm1, v_t)
+    # Line 9: u_{k+1} <- pi(x_{k+1}), from the actor before its update (Algorithm 1's order).
+    if settings.update_order == "algorithm1":
+        policy_t = actor.value(x_t)
+    # Line 10, eq. (2): the actor moves along the explored direction,
+    # theta_a <- theta_a + alpha_a delta_k Delta u_k grad pi(x_k) (an LLR actor stores u_k).
+    if exploring:
+        actor.update(x_tm1, delta * du_tm1, u_tm1)
+    if settings.update_order == "code":  # the authors' code: the next action after line 10
+        policy_t = actor.value(x_t)
+    # Lines 19-20, eqs. (1b)-(1c): the critic.
+    critic_update(critic, x_tm1, delta, v_tm1)
+    return SACStep(delta, policy_t)

@@ -1,0 +1,165 @@
+"""The fast agents against the reference steps of ``mlac.reference``: the same actions, TD errors
+and parameters to 1e-9, for every algorithm, approximator and documented option."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mlac import config as cfg
+from mlac.agents import make_agent, make_approximators
+from mlac.agents.base import Exploration
+from mlac.app.experiment import make_environment, task_info
+from mlac.reference import ReferenceLLR, ReferenceRBF
+from mlac.reference.common import exploration, select_action
+from mlac.reference.mlac import mlac_step
+from mlac.reference.rmac import rmac_policy, rmac_step
+from mlac.reference.sac import sac_step
+from mlac.spec import flatten_observation
+
+TOLERANCE = {"rtol": 1e-9, "atol": 1e-9}
+#: Small LLR memories, so that samples are replaced within the few episodes of a test.
+SMALL_MEMORIES = {"critic": 150, "actor": 150, "reference": 150}
+
+OPTIONS = {
+    "sac": [{}, {"agent.update_order": "code"}, {"agent.exploration.interval": 1}],
+    "mlac": [
+        {},
+        {"agent.update_order": "code"},
+        {"agent.gradient": "eq3"},
+        {"agent.gradient_at": "selected"},
+        {"agent.zero_gradient_near_bounds": "flip"},
+        {"agent.saturation_threshold": 0.6, "agent.zero_gradient_near_bounds": True},
+        {"agent.exploration.interval": 1},
+    ],
+    "rmac": [
+        {},
+        {"agent.inverse": "code"},
+        {"agent.reference_error": "stale"},
+        {"agent.exploration.interval": 1},
+    ],
+}
+CASES = [
+    pytest.param(algo, approx, options, seed, id=f"{algo}-{approx}-{i}-seed{seed}")
+    for algo, variants in OPTIONS.items()
+    for approx in cfg.APPROXIMATORS
+    for i, options in enumerate(variants)
+    for seed in ((0, 1, 2) if not options else (3,))
+]
+
+
+def configuration(algo: str, approx: str, options: dict) -> cfg.ExperimentConfig:
+    config = cfg.preset(algo, approx, "quick")
+    for name, value in options.items():
+        if value == "flip":
+            value = not config.agent.zero_gradient_near_bounds
+        config = cfg.set_field(config, name, value)
+    if approx == "llr":
+        for role, size in SMALL_MEMORIES.items():
+            if role in config.roles:
+                config = cfg.set_field(config, f"{role}.memory_size", size)
+    return config
+
+
+def assert_same_parameters(fast: dict, reference: dict) -> None:
+    for role, approximator in fast.items():
+        expected = reference[role].state_dict()
+        for key, value in approximator.state_dict().items():
+            np.testing.assert_allclose(value, expected[key], **TOLERANCE, err_msg=f"{role}/{key}")
+
+
+def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> int:
+    """One episode of the fast agent with, beside every fast step, the reference step from the
+    same state: the reference approximators take the fast ones' parameters before each step
+    (so that rounding-level differences cannot compound over the episode)."""
+    task, settings, algo = agent.task, config.agent, config.algo
+    low, high = task.action_low, task.action_high
+    agent.exploring = exploring
+    timestep = env.reset()
+    agent.observe_first(timestep)
+    for approximator in reference.values():
+        approximator.reset_traces()  # z_0 = 0 (Algorithm 1, line 1)
+    x_tm1 = flatten_observation(timestep.observation)
+    if algo == "rmac":
+        u_start = np.zeros(task.action_dim)  # u_{-1}
+        reference_tm1, policy = rmac_policy(
+            settings, task, reference["process"], reference["reference"], x_tm1, x_tm1, u_start
+        )
+    else:
+        policy = reference["actor"].value(x_tm1)
+    k = 0
+    while not timestep.last():
+        action = agent.select_action(timestep.observation)
+        du = agent._du.copy()  # the fast agent's exploration draw (its schedule: tested below)
+        u_pol, u = select_action(policy, du, low, high)
+        np.testing.assert_allclose(action, u, **TOLERANCE, err_msg=f"action at step {k}")
+        u_pol, u = agent._u_pol.copy(), action.copy()  # the step starts from the fast agent's
+        for role, approximator in agent.approximators.items():
+            reference[role].load_state_dict(approximator.state_dict())
+        timestep = env.step(action)
+        agent.observe(action, timestep)
+        agent.update()
+        x_t = flatten_observation(timestep.observation)
+        r_t, discount_t = timestep.reward, timestep.discount
+        if algo == "sac":
+            step = sac_step(
+                settings, reference["critic"], reference["actor"], x_tm1, u, du, r_t,
+                discount_t, x_t, exploring,
+            )  # fmt: skip
+        elif algo == "mlac":
+            step = mlac_step(
+                settings, task, reference["critic"], reference["actor"], reference["process"],
+                x_tm1, u_pol, u, r_t, discount_t, x_t, k == 0, exploring,
+            )  # fmt: skip
+            if exploring:
+                np.testing.assert_allclose(agent.actor_error, step.actor_error, **TOLERANCE)
+        else:
+            step = rmac_step(
+                settings, task, reference["critic"], reference["process"],
+                reference["reference"], x_tm1, u, reference_tm1, r_t, discount_t, x_t,
+                exploring,
+            )  # fmt: skip
+            reference_tm1 = agent._reference_tm1.copy()  # R(x_k+1), from the fast agent's step
+            np.testing.assert_allclose(reference_tm1, step.reference_t, **TOLERANCE)
+        np.testing.assert_allclose(agent.td_error, step.td_error, **TOLERANCE)
+        assert_same_parameters(agent.approximators, reference)
+        policy, x_tm1 = step.policy_t, x_t
+        k += 1
+    return k
+
+
+@pytest.mark.parametrize(("algo", "approx", "options", "seed"), CASES)
+def test_fast_agent_matches_the_reference_step(algo, approx, options, seed):
+    config = configuration(algo, approx, options)
+    env = make_environment(config, seed)
+    task = task_info(env)
+    agent = make_agent(config, task, np.random.default_rng(seed))
+    for _ in range(2):  # learn a while with the fast agent alone, then start from its state
+        _run_fast_episode(agent, env)
+    implementations = {"rbf": ReferenceRBF, "llr": ReferenceLLR}
+    reference = make_approximators(config, task, implementations)
+    for role, approximator in agent.approximators.items():
+        reference[role].load_state_dict(approximator.state_dict())
+    steps = sum(lockstep_episode(agent, reference, env, config, True) for _ in range(2))
+    steps += lockstep_episode(agent, reference, env, config, exploring=False)
+    assert steps == 300
+
+
+def _run_fast_episode(agent, env) -> None:
+    timestep = env.reset()
+    agent.observe_first(timestep)
+    while not timestep.last():
+        action = agent.select_action(timestep.observation)
+        timestep = env.step(action)
+        agent.observe(action, timestep)
+        agent.update()
+
+
+@pytest.mark.parametrize("interval", [1, 3])
+def test_the_reference_exploration_schedule_draws_what_the_agents_draw(interval):
+    fast = Exploration(0.7, interval, 2, np.random.default_rng(5))
+    rng = np.random.default_rng(5)
+    for k in range(5000):
+        np.testing.assert_array_equal(
+            fast.draw(k % 100), exploration(k % 100, 0.7, interval, rng, 2)
+        )
