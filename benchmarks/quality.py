@@ -1,11 +1,11 @@
-"""Issue 4's quality benchmark: 10 seeds x 600 episodes of each Table I configuration.
+"""The learning-quality benchmark: 10 seeds x 600 episodes of each Table I configuration.
 
 Usage: python benchmarks/quality.py [--seeds 10] [--episodes 600] [--out runs/quality]
        [--only mlac-llr-best ...] [--set NAME=VALUE ...] [--workers N]
 Prints, per configuration, the mean return of episodes 1-50 and 41-50, the last 50 learning
 episodes and the final greedy episode, with 95 % confidence intervals over seeds, then the
-issue's criteria with the measured value and whether each is met.  ``--set`` changes a field
-of every configuration (e.g. ``--set agent.update_order='"code"'``).
+quality bars with the measured value and whether each is met.  ``--set`` changes a field
+of every configuration that has it (e.g. ``--set agent.update_order='"code"'``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from mlac.app.cli import _toml_value
 from mlac.app.stats import mean_ci
 from mlac.app.train import train
 
-# (configuration, metric, threshold): the issue's criteria, each "mean >= threshold".
+# (configuration, metric, threshold): the quality bars, each "mean >= threshold".
 CRITERIA = [
     ("mlac-llr-quick", "ep41-50", -1300.0),
     ("mlac-llr-best", "final", -880.0),
@@ -46,32 +46,34 @@ def main() -> None:
     args = parser.parse_args()
     rows = {}
     start = time.perf_counter()
-    for tuning in cfg.TUNINGS:
-        for algo in cfg.ALGORITHMS:
-            for approx in cfg.APPROXIMATORS:
-                name = f"{algo}-{approx}-{tuning}"
-                if args.only and name not in args.only:
-                    continue
-                config = cfg.set_field(cfg.preset(algo, approx, tuning), "episodes", args.episodes)
-                for item in args.set:
-                    field, _, value = item.partition("=")
-                    config = cfg.set_field(config, field, _toml_value(value))
-                result = train(
-                    config, range(args.seeds), Path(args.out) / name, args.workers, progress=False
-                )
-                r = np.stack([v for v in result.returns.values() if len(v) == args.episodes])
-                summary = {}
-                for label, block in [
-                    ("first50", r[:, :50]),
-                    ("ep41-50", r[:, 40:50]),
-                    ("last50", r[:, -51:-1]),
-                    ("final", r[:, -1:]),
-                ]:
-                    m, lo, hi = mean_ci(block.mean(axis=1))
-                    summary[label] = [round(float(m), 1), round(float(lo), 1), round(float(hi), 1)]
-                summary["wall_s"] = round(result.wall_time, 1)
-                rows[name] = summary
-                print(name, json.dumps(summary), flush=True)
+    configs = {
+        f"{algo}-{approx}-{tuning}": cfg.set_field(
+            cfg.preset(algo, approx, tuning), "episodes", args.episodes
+        )
+        for tuning in cfg.TUNINGS
+        for algo in cfg.ALGORITHMS
+        for approx in cfg.APPROXIMATORS
+        if not args.only or f"{algo}-{approx}-{tuning}" in args.only
+    }
+    overrides = [(f, _toml_value(v)) for f, _, v in (item.partition("=") for item in args.set)]
+    configs = cfg.set_where_present(configs, overrides)
+    for name, config in configs.items():
+        result = train(
+            config, range(args.seeds), Path(args.out) / name, args.workers, progress=False
+        )
+        r = np.stack([v for v in result.returns.values() if len(v) == args.episodes])
+        summary = {}
+        for label, block in [
+            ("first50", r[:, :50]),
+            ("ep41-50", r[:, 40:50]),
+            ("last50", r[:, -51:-1]),
+            ("final", r[:, -1:]),
+        ]:
+            m, lo, hi = mean_ci(block.mean(axis=1))
+            summary[label] = [round(float(m), 1), round(float(lo), 1), round(float(hi), 1)]
+        summary["wall_s"] = round(result.wall_time, 1)
+        rows[name] = summary
+        print(name, json.dumps(summary), flush=True)
     print(f"total wall time {time.perf_counter() - start:.0f} s")
     for name, metric, threshold in CRITERIA:
         if name in rows:

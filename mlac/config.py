@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -34,6 +35,7 @@ __all__ = [
     "load_toml",
     "preset",
     "set_field",
+    "set_where_present",
     "to_dict",
 ]
 
@@ -110,7 +112,7 @@ def blank(algo: str) -> ExperimentConfig:
 PI = math.pi
 _STATE_LOWER, _STATE_UPPER = (-PI, -8 * PI), (PI, 8 * PI)  # the paper's outer centres
 _ACTION_BOUND = 3.0
-_W_STATE, _W_PROCESS = (1.0, 0.1), (1.0, 0.1, 1.0)  # libacrl's LLR distance weights
+_W_STATE, _W_PROCESS = (1.0, 0.1), (1.0, 0.1, 1.0)  # the authors' LLR distance weights
 _CRITIC_LAMBDA = 0.65
 
 # Table I of the paper, one row per (algorithm, approximator, tuning): the actor (or
@@ -390,6 +392,25 @@ def set_field(config: ExperimentConfig, dotted: str, value: Any) -> ExperimentCo
         node = node.setdefault(p, {})
     node[last] = value
     return from_dict(data, config)
+
+
+def set_where_present(
+    configs: dict[str, ExperimentConfig], overrides: Sequence[tuple[str, Any]]
+) -> dict[str, ExperimentConfig]:
+    """Each (dotted name, value) of ``overrides`` set in every configuration that has the
+    field (``agent.inverse`` changes the RMAC configurations of a study, say).
+
+    Raises:
+      ConfigError: When no configuration has the field, or a value is bad.
+    """
+    configs = dict(configs)
+    for name, value in overrides:
+        having = [key for key, config in configs.items() if name in field_names(config)]
+        if not having:  # no configuration has it: the first one says why
+            set_field(next(iter(configs.values())), name, value)
+        for key in having:
+            configs[key] = set_field(configs[key], name, value)
+    return configs
 
 
 def field_names(config: Any, prefix: str = "") -> list[str]:

@@ -1,5 +1,4 @@
-"""Numba helpers for the agents' per-step arithmetic on small vectors (numpy's per-call
-overhead would dominate it)."""
+"""Numba helpers for the agents' per-step arithmetic on small vectors (numpy's overhead)."""
 
 from __future__ import annotations
 

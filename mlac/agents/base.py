@@ -1,5 +1,4 @@
-"""What SAC, MLAC and RMAC share: their common settings, the acme actor protocol, TD(lambda),
-exploration and the process-model step."""
+"""What SAC, MLAC and RMAC share: settings, the acme actor protocol, TD error, exploration."""
 
 from __future__ import annotations
 

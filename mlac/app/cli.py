@@ -1,4 +1,4 @@
-"""The ``mlac`` command line: ``mlac train``, ``mlac bench``, ``mlac demo``."""
+"""The ``mlac`` command line: ``train``, ``reproduce``, ``render``, ``bench`` and ``demo``."""
 
 from __future__ import annotations
 

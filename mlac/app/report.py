@@ -123,7 +123,7 @@ def write_report(
         lines += ["The findings C1-C8 need both tunings' six configurations.", ""]
     if reference:
         lines += [
-            "## Against the authors' code (libacrl.md §13)",
+            "## Against the authors' code (their own runs of the same configurations)",
             "",
             _reference_markdown(reference),
             "",
@@ -156,8 +156,8 @@ def _metrics_markdown(table: dict[str, dict]) -> str:
 
 def _reference_markdown(reference: dict[str, dict]) -> str:
     rows = [
-        "| configuration | runs | final greedy, mlac [95 % CI] | libacrl §13 | ep. 50 mlac "
-        "| ep. 50 §13 | ep. 200 mlac | ep. 200 §13 |",
+        "| configuration | runs | final greedy, mlac [95 % CI] | authors' code | ep. 50 mlac "
+        "| ep. 50 authors | ep. 200 mlac | ep. 200 authors |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, r in reference.items():
@@ -169,7 +169,8 @@ def _reference_markdown(reference: dict[str, dict]) -> str:
 
 
 def load_reference_runs(folder: Path) -> dict[str, dict]:
-    """Summaries of ``runs/libacrl/<name>/returns.csv`` runs next to libacrl.md §13's numbers."""
+    """Summaries of ``runs/libacrl/<name>/returns.csv`` runs next to the numbers the authors'
+    code gave for the same configurations (``runs/libacrl/reference.json``)."""
     from mlac.app.analysis import estimate
 
     paper = (

@@ -54,20 +54,20 @@ class StudyResult:
 def study_configs(
     tunings: Sequence[str], episodes: int, overrides: Sequence[tuple[str, object]] = ()
 ) -> dict[str, ExperimentConfig]:
-    """The study's configurations by name ``<tuning>_<algo>_<approx>``: Table I, with the
-    (dotted name, value) ``overrides`` applied to every one.
+    """The study's configurations by name ``<tuning>_<algo>_<approx>``: Table I, with each
+    (dotted name, value) of ``overrides`` set in every configuration that has the field.
 
     Raises:
-      ConfigError: When an override names no field of a configuration or has a bad value.
+      ConfigError: When no configuration has an override's field, or its value is bad.
     """
-    configs = {}
-    for tuning in tunings:
-        for algo, approx in COMBINATIONS:
-            config = cfg.set_field(cfg.preset(algo, approx, tuning), "episodes", episodes)
-            for name, value in overrides:
-                config = cfg.set_field(config, name, value)
-            configs[f"{tuning}_{algo}_{approx}"] = config
-    return configs
+    configs = {
+        f"{tuning}_{algo}_{approx}": cfg.set_field(
+            cfg.preset(algo, approx, tuning), "episodes", episodes
+        )
+        for tuning in tunings
+        for algo, approx in COMBINATIONS
+    }
+    return cfg.set_where_present(configs, overrides)
 
 
 def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool) -> None:

@@ -703,7 +703,7 @@ def llr_update(
     reuse: bool,
     towards: bool,
 ) -> int:
-    """One LLR learning step (libacrl section 9.5-9.6); returns a status code.
+    """One LLR learning step (as the authors' code); returns a status code.
 
     ``reuse``: the last query was at this x on the present memory, so its neighbours and
     fit, still in the workspace and ``meta``, are used instead of a new search.

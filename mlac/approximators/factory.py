@@ -55,7 +55,7 @@ class LLRConfig:
       neighbours: k, the number of nearest neighbours of a local fit.
       distance_weights: Weights of the L1 distance per input dimension; empty: all ones.
       nearest_fallback: Fall back to the nearest neighbour outside the neighbours' bounding
-        box (libacrl's "robust" flag).
+        box (the authors' "robust" flag).
       score: Redundancy score deciding which sample a full memory replaces: "distance"
         (mean neighbour distance) or "residual" (squared fit error).
       rcond: Relative singular-value cut-off of the local fits (in the distance metric's

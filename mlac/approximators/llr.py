@@ -23,30 +23,30 @@ def _as_count(value: object, name: str) -> int:
 
 
 class LLR(Approximator):
-    """Local linear regression over a bounded sample memory (paper Sec. IV-B, libacrl Sec. 9).
+    """Local linear regression over a bounded sample memory (paper Sec. IV-B, the authors' code).
 
     The approximator holds up to ``memory_size`` input/output samples. A query at x
     (``value``, ``value_and_jacobian``, ``predict``):
 
     1. finds the k = min(fill, neighbours) nearest samples by the weighted L1 distance
        ``sum_j w_j |x_j - input_ij|`` (angle differences wrapped to [-pi, pi)), by exact
-       brute force, sorted by distance with ties going to the lower row (libacrl Sec. 9.2);
+       brute force, sorted by distance with ties going to the lower row (as the authors' code);
        a repeated query takes its neighbours from the cache (``cache_size``), which every
        insertion keeps exact;
     2. fits a linear model y = b + S D to them in query-centred coordinates
        D_i = input_i - x (angles wrapped), by least squares with a bias (paper Sec. IV-B
-       steps 1-3, libacrl Sec. 9.3). The slope is the minimum-norm solution of the
+       steps 1-3, as the authors' code). The slope is the minimum-norm solution of the
        mean-centred system (an SVD pseudo-inverse with the relative singular-value
        cut-off ``rcond``), so duplicate or collinear neighbours, or fewer neighbours than the
        in_dim + 1 parameters, give a finite model (duplicates: slope 0 and their mean;
        one sample: its output). With full rank this is the authors' OLS with a bias column;
-       unlike their code a rank-deficient fit is not set to 0 (libacrl Sec. 9.3 item 4);
+       unlike their code a rank-deficient fit is not set to 0;
     3. returns the value b (the model at x) and the Jacobian dy/dx = S;
     4. with ``nearest_fallback`` (the authors' ``robust`` flag), if x is not strictly inside
        the axis-aligned box of its neighbours in every input, returns the nearest sample's
        output with a zero Jacobian instead. An empty memory gives 0 and a zero Jacobian.
 
-    ``update(x, error, target)`` (libacrl Sec. 9.5-9.6, without their stale cache and without
+    ``update(x, error, target)`` (as the authors' code, without their stale cache and without
     the trace exception of the most recent insertion): decays all traces by ``trace_decay``,
     queries x afresh (reusing the neighbours and fit of the last query when it was at this
     x and the memory has not changed since: the same result, one search less), sets each
@@ -73,13 +73,13 @@ class LLR(Approximator):
       angle_dims: Bool per input, True for angles (stored and compared wrapped).
       output_bounds: (low, high), scalars or one per output, for the stored outputs.
       nearest_fallback: Use the nearest neighbour outside the neighbours' box.
-      score: "distance" (libacrl measure 2) or "residual" (measure 1).
+      score: "distance" (the authors' measure 2) or "residual" (their measure 1).
       score_smoothing: Weight of the old score when a neighbour's score is updated, [0, 1].
       cache_size: Number of neighbour lists kept for repeated queries (0: none). A list is
         repaired on every insertion, so a cached search gives exactly the neighbours a
-        fresh one would (unlike the authors' stale cache, libacrl Sec. 9.8), and the local
-        fit is always made afresh from the present outputs: the cache changes the cost of
-        a query, never its result.
+        fresh one would (unlike the authors' stale cache, which reuses lists unrepaired),
+        and the local fit is always made afresh from the present outputs: the cache changes
+        the cost of a query, never its result.
       rcond: Relative singular-value cut-off of the local least-squares fit, [0, 1): the
         directions in which the neighbours spread less than ``rcond`` times their widest
         spread (measured in the distance metric's units: inputs scaled by the distance
