@@ -40,7 +40,11 @@ class LLR(Approximator):
        cut-off ``rcond``), so duplicate or collinear neighbours, or fewer neighbours than the
        in_dim + 1 parameters, give a finite model (duplicates: slope 0 and their mean;
        one sample: its output). With full rank this is the authors' OLS with a bias column;
-       unlike their code a rank-deficient fit is not set to 0;
+       unlike their code a rank-deficient fit is not set to 0. Known deviation, kept so that
+       results stay as they are: neighbours that all share one input other than x keep a
+       last-bit spread after mean-centring, which the relative cut-off passes (a spurious
+       slope; ``mlac.reference.ReferenceLLR`` gives slope 0, and a strict xfail test tracks
+       it). Only a memory without the fallback can be queried there;
     3. returns the value b (the model at x) and the Jacobian dy/dx = S;
     4. with ``nearest_fallback`` (the authors' ``robust`` flag), if x is not strictly inside
        the axis-aligned box of its neighbours in every input, returns the nearest sample's
