@@ -99,7 +99,7 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
 
 
 def test_bench_names(capsys):
-    from mlac.bench import approximator_costs, step_costs
+    from mlac.app.bench import approximator_costs, step_costs
 
     costs = approximator_costs(quick=True)
     costs.update(step_costs(warmup_episodes=1, rounds=1))

@@ -150,6 +150,7 @@ class Agent(ABC):
         self._u = np.zeros(self._m)  # applied (saturated) action u_k
         self._r = 0.0
         self._discount = 1.0
+        self._action: np.ndarray | None = None  # the array select_action returned last
         self._next_policy: np.ndarray | None = None  # the policy output chosen for x_{k+1}
         self._next_step = -1  # the step _next_policy belongs to
 
@@ -185,13 +186,16 @@ class Agent(ABC):
         zero = self.exploration.zero
         self._du = self.exploration.draw(self._k) if self.exploring else zero
         self._explored = self._du is not zero
-        if self._explored:
-            return self._saturate(output + self._du)
-        return self._u_pol.copy()
+        action = self._saturate(output + self._du) if self._explored else self._u_pol.copy()
+        self._action = action
+        return action
 
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
         """Records the applied action u_k (saturated), the reward r_{k+1} and x_{k+1}."""
-        self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
+        if action is self._action:  # the array select_action returned: saturated already
+            self._u = action.copy()
+        else:
+            self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
         self._r = float(next_timestep.reward)
         self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
         self._x_t = self._state(next_timestep.observation)
@@ -200,8 +204,10 @@ class Agent(ABC):
     def update(self) -> None:
         """Learns from the last transition (Algorithm 1) and moves on to x_{k+1}."""
         self._learn()
-        self._next_step = self._k + 1
-        self._advance()
+        self._k += 1
+        self._next_step = self._k
+        self._x_tm1 = self._x_t
+        self._observed = False
 
     def _advance(self) -> None:
         self._x_tm1 = self._x_t

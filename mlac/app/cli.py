@@ -167,7 +167,7 @@ def _render(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     """Prints microseconds per approximator call and per control step."""
-    from mlac.bench import run
+    from mlac.app.bench import run
 
     run(json_output=args.json, quick=args.quick)
     return 0

@@ -1,0 +1,234 @@
+"""``mlac bench``: microseconds per approximator call and per control step."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+PI = math.pi
+
+
+def _per_call(fn: Callable[[], object], min_time: float = 0.2, repeat: int = 3) -> float:
+    """Best-of-``repeat`` microseconds per call of ``fn`` (each run at least ``min_time``)."""
+    fn()
+    n = 1
+    while True:
+        start = time.perf_counter()
+        for _ in range(n):
+            fn()
+        if time.perf_counter() - start > min_time / 4:
+            break
+        n *= 4
+    best = math.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, (time.perf_counter() - start) / n)
+    return best * 1e6
+
+
+def _full_llr(memory: int, k: int, rng: np.random.Generator, cache_size: int = 4):
+    from mlac.approximators import LLR
+
+    llr = LLR(
+        2,
+        1,
+        memory_size=memory,
+        neighbours=k,
+        learning_rate=0.3,
+        trace_decay=0.6305,
+        distance_weights=(1.0, 0.1),
+        angle_dims=(True, False),
+        cache_size=cache_size,
+    )
+    for x in _inputs(rng, memory):
+        llr.update(x, 0.0, math.sin(x[0]) + 0.01 * x[1])
+    return llr
+
+
+#: Fresh inputs drawn for the LLR entries, taken in turn: an input comes again only after
+#: 65,536 updates, when its sample has long been replaced (none of 2000 is left after 40,000).
+_FRESH = 1 << 16
+
+
+def _inputs(rng: np.random.Generator, n: int) -> np.ndarray:
+    """n random states of the pendulum (angle, angular velocity), one C-contiguous row each."""
+    return np.column_stack((rng.uniform(-PI, PI, n), rng.uniform(-20, 20, n)))
+
+
+def _llr_costs(rng: np.random.Generator, costs: dict[str, float], min_time: float) -> None:
+    """The LLR entries: a full memory (N = 2000, k = 25, the critic's settings) at a stream
+    of fresh random inputs, as an agent meets them (each call takes the next input).
+
+    * ``llr/query``: value and Jacobian at a fresh input (a search, a fit).
+    * ``llr/update``: an update at a fresh input with no query before it (its own search
+      and fit, the insertion over the lowest-score row, the trace step on all rows).
+    * ``llr/query+update``: a query, then an update at the same input, which reuses the
+      query's neighbours and fit (compare with ``llr/query`` + ``llr/update``).
+    * ``llr/agent-step``: what an LLR critic does every step (and MLAC's actor when it
+      queries again): ``predict`` at (x_k+1, x_k), then ``update`` at x_k, with x_k+1 fresh
+      and x_k the previous step's x_k+1; x_k's neighbours come from the neighbour cache and
+      the update reuses its fit.
+    * ``.../cache=0``: the same with ``cache_size=0`` (no neighbour cache: x_k is searched
+      again, and no list is stored or repaired).
+    * ``llr/update/trace_decay=0``: the update's shortcut without traces (only the
+      neighbours and the new row are stepped), against the trace step on all 2000 rows.
+
+    Fresh inputs keep the memory as an agent's: the former entry cycled through 64 fixed
+    inputs, so that for 20,000 updates a third of the rows were never a neighbour, and
+    their traces, decayed and never reset, stuck at the smallest subnormal number
+    (5e-324 * 0.6305 rounds back to 5e-324): every update then multiplied about 700
+    subnormals twice, which costs about 30 us on an Intel CPU (about 40 us instead of 9-11).
+    An agent resets the traces every episode (100 steps), so it never meets them.
+    """
+    mask = _FRESH - 1
+    seeds = rng.integers(1 << 32, size=2)
+
+    def entries(cache_size: int, suffix: str = "") -> None:
+        # The same memory and the same inputs for every cache size.
+        llr = _full_llr(2000, 25, np.random.default_rng(seeds[0]), cache_size)
+        xs = _inputs(np.random.default_rng(seeds[1]), _FRESH)
+        counter = iter(range(1 << 62))
+        pair = np.empty((2, 2))
+
+        def query():
+            llr.value_and_jacobian(xs[next(counter) & mask])
+
+        def update():
+            x = xs[next(counter) & mask]
+            llr.update(x, 0.01, math.sin(x[0]))
+
+        def query_update():
+            x = xs[next(counter) & mask]
+            llr.value_and_jacobian(x)
+            llr.update(x, 0.01, math.sin(x[0]))
+
+        def agent_step():
+            j = next(counter)
+            x = xs[j & mask]
+            pair[0] = xs[(j + 1) & mask]
+            pair[1] = x
+            llr.predict(pair)
+            llr.update(x, 0.01, math.sin(x[0]))
+
+        if not suffix:
+            costs["llr/query"] = _per_call(query, min_time)
+        costs["llr/update" + suffix] = _per_call(update, min_time)
+        costs["llr/query+update" + suffix] = _per_call(query_update, min_time)
+        costs["llr/agent-step" + suffix] = _per_call(agent_step, min_time)
+        if not suffix:
+            llr.trace_decay = 0.0
+            costs["llr/update/trace_decay=0"] = _per_call(update, min_time)
+            llr.trace_decay = 0.6305
+
+    entries(4)
+    entries(0, "/cache=0")
+
+
+def approximator_costs(quick: bool = False) -> dict[str, float]:
+    """Per-call costs of the approximators at the paper's sizes (see ``_llr_costs``); ``quick``
+    times shorter runs and leaves out the largest memory."""
+    from mlac.approximators import RBF
+
+    rng = np.random.default_rng(0)
+    x = np.array([0.3, 1.0])
+    costs: dict[str, float] = {}
+    min_time = 0.05 if quick else 0.2
+    _llr_costs(rng, costs, min_time)
+    # A query leaves the memory as it is, and 64 inputs are too many for the neighbour cache
+    # (4 lists): each query is a search.
+    queries = _inputs(rng, 64)
+    i = iter(range(1 << 62))
+    for memory in (20_000,) if quick else (20_000, 200_000):
+        big = _full_llr(memory, 25, rng)
+        costs[f"llr/query/N={memory}"] = _per_call(
+            lambda big=big: big.value_and_jacobian(queries[next(i) & 63]), min_time
+        )
+    rbf = RBF(
+        (15, 10),
+        (-PI, -8 * PI),
+        (PI, 8 * PI),
+        isect=0.5,
+        learning_rate=0.3,
+        trace_decay=0.6305,
+        angle_dims=(True, False),
+    )
+    rbf.load_state_dict({"theta": rng.normal(size=(150, 1)), "traces": np.zeros(150)})
+    costs["rbf/value_grad"] = _per_call(lambda: rbf.value_and_jacobian(x), min_time)
+    costs["rbf/update"] = _per_call(lambda: rbf.update(x, 0.01, 0.0), min_time)
+    process = RBF(
+        (10, 10, 10),
+        (-PI, -8 * PI, -3.0),
+        (PI, 8 * PI, 3.0),
+        out_dim=2,
+        isect=0.7,
+        learning_rate=0.9,
+        angle_dims=(True, False, False),
+    )
+    z = np.array([0.3, 1.0, 0.5])
+    costs["rbf3/value_grad"] = _per_call(lambda: process.value_and_jacobian(z), min_time)
+    return costs
+
+
+def step_costs(warmup_episodes: int = 25, rounds: int = 20) -> dict[str, float]:
+    """Per-control-step costs (environment included) of the six combinations, and of the
+    bare environment step, after ``warmup_episodes`` so that LLR memories are full.
+
+    The measurements are interleaved: each of ``rounds`` rounds times one bare episode and
+    one learning episode of every combination, and each cost is the fastest round, so that
+    a slow spell of the machine does not fall on one name only.
+    """
+    from mlac import config as cfg
+    from mlac.agents import make_agent
+    from mlac.app.experiment import make_environment, task_info
+    from mlac.loop import EnvironmentLoop
+
+    env = make_environment(cfg.preset("sac", "rbf"), 0)
+    action = np.array([1.0])
+
+    def bare_episode() -> float:
+        start = time.perf_counter()
+        ts = env.reset()
+        steps = 0
+        while not ts.last():
+            ts = env.step(action)
+            steps += 1
+        return (time.perf_counter() - start) / steps
+
+    loops = {}
+    for algo in ("sac", "mlac", "rmac"):
+        for approx in ("rbf", "llr"):
+            config = cfg.preset(algo, approx, "quick")
+            environment = make_environment(config, 0)
+            agent = make_agent(config, task_info(environment), np.random.default_rng(0))
+            loop = EnvironmentLoop(environment, agent)
+            for _ in range(warmup_episodes):
+                loop.run_episode()
+            loops[f"step/{algo}-{approx}"] = loop
+    best = dict.fromkeys(["step/env", *loops], math.inf)
+    for _ in range(rounds):
+        best["step/env"] = min(best["step/env"], bare_episode())
+        for name, loop in loops.items():
+            result = loop.run_episode()
+            best[name] = min(best[name], result.wall_time / result.steps)
+    return {name: value * 1e6 for name, value in best.items()}
+
+
+def run(json_output: bool = False, quick: bool = False) -> dict[str, float]:
+    """Measures and prints all costs (a table, or one JSON object of name -> microseconds)."""
+    import json
+
+    costs = approximator_costs(quick=quick)
+    costs.update(step_costs(warmup_episodes=3 if quick else 25, rounds=3 if quick else 20))
+    if json_output:
+        print(json.dumps({k: round(v, 3) for k, v in costs.items()}))
+    else:
+        env = costs["step/env"]
+        for name, value in costs.items():
+            extra = f"  ({value / env:.2f} x step/env)" if name.startswith("step/") else ""
+            print(f"{name:24s} {value:9.2f} us{extra}")
+    return costs
