@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.app.cli import _toml_value
+from mlac.app.cli import toml_value
 from mlac.app.stats import mean_ci
 from mlac.app.train import train
 
@@ -55,7 +55,7 @@ def main() -> None:
         for approx in cfg.APPROXIMATORS
         if not args.only or f"{algo}-{approx}-{tuning}" in args.only
     }
-    overrides = [(f, _toml_value(v)) for f, _, v in (item.partition("=") for item in args.set)]
+    overrides = [(f, toml_value(v)) for f, _, v in (item.partition("=") for item in args.set)]
     configs = cfg.set_where_present(configs, overrides)
     for name, config in configs.items():
         result = train(

@@ -25,11 +25,13 @@ __all__ = [
     "ALGORITHMS",
     "APPROXIMATORS",
     "ROLES",
+    "TABLE_I",
     "TUNINGS",
     "ConfigError",
     "ExperimentConfig",
     "LLRConfig",
     "RBFConfig",
+    "blank",
     "field_names",
     "from_dict",
     "load_toml",
@@ -37,6 +39,7 @@ __all__ = [
     "set_field",
     "set_where_present",
     "to_dict",
+    "upgrade",
 ]
 
 ALGORITHMS = ("sac", "mlac", "rmac")
@@ -46,13 +49,13 @@ TUNINGS = ("quick", "best")
 ROLES: dict[str, tuple[str, ...]] = {algo: AGENTS[algo].ROLES for algo in ALGORITHMS}
 _ALL_ROLES = ("critic", "actor", "process", "reference")
 
-#: Names of earlier versions -> their names now (one settings class per algorithm).
-RENAMED = {
-    "agent.algo": "algo",
-    "agent.mlac_gradient": "agent.gradient",
-    "agent.mlac_gradient_at": "agent.gradient_at",
-    "agent.rmac_reference": "agent.reference_error",
-    "agent.rmac_inverse": "agent.inverse",
+#: Names of earlier versions -> (their names now, the algorithm they belong to or None).
+RENAMED: dict[str, tuple[str, str | None]] = {
+    "agent.algo": ("algo", None),
+    "agent.mlac_gradient": ("agent.gradient", "mlac"),
+    "agent.mlac_gradient_at": ("agent.gradient_at", "mlac"),
+    "agent.rmac_reference": ("agent.reference_error", "rmac"),
+    "agent.rmac_inverse": ("agent.inverse", "rmac"),
 }
 
 
@@ -89,6 +92,23 @@ class ExperimentConfig:
     actor: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
     process: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
     reference: RBFConfig | LLRConfig | None = None
+
+    def __post_init__(self) -> None:
+        _choice("algo", self.algo, ALGORITHMS)
+        settings = SETTINGS[self.algo]
+        if not isinstance(self.agent, settings):
+            raise ConfigError(
+                f"the agent settings of algo {self.algo!r} are a {settings.__name__}, got a "
+                f"{type(self.agent).__name__}; start from config.blank({self.algo!r}) or "
+                f"config.preset({self.algo!r}, ...)"
+            )
+        present = tuple(role for role in _ALL_ROLES if getattr(self, role) is not None)
+        if present != self.roles:
+            raise ConfigError(
+                f"{self.algo.upper()} has the roles {', '.join(self.roles)}, this configuration "
+                f"{', '.join(present) or 'none'}; start from config.blank({self.algo!r}) or "
+                f"config.preset({self.algo!r}, ...)"
+            )
 
     @property
     def roles(self) -> tuple[str, ...]:
@@ -164,6 +184,17 @@ def _llr(alpha: float, memory: int, k: int, lam: float = 0.0) -> LLRConfig:
     )
 
 
+#: The LLR process model of every LLR preset (the authors' code).
+_LLR_PROCESS_MODEL = LLRConfig(
+    learning_rate=0.0,
+    memory_size=100,
+    neighbours=10,
+    distance_weights=_W_PROCESS,
+    nearest_fallback=False,
+    score="residual",
+)
+
+
 def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     """The Table I configuration of an algorithm, approximator and tuning.
 
@@ -190,16 +221,6 @@ def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     if "process" in config.roles:
         config.process = _rbf(*row["process"]) if approx == "rbf" else copy.copy(_LLR_PROCESS_MODEL)
     return config
-
-
-_LLR_PROCESS_MODEL = LLRConfig(
-    learning_rate=0.0,
-    memory_size=100,
-    neighbours=10,
-    distance_weights=_W_PROCESS,
-    nearest_fallback=False,
-    score="residual",
-)
 
 
 def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
@@ -236,9 +257,9 @@ def from_dict(data: dict[str, Any], base: ExperimentConfig | None = None) -> Exp
     """
     if not isinstance(data, dict):
         raise ConfigError(f"a configuration must be a table, got {data!r}")
-    _check_renamed(data, "")
+    algo = data.get("algo", ExperimentConfig.algo if base is None else base.algo)
+    _check_renamed(data, algo)
     if base is None:
-        algo = data.get("algo", ExperimentConfig.algo)
         _choice("algo", algo, ALGORITHMS)
         base = blank(algo)
     elif data.get("algo", base.algo) != base.algo:
@@ -249,16 +270,59 @@ def from_dict(data: dict[str, Any], base: ExperimentConfig | None = None) -> Exp
     return _merge(copy.deepcopy(base), data, "")
 
 
-def _check_renamed(data: dict[str, Any], prefix: str) -> None:
+def _check_renamed(data: dict[str, Any], algo: str) -> None:
+    """Raises one error naming every field of an earlier version in ``data``."""
+    problems = []
     for key, value in data.items():
-        name = f"{prefix}{key}"
-        if name in RENAMED:
-            raise ConfigError(
-                f"configuration field '{name}' is now '{RENAMED[name]}' (each algorithm has "
-                f"its own settings)"
-            )
-        if isinstance(value, dict) and not prefix:
-            _check_renamed(value, f"{name}.")
+        old_names = [f"{key}.{k}" for k in value] if isinstance(value, dict) else [key]
+        for old in old_names:
+            if old not in RENAMED:
+                continue
+            new, owner = RENAMED[old]
+            if owner in (None, algo):
+                problems.append(f"'{old}' is now '{new}'")
+            else:
+                problems.append(
+                    f"'{old}' is an {owner.upper()} setting (now '{new}'), which a "
+                    f"{str(algo).upper()} configuration does not have: remove it"
+                )
+    if problems:
+        raise ConfigError(
+            f"configuration field(s) of an earlier version: {'; '.join(problems)} (each "
+            f"algorithm has its own settings)"
+        )
+
+
+def upgrade(data: dict[str, Any]) -> dict[str, Any]:
+    """A configuration saved by an earlier version (one agent table with ``algo`` and the
+    options of all three algorithms, all four roles) in the current layout, e.g. to load an
+    old agent file; a configuration of the current layout is returned as it is.
+
+    MLAC's zeroing rule becomes the switch the preset would set: "rbf" -> whether the process
+    model is an RBF, "always" -> true, "never" -> false.
+    """
+    agent = data.get("agent")
+    if not isinstance(agent, dict) or "algo" not in agent:
+        return data
+    data = copy.deepcopy(data)
+    agent = data["agent"]
+    algo = data["algo"] = agent.pop("algo")
+    for old, (new, _) in RENAMED.items():
+        if old.startswith("agent.") and old[6:] in agent:
+            agent[new[6:]] = agent.pop(old[6:])
+    zero = agent.pop("zero_gradient_near_bounds", "rbf")
+    if algo == "mlac":
+        process_kind = data.get("process", {}).get("kind", "llr")
+        agent["zero_gradient_near_bounds"] = zero == "always" or (
+            zero == "rbf" and process_kind == "rbf"
+        )
+    if algo in SETTINGS:
+        own = {f.name for f in dataclasses.fields(SETTINGS[algo])}
+        data["agent"] = {k: v for k, v in agent.items() if k in own}
+        for role in _ALL_ROLES:
+            if role not in ROLES[algo]:
+                data.pop(role, None)
+    return data
 
 
 def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:

@@ -5,9 +5,24 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import dm_env
 import numpy as np
+
+
+class Actor(Protocol):
+    """What the loop asks of an agent: the acme actor protocol and an ``exploring`` switch."""
+
+    exploring: bool
+
+    def observe_first(self, timestep: dm_env.TimeStep) -> None: ...
+
+    def select_action(self, observation: Any) -> np.ndarray: ...
+
+    def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None: ...
+
+    def update(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -37,8 +52,8 @@ class EnvironmentLoop:
 
     Args:
       environment: Any ``dm_env.Environment``.
-      agent: An object with ``observe_first``, ``select_action``, ``observe``, ``update``
-        and an ``exploring`` attribute.
+      agent: An ``Actor``: ``observe_first``, ``select_action``, ``observe``, ``update``
+        and an ``exploring`` attribute (e.g. ``mlac.agents.MLAC``).
       hooks: Called with each ``EpisodeResult`` (progress, logging).
       step_hooks: Called with (agent, action, timestep) after every step (e.g. recording).
     """
@@ -46,9 +61,9 @@ class EnvironmentLoop:
     def __init__(
         self,
         environment: dm_env.Environment,
-        agent,
+        agent: Actor,
         hooks: Sequence[Callable[[EpisodeResult], None]] = (),
-        step_hooks: Sequence[Callable[[object, np.ndarray, dm_env.TimeStep], None]] = (),
+        step_hooks: Sequence[Callable[[Actor, np.ndarray, dm_env.TimeStep], None]] = (),
     ) -> None:
         self.environment = environment
         self.agent = agent

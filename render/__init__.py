@@ -1,5 +1,7 @@
 """Offscreen rendering of learned policies and recorded trajectories to MP4 or GIF."""
 
+from pathlib import Path
+
 from render.trajectory import Trajectory, record_episode
 from render.video import RenderError, frame_times, render_frames, write_video
 
@@ -14,16 +16,21 @@ __all__ = [
 ]
 
 
-def render_agent(agent_path, out, camera="fixed", size=(640, 480), fps=30.0, slow_motion=1.0):
+def render_agent(
+    agent_path: str | Path,
+    out: str | Path,
+    camera: str = "fixed",
+    size: tuple[int, int] = (640, 480),
+    fps: float = 30.0,
+    slow_motion: float = 1.0,
+) -> tuple[Path, Trajectory]:
     """Replays one greedy episode of a saved agent (``agent-seed<S>.npz``, or a run folder:
     its first seed) and writes the video; returns (video path, trajectory).
 
     Raises:
       ValueError: For a missing or corrupt agent file; RenderError for bad options.
     """
-    from pathlib import Path
-
-    from mlac.app.experiment import load_agent, make_environment, task_info
+    from mlac.app.experiment import load_agent, make_environment, read_agent_file, task_info
 
     agent_path = Path(agent_path)
     if agent_path.is_dir():
@@ -31,7 +38,7 @@ def render_agent(agent_path, out, camera="fixed", size=(640, 480), fps=30.0, slo
         if not found:
             raise ValueError(f"{agent_path} holds no agent-seed<S>.npz file")
         agent_path = found[0]
-    _, config = load_agent(agent_path)
+    config = read_agent_file(agent_path)[0]
     env = make_environment(config, 0)
     agent, _ = load_agent(agent_path, task_info(env))
     trajectory = record_episode(env, agent, config.domain, config.task, config.task_kwargs)

@@ -32,18 +32,70 @@ def test_a_configuration_holds_only_its_algorithms_settings_and_roles(algo):
 
 
 @pytest.mark.parametrize(
-    ("old", "new"),
+    ("old", "new", "algo"),
     [
-        ("agent.mlac_gradient", "agent.gradient"),
-        ("agent.mlac_gradient_at", "agent.gradient_at"),
-        ("agent.rmac_reference", "agent.reference_error"),
-        ("agent.rmac_inverse", "agent.inverse"),
-        ("agent.algo", "algo"),
+        ("agent.mlac_gradient", "agent.gradient", "mlac"),
+        ("agent.mlac_gradient_at", "agent.gradient_at", "mlac"),
+        ("agent.rmac_reference", "agent.reference_error", "rmac"),
+        ("agent.rmac_inverse", "agent.inverse", "rmac"),
+        ("agent.algo", "algo", "sac"),
     ],
 )
-def test_old_names_point_to_the_new_ones(old, new):
+def test_old_names_point_to_the_new_ones(old, new, algo):
     with pytest.raises(cfg.ConfigError, match=f"'{old}' is now '{new}'"):
-        cfg.set_field(cfg.preset("mlac", "llr"), old, "x")
+        cfg.set_field(cfg.preset(algo, "llr"), old, "x")
+
+
+def test_old_names_of_another_algorithm_are_to_be_removed_and_all_are_named_at_once():
+    data = {"agent": {"mlac_gradient": "eq3", "rmac_inverse": "code"}}
+    with pytest.raises(cfg.ConfigError) as error:
+        cfg.from_dict(data, cfg.preset("sac", "rbf"))
+    message = str(error.value)
+    assert "'agent.mlac_gradient' is an MLAC setting (now 'agent.gradient')" in message
+    assert "'agent.rmac_inverse' is an RMAC setting" in message and "remove it" in message
+
+
+def test_configurations_of_an_earlier_version_are_upgraded_for_loading():
+    old = {
+        "domain": "pendulum",
+        "episodes": 7,
+        "agent": {
+            "algo": "mlac",
+            "gamma": 0.9,
+            "update_order": "code",
+            "mlac_gradient": "eq3",
+            "mlac_gradient_at": "selected",
+            "zero_gradient_near_bounds": "rbf",
+            "rmac_inverse": "code",
+            "rmac_reference": "stale",
+        },
+        "critic": {"kind": "rbf", "centres": [5, 5]},
+        "actor": {"kind": "rbf", "centres": [5, 5]},
+        "process": {"kind": "rbf", "centres": [5, 5, 5]},
+        "reference": {"kind": "rbf", "centres": [5, 5]},
+    }
+    config = cfg.from_dict(cfg.upgrade(old))
+    assert config.algo == "mlac" and config.reference is None and config.episodes == 7
+    agent = config.agent
+    assert (agent.gamma, agent.update_order, agent.gradient, agent.gradient_at) == (
+        0.9,
+        "code",
+        "eq3",
+        "selected",
+    )
+    assert agent.zero_gradient_near_bounds  # "rbf" with an RBF process model
+    old["process"]["kind"] = "llr"
+    old["process"].pop("centres")
+    assert not cfg.from_dict(cfg.upgrade(old)).agent.zero_gradient_near_bounds
+    current = cfg.to_dict(cfg.preset("rmac", "llr"))
+    assert cfg.upgrade(current) == current
+
+
+@pytest.mark.parametrize("algo", ["sac", "rmac"])
+def test_an_inconsistent_configuration_cannot_be_built(algo):
+    with pytest.raises(cfg.ConfigError, match=rf"config.blank\('{algo}'\)"):
+        cfg.ExperimentConfig(algo=algo)
+    assert cfg.blank(algo).roles == cfg.ROLES[algo]
 
 
 def test_the_zeroing_rule_is_a_switch_the_preset_sets():

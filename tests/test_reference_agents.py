@@ -10,8 +10,10 @@ from mlac import config as cfg
 from mlac.agents import make_agent, make_approximators
 from mlac.agents.base import Exploration
 from mlac.app.experiment import make_environment, task_info
+from mlac.loop import EnvironmentLoop
 from mlac.reference import ReferenceLLR, ReferenceRBF
-from mlac.reference.common import exploration, select_action
+from mlac.reference.common import exploration, saturate, select_action
+from mlac.reference.episode import run_episode
 from mlac.reference.mlac import mlac_step
 from mlac.reference.rmac import rmac_policy, rmac_step
 from mlac.reference.sac import sac_step
@@ -81,7 +83,7 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
         approximator.reset_traces()  # z_0 = 0 (Algorithm 1, line 1)
     x_tm1 = flatten_observation(timestep.observation)
     if algo == "rmac":
-        u_start = np.zeros(task.action_dim)  # u_{-1}
+        u_start = saturate(np.zeros(task.action_dim), low, high)  # u_{-1}
         reference_tm1, policy = rmac_policy(
             settings, task, reference["process"], reference["reference"], x_tm1, x_tm1, u_start
         )
@@ -93,6 +95,7 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
         du = agent._du.copy()  # the fast agent's exploration draw (its schedule: tested below)
         u_pol, u = select_action(policy, du, low, high)
         np.testing.assert_allclose(action, u, **TOLERANCE, err_msg=f"action at step {k}")
+        np.testing.assert_allclose(agent._u_pol, u_pol, **TOLERANCE, err_msg=f"u_pol at {k}")
         u_pol, u = agent._u_pol.copy(), action.copy()  # the step starts from the fast agent's
         for role, approximator in agent.approximators.items():
             reference[role].load_state_dict(approximator.state_dict())
@@ -163,3 +166,31 @@ def test_the_reference_exploration_schedule_draws_what_the_agents_draw(interval)
         np.testing.assert_array_equal(
             fast.draw(k % 100), exploration(k % 100, 0.7, interval, rng, 2)
         )
+
+
+@pytest.mark.parametrize("approx", cfg.APPROXIMATORS)
+@pytest.mark.parametrize("algo", cfg.ALGORITHMS)
+def test_reference_episodes_from_scratch_give_the_fast_agents_returns(algo, approx):
+    """Fresh approximators, the same exploration generator: the reference episodes of
+    ``mlac.reference.episode`` and the fast agent's episodes give the same returns."""
+    config = configuration(algo, approx, {})
+    seed = 11
+    env_fast, env_reference = make_environment(config, seed), make_environment(config, seed)
+    task = task_info(env_fast)
+    agent = make_agent(config, task, np.random.default_rng(seed))
+    functions = make_approximators(config, task, {"rbf": ReferenceRBF, "llr": ReferenceLLR})
+    rng = np.random.default_rng(seed)
+    loop = EnvironmentLoop(env_fast, agent)
+    for episode in range(3):
+        greedy = episode == 2
+        fast = loop.run_episode(greedy=greedy).episode_return
+        reference = run_episode(
+            algo, config.agent, task, functions, env_reference, rng, exploring=not greedy
+        )
+        if (algo, approx) == ("rmac", "rbf"):
+            # RMAC-RBF's closed loop amplifies last-bit differences of the RBF Jacobian through
+            # the Taylor inverse (measured: 3e-7 after one episode, 3 % after two); its step is
+            # held at 1e-9 from the same state by the test above.
+            assert reference == pytest.approx(fast, rel=1e-5)
+            break
+        assert reference == pytest.approx(fast, rel=1e-9), episode

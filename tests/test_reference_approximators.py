@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
+from mlac.angles import wrap_angle
 from mlac.approximators.llr import LLR
 from mlac.approximators.rbf import RBF
 from mlac.reference import ReferenceLLR, ReferenceRBF
-from mlac.reference.llr import wrap_angle
 
 TOL = {"rtol": 1e-9, "atol": 1e-9}
 PI = math.pi

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from mlac.angles import wrap_scalar
+from mlac.approximators._angles import wrap_scalar
 
 
 @njit(cache=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import dm_env
@@ -12,6 +13,7 @@ import numpy as np
 from mlac.agents._kernels import process_sample
 from mlac.approximators.base import Approximator
 from mlac.errors import DivergenceError
+from mlac.reference.common import td_error
 from mlac.spec import TaskInfo, flatten_observation
 
 __all__ = ["Agent", "AgentConfig", "DivergenceError", "Exploration", "ExplorationConfig"]
@@ -45,15 +47,6 @@ class AgentConfig:
     gamma: float = 0.97
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     greedy_final_episode: bool = True
-
-
-def td_error(r_t: float, discount_t: float, gamma: float, v_tm1: float, v_t: float) -> float:
-    """The TD error of eq. (1a): delta = r + gamma * discount * V(x_{k+1}) - V(x_k).
-
-    ``discount_t`` is the time step's discount: 1 inside an episode and at a time-limit
-    truncation (which therefore bootstraps from V(x_{k+1})), 0 at a termination.
-    """
-    return r_t + gamma * discount_t * v_t - v_tm1
 
 
 class Exploration:
@@ -166,7 +159,7 @@ class Agent(ABC):
         self._next_step = -1
         self._start_episode()
 
-    def select_action(self, observation) -> np.ndarray:
+    def select_action(self, observation: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
         """The policy output at the observation plus exploration, saturated to the bounds.
 
         At a step for which the last ``update`` chose the policy output (Algorithm 1, line 9)
@@ -219,7 +212,7 @@ class Agent(ABC):
     def _start_episode(self) -> None:  # noqa: B027 - optional hook
         """Per-episode set-up of a subclass (none by default)."""
 
-    def _state(self, observation) -> np.ndarray:
+    def _state(self, observation: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
         x = flatten_observation(observation)
         if x.size != self._n:
             raise ValueError(f"observation has {x.size} elements, the task info says {self._n}")

@@ -9,6 +9,8 @@ import numpy as np
 
 from mlac.agents._kernels import chain_rule_gradient
 from mlac.agents.base import Agent, AgentConfig
+from mlac.approximators.base import Approximator
+from mlac.spec import TaskInfo
 
 
 @dataclass
@@ -19,7 +21,9 @@ class MLACConfig(AgentConfig):
       update_order: "algorithm1": the next action comes from the actor before its update
         (the paper's Algorithm 1, line 9); "code": after it (the authors' code).
       gradient: "reward": the actor's error is d/du [r(x, u) + gamma V(f(x, u))] at the
-        policy action (the authors' code); "eq3": eq. (3) literally, dV/dx' df/du.
+        policy action (the authors' code); "eq3": the product of eq. (3), dV/dx df/du,
+        without the reward term, with dV/dx taken at the predicted next state
+        x' = f(x_k, u_pol) as in "reward" (eq. (3) as printed writes it at x_k).
       gradient_at: The policy action at which the gradient is taken: "current": the output
         of the actor being updated, pi_theta_k(x_k) (Algorithm 1, line 10: the gradient of
         the current actor); "selected": the action selected for x_k, which under
@@ -43,31 +47,39 @@ class MLAC(Agent):
     """MLAC: a learned process model x' = f(x, u) gives the actor an analytic policy gradient.
 
     Actor error at (x_k, u_pol), u_pol the saturated policy action (the default,
-    ``mlac_gradient = "reward"``, the authors' code)::
+    ``gradient = "reward"``, the authors' code)::
 
         g = d/du [r(x_k, u) + gamma V(f(x_k, u))] = dr/du + gamma dV/dx'(x') df/du(x_k, u_pol)
 
-    with x' = f(x_k, u_pol) and dr/du from the task.  ``mlac_gradient = "eq3"`` uses eq. (3)
-    literally: g = dV/dx'(x') df/du.  The actor moves by alpha_a * g * grad pi(x_k).
+    with x' = f(x_k, u_pol) and dr/du from the task.  ``gradient = "eq3"`` leaves out the
+    reward term: g = dV/dx'(x') df/du (eq. (3)).  The actor moves by alpha_a * g * grad pi(x_k).
     The gradient is taken at the saturated output of the actor being updated,
-    u_pol = pi_theta_k(x_k) (``mlac_gradient_at = "current"``; under Algorithm 1's order the
+    u_pol = pi_theta_k(x_k) (``gradient_at = "current"``; under Algorithm 1's order the
     action applied at x_k came from the actor before its previous update, so the actor is
     queried again), or at the selected action (``"selected"``).
-    Input saturation (Section IV): df/du is zeroed for the inputs whose u_pol lies beyond
-    ``saturation_threshold`` of the bound, for an RBF process model by default
-    (``zero_gradient_near_bounds``).  The process model learns (x_k, u_k) -> x_{k+1} with
-    the applied input and the unwrapped next state.  Gradient, process, actor and critic
+    Input saturation (Section IV-A): with ``zero_gradient_near_bounds`` (the presets: for an
+    RBF process model), df/du is zeroed for the inputs whose u_pol lies beyond
+    ``saturation_threshold`` of the bound.  The process model learns (x_k, u_k) -> x_{k+1}
+    with the applied input and the unwrapped next state.  Gradient, process, actor and critic
     steps all use the approximators as they were at the start of the step (Algorithm 1).
+    The last step's g is kept in ``actor_error``; ``prediction`` holds f(x_k, u_pol).
     """
 
     ROLES = ("critic", "actor", "process")
     NAME = "MLAC"
 
-    def __init__(self, settings: MLACConfig, *args, **kwargs) -> None:
-        super().__init__(settings, *args, **kwargs)
+    def __init__(
+        self,
+        settings: MLACConfig,
+        task: TaskInfo,
+        approximators: dict[str, Approximator],
+        rng: np.random.Generator,
+    ) -> None:
+        super().__init__(settings, task, approximators, rng)
         self.actor = self.approximators["actor"]
         self.process = self.approximators["process"]
         self.actor_error = np.zeros(self._m)
+        self.prediction = np.zeros(self._n)  # f(x_k, u_pol) of the last step
         self._zero_near_bounds = settings.zero_gradient_near_bounds
         centre = 0.5 * (self._low + self._high)
         limit = settings.saturation_threshold * (self._high - centre)

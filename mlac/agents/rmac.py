@@ -10,6 +10,8 @@ import numpy as np
 
 from mlac.agents.base import Agent, AgentConfig
 from mlac.angles import wrap_angle
+from mlac.approximators.base import Approximator
+from mlac.spec import TaskInfo
 
 
 @dataclass
@@ -17,8 +19,10 @@ class RMACConfig(AgentConfig):
     """RMAC's settings.
 
     Attributes:
-      reference_error: "fresh": eq. (5) with R(x_k) after the last reference update;
-        "stale": the value from the previous step (the authors' code).
+      reference_error: The error of eq. (5), x_r - x^_{k+1}: "fresh": x^_{k+1} = R(x_k) of
+        the current reference model (eq. (5) with Sec. III-C's x^_{k+1} = R_eta_k(x_k));
+        "stale": the R(x_k) computed when u_k was chosen, before the last reference update
+        (Algorithm 1, lines 12 and 15, as written, and the authors' code).
       inverse: "taylor": the action from the first-order Taylor inverse of the process model
         around (x_k, u_{k-1}), as an increment on u_{k-1} (the paper); "code": the authors'
         LLR variant, the model around (x_{k-1}, u_{k-1}) solved for the absolute action.
@@ -47,8 +51,14 @@ class RMAC(Agent):
     ROLES = ("critic", "process", "reference")
     NAME = "RMAC"
 
-    def __init__(self, settings: RMACConfig, *args, **kwargs) -> None:
-        super().__init__(settings, *args, **kwargs)
+    def __init__(
+        self,
+        settings: RMACConfig,
+        task: TaskInfo,
+        approximators: dict[str, Approximator],
+        rng: np.random.Generator,
+    ) -> None:
+        super().__init__(settings, task, approximators, rng)
         self.process = self.approximators["process"]
         self.reference = self.approximators["reference"]
         self.corners = np.array(list(itertools.product(*zip(self._low, self._high, strict=True))))

@@ -8,6 +8,8 @@ from typing import Literal
 import numpy as np
 
 from mlac.agents.base import Agent, AgentConfig
+from mlac.approximators.base import Approximator
+from mlac.spec import TaskInfo
 
 
 @dataclass
@@ -33,8 +35,14 @@ class SAC(Agent):
     ROLES = ("critic", "actor")
     NAME = "SAC"
 
-    def __init__(self, settings: SACConfig, *args, **kwargs) -> None:
-        super().__init__(settings, *args, **kwargs)
+    def __init__(
+        self,
+        settings: SACConfig,
+        task: TaskInfo,
+        approximators: dict[str, Approximator],
+        rng: np.random.Generator,
+    ) -> None:
+        super().__init__(settings, task, approximators, rng)
         self.actor = self.approximators["actor"]
         self._next_before_update = settings.update_order == "algorithm1"
 

@@ -85,11 +85,12 @@ def _assignments(items: Sequence[str] | None) -> list[tuple[str, object]]:
         name, equals, value = item.partition("=")
         if not equals:
             raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
-        pairs.append((name, _toml_value(value)))
+        pairs.append((name, toml_value(value)))
     return pairs
 
 
-def _toml_value(text: str):
+def toml_value(text: str) -> object:
+    """The value of ``--set NAME=VALUE``: VALUE read as TOML, or as the plain string."""
     from mlac.config import tomllib
 
     try:

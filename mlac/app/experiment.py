@@ -9,10 +9,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import dm_env
 import numpy as np
 
 from mlac.agents import Agent, DivergenceError, make_agent
-from mlac.config import ExperimentConfig, from_dict, to_dict
+from mlac.config import ExperimentConfig, from_dict, to_dict, upgrade
 from mlac.loop import EnvironmentLoop, EpisodeResult
 from mlac.spec import TaskInfo
 
@@ -43,7 +44,7 @@ class ExperimentResult:
         return save_agent(path, self.agent, self.config)
 
 
-def make_environment(config: ExperimentConfig, seed: int):
+def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
     """The experiment's environment (the application layer: this is where ``envs`` enters)."""
     import envs
 
@@ -52,7 +53,7 @@ def make_environment(config: ExperimentConfig, seed: int):
     return envs.load(config.domain, config.task, task_kwargs, dict(config.environment_kwargs))
 
 
-def task_info(environment) -> TaskInfo:
+def task_info(environment: dm_env.Environment) -> TaskInfo:
     """The agent's view of an environment: ``envs``' model info."""
     import envs
 
@@ -121,7 +122,7 @@ def read_agent_file(path: str | Path) -> tuple[ExperimentConfig, TaskInfo, dict[
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
         meta = json.loads(str(arrays.pop("__meta__")))
-        config = from_dict(meta["config"])
+        config = from_dict(upgrade(meta["config"]))  # files of earlier versions load too
         task = TaskInfo.from_json(meta["task"])
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         raise ValueError(f"{path} is not a readable mlac agent file ({e})") from None

@@ -1,6 +1,5 @@
 """Function approximators linear in their parameters: the interface, normalized RBF and LLR."""
 
-from mlac.angles import wrap_angle
 from mlac.approximators.base import Approximator
 from mlac.approximators.factory import ApproximatorConfig, LLRConfig, RBFConfig, make_approximator
 from mlac.approximators.llr import LLR
@@ -14,5 +13,4 @@ __all__ = [
     "LLRConfig",
     "RBFConfig",
     "make_approximator",
-    "wrap_angle",
 ]

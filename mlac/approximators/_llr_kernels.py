@@ -8,7 +8,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from mlac.angles import TWO_PI, wrap_scalar
+from mlac.angles import TWO_PI
+from mlac.approximators._angles import wrap_difference_scalar, wrap_scalar
 
 PI = math.pi
 
@@ -27,18 +28,6 @@ BAD_TARGET = 3
 #: Score modes of ``llr_update``.
 SCORE_DISTANCE = 0
 SCORE_RESIDUAL = 1
-
-
-@njit(cache=True)
-def _wrap_diff(d: float) -> float:
-    """The difference d of two angles in [-pi, pi), so in (-2pi, 2pi), brought to [-pi, pi) by
-    one turn at most (the local fits' coordinates; cheaper than ``wrap_scalar``, and not
-    always equal to it in the last bit)."""
-    if d >= PI:
-        return d - TWO_PI
-    if d < -PI:
-        return d + TWO_PI
-    return d
 
 
 @njit(cache=True)
@@ -256,7 +245,7 @@ def _fit(
         for j in range(d):
             diff = inputs_t[j, r] - xw[j]
             if angle[j]:
-                diff = _wrap_diff(diff)
+                diff = wrap_difference_scalar(diff)
             dmat[i, j] = diff
     if fallback:
         inside = True

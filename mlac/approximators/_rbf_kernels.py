@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-from mlac.angles import wrap_scalar
+from mlac.approximators._angles import wrap_scalar
 
 # Layout of the arrays shared by the kernels (built once by ``RBF.__init__``):
 #

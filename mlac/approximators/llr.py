@@ -40,11 +40,12 @@ class LLR(Approximator):
        cut-off ``rcond``), so duplicate or collinear neighbours, or fewer neighbours than the
        in_dim + 1 parameters, give a finite model (duplicates: slope 0 and their mean;
        one sample: its output). With full rank this is the authors' OLS with a bias column;
-       unlike their code a rank-deficient fit is not set to 0. Known deviation, kept so that
-       results stay as they are: neighbours that all share one input other than x keep a
-       last-bit spread after mean-centring, which the relative cut-off passes (a spurious
-       slope; ``mlac.reference.ReferenceLLR`` gives slope 0, and a strict xfail test tracks
-       it). Only a memory without the fallback can be queried there;
+       unlike their code a rank-deficient fit is not set to 0. A known deviation, kept so
+       that results stay as they are: when all the neighbours share one input other than x,
+       mean-centring leaves a last-bit spread that the relative cut-off keeps, so the fit
+       gets a spurious slope (``mlac.reference.ReferenceLLR`` gives slope 0; a strict xfail
+       test tracks it). With ``nearest_fallback`` such a query falls back instead, so only
+       memories without it (the presets' process model) can meet it;
     3. returns the value b (the model at x) and the Jacobian dy/dx = S;
     4. with ``nearest_fallback`` (the authors' ``robust`` flag), if x is not strictly inside
        the axis-aligned box of its neighbours in every input, returns the nearest sample's

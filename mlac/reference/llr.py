@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from mlac.angles import TWO_PI, wrap_angle
+from mlac.angles import TWO_PI, wrap_angle, wrap_difference
 
 #: Default relative singular-value cut-off of the local least-squares fit.
 RCOND = 1e-5
-
-
-def wrap_difference(diff: np.ndarray) -> np.ndarray:
-    """Wraps differences of two angles in [-pi, pi), i.e. values in (-2pi, 2pi), to [-pi, pi)."""
-    return np.where(diff >= math.pi, diff - TWO_PI, np.where(diff < -math.pi, diff + TWO_PI, diff))
 
 
 def l1_distances(

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -14,6 +14,9 @@ from mlac.reference.common import (
     td_error,
 )
 from mlac.spec import TaskInfo
+
+if TYPE_CHECKING:
+    from mlac.agents.mlac import MLACConfig
 
 
 class MLACStep(NamedTuple):
@@ -31,7 +34,7 @@ class MLACStep(NamedTuple):
 
 
 def actor_error(
-    settings,
+    settings: MLACConfig,
     task: TaskInfo,
     critic: Function,
     process: Function,
@@ -41,9 +44,10 @@ def actor_error(
     """MLAC's actor error g at state x and saturated policy action u_pol, eq. (3).
 
     With ``settings.gradient = "reward"`` (the authors' code) g = d/du [r(x, u) + gamma
-    V(f(x, u))] = dr/du + gamma dV/dx'(x') df/du; with "eq3", g = dV/dx'(x') df/du, where
-    x' = f(x, u_pol).  With ``zero_gradient_near_bounds`` (Sec. IV-A), df/du is zero for the
-    inputs beyond ``saturation_threshold`` of the bound.
+    V(f(x, u))] = dr/du + gamma dV/dx'(x') df/du; with "eq3", g = dV/dx'(x') df/du, the
+    product of eq. (3) without the reward term, where x' = f(x, u_pol) (eq. (3) as printed
+    takes V's gradient at x_k).  With ``zero_gradient_near_bounds`` (Sec. IV-A), df/du is
+    zero for the inputs beyond ``saturation_threshold`` of the bound.
     """
     n = task.state_dim
     x_pred, df_dxu = process.value_and_jacobian(np.concatenate((x, u_pol)))  # x' = f(x, u)
@@ -60,7 +64,7 @@ def actor_error(
 
 
 def mlac_step(
-    settings,
+    settings: MLACConfig,
     task: TaskInfo,
     critic: Function,
     actor: Function,
@@ -97,8 +101,7 @@ def mlac_step(
     delta = td_error(r_t, discount_t, settings.gamma, v_tm1, v_t)
     algorithm1 = settings.update_order == "algorithm1"
     # Line 9: u_{k+1} <- pi(x_{k+1}), from the actor before its update (Algorithm 1's order).
-    if algorithm1:
-        policy_t = actor.value(x_t)
+    policy_before = actor.value(x_t) if algorithm1 else None
     # Line 10, eq. (3): the actor moves along g, theta_a <- theta_a + alpha_a g grad pi(x_k),
     # with g taken at the current actor's output at x_k (under Algorithm 1's order, u_pol_tm1
     # came from the actor before its last update) or at the selected action.
@@ -112,8 +115,8 @@ def mlac_step(
         )
         g = actor_error(settings, task, critic, process, x_tm1, u_pol)
         actor.update(x_tm1, g, u_tm1)  # an LLR actor stores the applied action
-    if not algorithm1:  # the authors' code: the next action after line 10
-        policy_t = actor.value(x_t)
+    # The authors' code ("code") chooses the next action only after line 10.
+    policy_t = policy_before if algorithm1 else actor.value(x_t)
     # Line 17: the process model, with the applied action.
     process_model_update(process, x_tm1, u_tm1, x_t, task.angle_mask)
     # Lines 19-20, eqs. (1b)-(1c): the critic.

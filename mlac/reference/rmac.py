@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from mlac.reference.common import (
     td_error,
 )
 from mlac.spec import TaskInfo
+
+if TYPE_CHECKING:
+    from mlac.agents.rmac import RMACConfig
 
 
 class RMACStep(NamedTuple):
@@ -45,7 +48,7 @@ def least_squares(b: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 
 def rmac_policy(
-    settings,
+    settings: RMACConfig,
     task: TaskInfo,
     process: Function,
     reference: Function,
@@ -88,7 +91,7 @@ def best_reachable_state(
 
 
 def rmac_step(
-    settings,
+    settings: RMACConfig,
     task: TaskInfo,
     critic: Function,
     process: Function,
@@ -126,8 +129,10 @@ def rmac_step(
     if exploring:
         # Line 14: the best reachable state from x_k.
         x_r = best_reachable_state(task, critic, process, x_tm1)
-        # Line 15, eq. (5): eta <- eta + alpha_r (x_r - R(x_k)) grad R(x_k), with R(x_k) of
-        # the current reference model ("fresh") or of the last step ("stale", the code).
+        # Line 15, eq. (5): eta <- eta + alpha_r (x_r - x^_{k+1}) grad R(x_k), with
+        # x^_{k+1} = R(x_k) of the current reference model ("fresh") or as line 12 of the
+        # last step computed it, before that step's update ("stale": Algorithm 1 as written,
+        # and the authors' code).
         if settings.reference_error == "stale":
             reference.update(x_tm1, x_r - reference_tm1, x_r)
         else:

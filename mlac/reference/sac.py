@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from mlac.reference.common import Function, critic_update, td_error
+
+if TYPE_CHECKING:
+    from mlac.agents.sac import SACConfig
 
 
 class SACStep(NamedTuple):
@@ -22,7 +25,7 @@ class SACStep(NamedTuple):
 
 
 def sac_step(
-    settings,
+    settings: SACConfig,
     critic: Function,
     actor: Function,
     x_tm1: np.ndarray,
@@ -52,14 +55,14 @@ def sac_step(
     v_t = critic.value(x_t)[0]
     delta = td_error(r_t, discount_t, settings.gamma, v_tm1, v_t)
     # Line 9: u_{k+1} <- pi(x_{k+1}), from the actor before its update (Algorithm 1's order).
-    if settings.update_order == "algorithm1":
-        policy_t = actor.value(x_t)
+    next_before_update = settings.update_order == "algorithm1"
+    policy_before = actor.value(x_t) if next_before_update else None
     # Line 10, eq. (2): the actor moves along the explored direction,
     # theta_a <- theta_a + alpha_a delta_k Delta u_k grad pi(x_k) (an LLR actor stores u_k).
     if exploring:
         actor.update(x_tm1, delta * du_tm1, u_tm1)
-    if settings.update_order == "code":  # the authors' code: the next action after line 10
-        policy_t = actor.value(x_t)
+    # The authors' code ("code") chooses the next action only after line 10.
+    policy_t = policy_before if next_before_update else actor.value(x_t)
     # Lines 19-20, eqs. (1b)-(1c): the critic.
     critic_update(critic, x_tm1, delta, v_tm1)
     return SACStep(delta, policy_t)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The reference-code configurations of libacrl.md §13, run with mlac (about 5 minutes on 2 cores).
+# The configurations of the authors' example programs, run with mlac (about 5 minutes on 2 cores).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mlac train --algo mlac --approx llr --config runs/libacrl/mlac_llr.toml --seeds 10 --out runs/libacrl/mlac_llr --quiet

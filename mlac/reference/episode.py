@@ -1,0 +1,92 @@
+"""One episode of Algorithm 1 with the reference steps: the loop around a learning step."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import dm_env
+import numpy as np
+
+from mlac.reference.common import Function, exploration, saturate, select_action
+from mlac.reference.mlac import mlac_step
+from mlac.reference.rmac import rmac_policy, rmac_step
+from mlac.reference.sac import sac_step
+from mlac.spec import TaskInfo, flatten_observation
+
+if TYPE_CHECKING:
+    from mlac.agents.base import AgentConfig
+
+
+def run_episode(
+    algo: str,
+    settings: AgentConfig,
+    task: TaskInfo,
+    approximators: dict[str, Function],
+    environment: dm_env.Environment,
+    rng: np.random.Generator,
+    exploring: bool = True,
+) -> float:
+    """Runs one episode of ``algo`` ("sac", "mlac" or "rmac") and returns its return.
+
+    Args:
+      algo: The algorithm.
+      settings: Its settings (``SACConfig``, ``MLACConfig``, ``RMACConfig``).
+      task: Action bounds, angles and the reward's input derivative.
+      approximators: Role -> function ("critic", and "actor", "process", "reference" as the
+        algorithm has them), initialised by the caller (line 2).
+      environment: The dm_env environment.
+      rng: The generator of the exploration.
+      exploring: False for a greedy episode (no exploration, no actor or reference update).
+    """
+    low, high, m = task.action_low, task.action_high, task.action_dim
+    # Line 1: z_0 = 0 (the eligibility traces start every episode at zero).
+    for function in approximators.values():
+        function.reset_traces()
+    # Line 2: x_0.
+    timestep = environment.reset()
+    x_tm1 = flatten_observation(timestep.observation)
+    # Line 3: u_0 is chosen as every later action: the policy's plus exploration (RMAC's
+    # inverse model starts from u_{-1} = 0).
+    u_tm1 = saturate(np.zeros(m), low, high)
+    if algo == "rmac":
+        reference_tm1, policy = rmac_policy(
+            settings, task, approximators["process"], approximators["reference"], x_tm1,
+            x_tm1, u_tm1,
+        )  # fmt: skip
+    else:
+        policy = approximators["actor"].value(x_tm1)
+    episode_return = 0.0
+    k = 0  # line 4
+    while not timestep.last():  # line 5
+        # Lines 21-22 (3 for k = 0): exploration and the applied, saturated action.
+        du = exploration(k, settings.exploration.sigma, settings.exploration.interval, rng, m)
+        du = du if exploring else np.zeros(m)
+        u_pol, u = select_action(policy, du, low, high)
+        # Line 6: measure x_{k+1} and r_{k+1}.
+        timestep = environment.step(u)
+        x_t = flatten_observation(timestep.observation)
+        r_t = float(timestep.reward)
+        discount_t = 1.0 if timestep.discount is None else float(timestep.discount)
+        # Lines 7-20: learn, and choose u_{k+1}.
+        if algo == "sac":
+            step = sac_step(
+                settings, approximators["critic"], approximators["actor"], x_tm1, u, du, r_t,
+                discount_t, x_t, exploring,
+            )  # fmt: skip
+        elif algo == "mlac":
+            step = mlac_step(
+                settings, task, approximators["critic"], approximators["actor"],
+                approximators["process"], x_tm1, u_pol, u, r_t, discount_t, x_t, k == 0,
+                exploring,
+            )  # fmt: skip
+        else:
+            step = rmac_step(
+                settings, task, approximators["critic"], approximators["process"],
+                approximators["reference"], x_tm1, u, reference_tm1, r_t, discount_t, x_t,
+                exploring,
+            )  # fmt: skip
+            reference_tm1 = step.reference_t
+        episode_return += r_t
+        policy, x_tm1 = step.policy_t, x_t
+        k += 1  # line 23
+    return episode_return
