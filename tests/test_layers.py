@@ -1,47 +1,40 @@
-"""The algorithms layer imports neither MuJoCo nor ``envs`` nor ``render``."""
+"""The layers: the algorithms import neither MuJoCo nor ``envs`` nor ``render``, ``envs``
+imports nothing of ``mlac``, and the reference implementations are plain numpy."""
 
+import ast
 import subprocess
 import sys
 
 
-def test_algorithms_do_not_import_mujoco_envs_or_render():
-    code = (
-        "import sys\n"
-        "import mlac.approximators, mlac.agents, mlac.loop, mlac.config, mlac.spec\n"
-        "import mlac.reference\n"
-        "bad = [m for m in ('mujoco', 'dm_control', 'envs', 'render') if m in sys.modules]\n"
-        "print(bad)\n"
-        "sys.exit(1 if bad else 0)\n"
-    )
+def modules_loaded_by(imports: str, bad: str) -> list[str]:
+    """The modules matching the expression ``bad`` (of a module name ``m``) that a fresh
+    interpreter has loaded after running ``imports``."""
+    code = f"import sys\n{imports}\nprint([m for m in sorted(sys.modules) if {bad}])\n"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.returncode == 0, result.stderr
+    return ast.literal_eval(result.stdout)
+
+
+def test_algorithms_do_not_import_mujoco_envs_or_render():
+    imports = (
+        "import mlac.approximators, mlac.agents, mlac.loop, mlac.config, mlac.spec, mlac.reference"
+    )
+    bad = "m.split('.')[0] in ('mujoco', 'dm_control', 'envs', 'render')"
+    assert modules_loaded_by(imports, bad) == []
 
 
 def test_envs_imports_nothing_of_mlac():
-    code = (
-        "import sys\n"
+    imports = (
         "import envs\n"
         "env = envs.load('pendulum', 'swingup')\n"
-        "envs.flatten_observation(env.reset().observation), env.model_info\n"
-        "bad = [m for m in sys.modules if m == 'mlac' or m.startswith('mlac.')]\n"
-        "print(bad)\n"
-        "sys.exit(1 if bad else 0)\n"
+        "envs.flatten_observation(env.reset().observation), env.model_info"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout + result.stderr
+    assert modules_loaded_by(imports, "m.split('.')[0] == 'mlac'") == []
 
 
 def test_the_reference_implementations_are_plain_numpy():
-    code = (
-        "import sys\n"
-        "import mlac.reference.episode\n"
-        "bad = [m for m in sys.modules if m.startswith('mlac.approximators')\n"
-        "       or m.startswith('mlac.agents') or m == 'numba']\n"
-        "print(bad)\n"
-        "sys.exit(1 if bad else 0)\n"
-    )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout + result.stderr
+    bad = "m.startswith(('mlac.approximators', 'mlac.agents')) or m.split('.')[0] == 'numba'"
+    assert modules_loaded_by("import mlac.reference.episode", bad) == []
 
 
 def test_envs_and_the_agents_flatten_observations_alike():

@@ -1,4 +1,46 @@
-"""Numba kernels of the local linear regression (LLR) approximator: search, fit, update."""
+"""Numba kernels of the local linear regression (LLR) approximator: search, fit, update.
+
+What these kernels compute is ``mlac.reference.llr.ReferenceLLR``: brute-force neighbours, a
+least-squares fit, the update's seven steps (``tests/test_reference_approximators.py`` holds
+them equal to 1e-9). What they add is speed only, and this is the one place it is explained:
+
+* Search: the weighted L1 distances in one branch-free loop per input over the transposed
+  memory; the k nearest by a bounded insertion sort, not a full sort; for a large memory a
+  threshold pre-pass (the j-th smallest distance of every s-th row) lets the sort skip rows
+  that cannot be among the k nearest (``_search``).
+* Fit: a one-sided Jacobi SVD of the k x d centred design (``_jacobi_svd``), in place, where
+  the reference calls ``np.linalg.lstsq``.
+* Neighbour cache (``cache_size``): the neighbour lists (k + 2 rows) of the last distinct
+  queries, repaired on every insertion (``_repair_cache``), so that a query asked again -- an
+  LLR critic's V(x_k) after V(x_{k+1}) was asked the step before, MLAC's second actor query --
+  needs no search, and gets exactly what a search would give.
+* Reuse: an update right after a query at the same input, on an unchanged memory, takes that
+  query's neighbours and fit from the workspace.
+* The lowest-score row in blocks of 8 (``_lowest_score_row``); with ``trace_decay = 0`` only
+  the neighbours and the new row are stepped.
+* Layout: settings, memory and scratch in one float and one integer array with named views
+  (``views``), so a kernel call passes 5-9 arguments (numba's dispatch costs about 57 ns per
+  array argument).
+
+What each piece buys (N = 2000, k = 25, two inputs, one output, on the project's 2-core Intel
+Xeon; ranges over repeated runs, the machine's speed varies by up to 20 % between runs).
+From ``mlac bench``: a query at a fresh input costs 7.4-8.9 us and an update 9.3-12.7 us;
+the reuse saves 5-7 us of a query followed by an update at the same input (``llr/query+update``
+11.5-14.5 us against ``llr/query`` plus ``llr/update``); the cache saves 3-9 us of a critic's
+step, a ``predict`` at (x_{k+1}, x_k) and an update at x_k (``llr/agent-step`` 13.5-14.7 us,
+``.../cache=0`` 16.5-23.7 us), for 0.1-0.3 us of repair work on an update; skipping the trace
+step with ``trace_decay = 0`` saves 0.3-0.6 us.  From builds with a piece removed (they
+cannot be switched off at run time): the pre-pass saves 0.9-1.2 us of a search, the block-of-8
+scan 1.5-1.9 us of an update (a plain scan of 2000 scores costs 2.2 us, this one 0.3-0.5 us),
+the two-array layout 0.3-0.6 us of a kernel call.
+
+Traces that are never reset become subnormal and stay there (5e-324 * 0.6305 rounds back to
+5e-324); on Intel CPUs each costs 12-25 ns in both the decay and the trace step.  A benchmark
+that cycled through 64 fixed inputs without resetting the traces left about 700 such rows in
+a memory of 2000 and measured 40-50 us per update instead of 9-13 us.  Agents reset the traces
+every episode (0.6305^100 ~ 1e-20 after 100 steps), so they never meet them; ``mlac bench``
+times updates at fresh inputs, as agents make them.
+"""
 
 from __future__ import annotations
 
