@@ -209,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--set",
         action="append",
         metavar="NAME=VALUE",
-        help="set a field of every configuration by its dotted name",
+        help="set a field, by its dotted name, in every configuration that has it",
     )
     rep.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
     rep.add_argument("--force", action="store_true", help="discard results of other configs")
