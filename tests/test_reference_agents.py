@@ -41,11 +41,20 @@ OPTIONS = {
         {"agent.exploration.interval": 1},
     ],
 }
+#: The approximators' options, set in every role of the algorithm ("*.name").
+APPROXIMATOR_OPTIONS = {
+    "rbf": [{"*.wrap_angles": False}, {"critic.lam": 0.0, "*.isect": 0.6}],
+    "llr": [
+        {"*.nearest_fallback": False, "*.score": "residual"},
+        {"*.nearest_fallback": True, "*.score": "distance", "*.rcond": 0.05},
+        {"critic.cache_size": 0, "critic.lam": 0.9},
+    ],
+}
 CASES = [
     pytest.param(algo, approx, options, seed, id=f"{algo}-{approx}-{i}-seed{seed}")
     for algo, variants in OPTIONS.items()
     for approx in cfg.APPROXIMATORS
-    for i, options in enumerate(variants)
+    for i, options in enumerate(variants + APPROXIMATOR_OPTIONS[approx])
     for seed in ((0, 1, 2) if not options else (3,))
 ]
 
@@ -55,7 +64,9 @@ def configuration(algo: str, approx: str, options: dict) -> cfg.ExperimentConfig
     for name, value in options.items():
         if value == "flip":
             value = not config.agent.zero_gradient_near_bounds
-        config = cfg.set_field(config, name, value)
+        roles = config.roles if name.startswith("*.") else [None]
+        for role in roles:
+            config = cfg.set_field(config, name.replace("*", role) if role else name, value)
     if approx == "llr":
         for role, size in SMALL_MEMORIES.items():
             if role in config.roles:
