@@ -12,10 +12,10 @@ from envs._gl import select_backend
 
 select_backend()  # must precede the first dm_control import
 
-from envs import pendulum  # noqa: E402
+from envs import cartpole, pendulum  # noqa: E402
 from envs.environment import Environment, ModelInfo, flatten_observation, model_info  # noqa: E402
 
-_DOMAINS = {"pendulum": pendulum}
+_DOMAINS = {"cartpole": cartpole, "pendulum": pendulum}
 
 __all__ = [
     "ALL_TASKS",

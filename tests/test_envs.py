@@ -129,7 +129,8 @@ def test_balance_is_seeded():
 def test_observations_match_spec_and_are_fresh(domain, task):
     env = envs.load(domain, task, task_kwargs={"random": 0})
     spec = env.observation_spec()
-    assert list(spec) == ["angle", "velocity"]
+    expected = {"pendulum": ["angle", "velocity"], "cartpole": ["position", "angle", "velocity"]}
+    assert list(spec) == expected[domain]
     ts = env.reset()
     previous = None
     for _ in range(5):
@@ -173,8 +174,9 @@ def test_motor_cannot_hold_the_pendulum_horizontal():
     assert model.opt.timestep == pytest.approx(0.003)
 
 
-def test_every_element_is_named():
-    model = envs.load("pendulum", "swingup").physics.model
+@pytest.mark.parametrize("domain", ["pendulum", "cartpole"])
+def test_every_element_is_named(domain):
+    model = envs.load(domain, "swingup").physics.model
     import mujoco
 
     for obj, count in [
@@ -190,7 +192,7 @@ def test_every_element_is_named():
 
 
 def test_unknown_names_get_one_clear_error():
-    with pytest.raises(ValueError, match="available domains: pendulum"):
+    with pytest.raises(ValueError, match="available domains: cartpole, pendulum"):
         envs.load("pendulm", "swingup")
     with pytest.raises(ValueError, match="available tasks: balance, swingup"):
         envs.load("pendulum", "swing")
@@ -207,3 +209,66 @@ def test_bad_actions_get_a_clear_error(action, message):
     env.reset()
     with pytest.raises(ValueError, match=message):
         env.step(action)
+
+
+# --------------------------------------------------------------------------- the cart-pole
+
+CART, POLE, HALF, INERTIA, B_CART, B_POLE, GAIN = 1.0, 0.1, 0.5, 0.1 / 12, 0.1, 0.001, 10.0
+
+
+def cartpole_reference_step(s: np.ndarray, u: float, ts: float = 0.05, n: int = 10) -> np.ndarray:
+    """One control step of the cart-pole's Lagrange equations (see ``models/cartpole.xml``) by
+    RK4, s = (x, angle, x velocity, angular velocity), force 10 u on the cart."""
+
+    def f(s):
+        _, th, v, w = s
+        c, si = math.cos(th), math.sin(th)
+        mass = np.array(
+            [[CART + POLE, POLE * HALF * c], [POLE * HALF * c, POLE * HALF**2 + INERTIA]]
+        )
+        force = np.array(
+            [GAIN * u - B_CART * v + POLE * HALF * si * w * w, POLE * G * HALF * si - B_POLE * w]
+        )
+        a = np.linalg.solve(mass, force)
+        return np.array([v, w, a[0], a[1]])
+
+    h = ts / n
+    for _ in range(n):
+        k1 = f(s)
+        k2 = f(s + h / 2 * k1)
+        k3 = f(s + h / 2 * k2)
+        k4 = f(s + h * k3)
+        s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return s
+
+
+def test_cartpole_matches_its_equations_of_motion_with_saturation():
+    env = envs.load("cartpole", "swingup")
+    actions = np.random.default_rng(3).uniform(-1.5, 1.5, size=100)
+    steps = run_episode(env, actions)
+    assert len(steps) == 101 and steps[-1].last()
+    s = np.array([0.0, math.pi, 0.0, 0.0])
+    worst = 0.0
+    q, p = np.array([0.1, 5.0, 0.01, 0.1]), 0.1
+    for k, a in enumerate(actions):
+        u = float(np.clip(a, -1, 1))
+        s_prev, s = s, cartpole_reference_step(s, u)
+        obs = steps[k + 1].observation
+        got = np.array([obs["position"][0], obs["angle"][0], *obs["velocity"]])
+        worst = max(worst, np.max(np.abs(got - np.array([s[0], wrap(s[1]), s[2], s[3]]))))
+        x_prev = np.array([s_prev[0], wrap(s_prev[1]), s_prev[2], s_prev[3]])
+        assert steps[k + 1].reward == pytest.approx(-(q @ x_prev**2 + p * u * u), rel=1e-9)
+    assert worst < 1e-6, worst
+
+
+def test_cartpole_motor_is_force_limited_and_described_for_agents():
+    env = envs.load("cartpole", "swingup")
+    info = env.model_info
+    np.testing.assert_array_equal(info.action_low, [-1.0])
+    np.testing.assert_array_equal(info.action_high, [1.0])
+    np.testing.assert_array_equal(info.angle_mask, [False, True, False, False])
+    assert info.observation_names == ("position", "angle", "velocity", "velocity")
+    np.testing.assert_allclose(info.reward_input_gradient(np.zeros(4), np.array([0.5])), [-0.1])
+    model = env.physics.model
+    assert model.actuator_forcerange[0].tolist() == [-1.0, 1.0]  # 10 N at most through the gear
+    assert model.actuator_gear[0, 0] == GAIN
