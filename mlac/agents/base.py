@@ -169,7 +169,6 @@ class Agent(ABC):
         """
         if self._observed:  # a loop that does not learn: choose for x_{k+1} as update would
             self._next_policy = self._policy(self._state(observation))
-            self._next_step = self._k + 1
             self._advance()
         if self._next_step == self._k:
             output = self._next_policy
@@ -197,12 +196,11 @@ class Agent(ABC):
     def update(self) -> None:
         """Learns from the last transition (Algorithm 1) and moves on to x_{k+1}."""
         self._learn()
-        self._k += 1
-        self._next_step = self._k
-        self._x_tm1 = self._x_t
-        self._observed = False
+        self._advance()
 
     def _advance(self) -> None:
+        """Moves on to x_{k+1}, holding ``_next_policy`` as the policy output for step k + 1."""
+        self._next_step = self._k + 1
         self._x_tm1 = self._x_t
         self._k += 1
         self._observed = False
