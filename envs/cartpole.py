@@ -11,8 +11,8 @@ from dm_control import mujoco
 from dm_control.suite import base
 from dm_control.utils import containers
 
-from envs import models
-from envs.environment import Environment, check_action
+from envs import environment, models
+from envs.environment import Environment
 
 DEFAULT_TIME_LIMIT = 5.0  # seconds: 100 control steps
 CONTROL_TIMESTEP = 0.05  # seconds
@@ -53,12 +53,9 @@ def swingup(
         control step) and any other ``control.Environment`` keyword.
     """
     task = SwingUp(initial_state, state_weights, input_weight, random=random)
-    kwargs = dict(environment_kwargs or {})
-    kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
-    kwargs.setdefault("n_sub_steps", N_SUB_STEPS)
-    kwargs.setdefault("legacy_step", False)
     physics = Physics.from_xml_string(*get_model_and_assets())
-    return Environment(physics, task, time_limit=time_limit, **kwargs)
+    defaults = {"control_timestep": CONTROL_TIMESTEP, "n_sub_steps": N_SUB_STEPS}
+    return environment.build(physics, task, time_limit, defaults, environment_kwargs)
 
 
 class Physics(mujoco.Physics):
@@ -97,11 +94,6 @@ class Physics(mujoco.Physics):
         self.data.qpos[x_adr], self.data.qpos[th_adr] = state[0], state[1]
         self.data.qvel[x_dof], self.data.qvel[th_dof] = state[2], state[3]
 
-    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The actuator's control range, (low, high), each shape (1,)."""
-        rng = self.model.actuator_ctrlrange
-        return rng[:, 0].copy(), rng[:, 1].copy()
-
 
 class SwingUp(base.Task):
     """Swing the pole up and balance it; a quadratic reward of the pre-step state.
@@ -126,13 +118,11 @@ class SwingUp(base.Task):
           random: Seed or ``np.random.RandomState``.
         """
         super().__init__(random=random)
-        self._initial_state = _four("initial_state", initial_state)
-        self._q = np.array(_four("state_weights", state_weights))
-        if not (math.isfinite(input_weight) and input_weight >= 0):
-            raise ValueError(f"input_weight must be a finite number >= 0, got {input_weight}")
+        self._initial_state = environment.finite_numbers("initial_state", initial_state, 4)
+        self._q = np.array(environment.finite_numbers("state_weights", state_weights, 4))
         if (self._q < 0).any():
             raise ValueError(f"state_weights must be >= 0, got {tuple(state_weights)}")
-        self._p = float(input_weight)
+        self._p = environment.input_weight(input_weight)
         self._x = np.zeros(4)
         self._u = np.zeros(1)
         self._bounds: tuple[np.ndarray, np.ndarray] | None = None
@@ -144,14 +134,11 @@ class SwingUp(base.Task):
     def before_step(self, action, physics: Physics) -> None:
         """Validates and saturates the action; records x_k and the applied u_k."""
         if self._bounds is None:
-            self._bounds = physics.input_bounds()
-        low, high = self._bounds
-        u = np.minimum(np.maximum(check_action(action, low.shape), low), high)
+            self._bounds = environment.control_bounds(physics)
+        self._u[:] = environment.apply_control(action, self._bounds, physics)
         self._x[0] = physics.cart_position()
         self._x[1] = physics.pole_angle()
         self._x[2:] = physics.velocities()
-        self._u[:] = u
-        physics.set_control(u)
 
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         """``position`` (1,), ``angle`` (1,, wrapped to [-pi, pi)) and ``velocity`` (2,: the
@@ -174,10 +161,3 @@ class SwingUp(base.Task):
     def reward_input_gradient(self, observation: np.ndarray, action: np.ndarray) -> np.ndarray:
         """dr/du at any state: -2 P u."""
         return -2.0 * self._p * np.asarray(action, dtype=np.float64)
-
-
-def _four(name: str, value: Sequence[float]) -> tuple[float, float, float, float]:
-    values = tuple(float(v) for v in value)
-    if len(values) != 4 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{name} must be four finite numbers, got {value!r}")
-    return values  # type: ignore[return-value]

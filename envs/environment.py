@@ -133,3 +133,41 @@ def check_action(action, shape: tuple[int, ...]) -> np.ndarray:
     if not all(map(math.isfinite, a.ravel().tolist())):  # faster than numpy for a few elements
         raise ValueError(f"action must be finite (no NaN or inf), got {a}")
     return a
+
+
+def control_bounds(physics) -> tuple[np.ndarray, np.ndarray]:
+    """The actuators' control ranges (``ctrlrange``) as (low, high), each shape (m,)."""
+    ranges = physics.model.actuator_ctrlrange
+    return ranges[:, 0].copy(), ranges[:, 1].copy()
+
+
+def apply_control(action, bounds: tuple[np.ndarray, np.ndarray], physics) -> np.ndarray:
+    """Validates the action, saturates it to ``bounds`` and sets it as the control; returns
+    the applied input (what a reward of the applied input is of)."""
+    low, high = bounds
+    u = np.minimum(np.maximum(check_action(action, low.shape), low), high)
+    physics.set_control(u)
+    return u
+
+
+def finite_numbers(name: str, value, count: int) -> tuple[float, ...]:
+    """``value`` as ``count`` floats, or a clear error naming ``name``."""
+    values = tuple(float(v) for v in value)
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{name} must be {count} finite numbers, got {value!r}")
+    return values
+
+
+def input_weight(value: float) -> float:
+    """The weight P of the input in a quadratic reward, checked: finite and >= 0."""
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"input_weight must be a finite number >= 0, got {value}")
+    return float(value)
+
+
+def build(physics, task, time_limit: float, defaults: dict, environment_kwargs: dict | None):
+    """An ``Environment`` of a shipped plant: ``environment_kwargs`` over the plant's
+    ``defaults`` (``control_timestep``, ``n_sub_steps``), without dm-control's legacy step
+    (observations need qpos and qvel only)."""
+    kwargs = {"legacy_step": False, **defaults, **(environment_kwargs or {})}
+    return Environment(physics, task, time_limit=time_limit, **kwargs)

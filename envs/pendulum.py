@@ -11,8 +11,8 @@ from dm_control import mujoco
 from dm_control.suite import base
 from dm_control.utils import containers
 
-from envs import models
-from envs.environment import Environment, check_action
+from envs import environment, models
+from envs.environment import Environment
 
 DEFAULT_TIME_LIMIT = 3.0  # seconds: 100 control steps
 CONTROL_TIMESTEP = 0.03  # seconds (the paper's Ts)
@@ -31,12 +31,9 @@ def get_model_and_assets() -> tuple[str, dict]:
 
 
 def _environment(task: base.Task, time_limit: float, environment_kwargs: dict | None):
-    kwargs = dict(environment_kwargs or {})
-    kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
-    kwargs.setdefault("n_sub_steps", N_SUB_STEPS)
-    kwargs.setdefault("legacy_step", False)  # observations need qpos and qvel only
     physics = Physics.from_xml_string(*get_model_and_assets())
-    return Environment(physics, task, time_limit=time_limit, **kwargs)
+    defaults = {"control_timestep": CONTROL_TIMESTEP, "n_sub_steps": N_SUB_STEPS}
+    return environment.build(physics, task, time_limit, defaults, environment_kwargs)
 
 
 @SUITE.add("benchmarking", "paper")
@@ -119,11 +116,6 @@ class Physics(mujoco.Physics):
         self.data.qpos[qpos] = angle
         self.data.qvel[dof] = velocity
 
-    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The actuator's control range, (low, high), each shape (1,)."""
-        rng = self.model.actuator_ctrlrange
-        return rng[:, 0].copy(), rng[:, 1].copy()
-
 
 class SwingUp(base.Task):
     """Swing the pendulum up and balance it; reward eq. (8) of the pre-step state.
@@ -149,11 +141,9 @@ class SwingUp(base.Task):
           random: Seed or ``np.random.RandomState``.
         """
         super().__init__(random=random)
-        self._initial_state = _pair("initial_state", initial_state)
-        self._q = _pair("state_weights", state_weights)
-        if not (math.isfinite(input_weight) and input_weight >= 0):
-            raise ValueError(f"input_weight must be a finite number >= 0, got {input_weight}")
-        self._p = float(input_weight)
+        self._initial_state = environment.finite_numbers("initial_state", initial_state, 2)
+        self._q = environment.finite_numbers("state_weights", state_weights, 2)
+        self._p = environment.input_weight(input_weight)
         self._x = np.zeros(2)
         self._u = np.zeros(1)
         self._bounds: tuple[np.ndarray, np.ndarray] | None = None
@@ -168,13 +158,10 @@ class SwingUp(base.Task):
     def before_step(self, action, physics: Physics) -> None:
         """Validates and saturates the action; records x_k and the applied u_k."""
         if self._bounds is None:
-            self._bounds = physics.input_bounds()
-        low, high = self._bounds
-        u = np.minimum(np.maximum(check_action(action, low.shape), low), high)
+            self._bounds = environment.control_bounds(physics)
+        self._u[:] = environment.apply_control(action, self._bounds, physics)
         self._x[0] = physics.angle()
         self._x[1] = physics.velocity()
-        self._u[:] = u
-        physics.set_control(u)
 
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         """Returns ``angle`` (wrapped to [-pi, pi)) and ``velocity``, each shape (1,)."""
@@ -223,10 +210,3 @@ class Balance(SwingUp):
 
     def _initial_episode_state(self) -> tuple[float, float]:
         return self.random.uniform(-self._max_offset, self._max_offset), 0.0
-
-
-def _pair(name: str, value: Sequence[float]) -> tuple[float, float]:
-    values = tuple(float(v) for v in value)
-    if len(values) != 2 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{name} must be two finite numbers, got {value!r}")
-    return values

@@ -10,6 +10,17 @@ import envs
 J, M, L, B, K, R, G = 1.91e-4, 0.055, 0.042, 3e-6, 0.0536, 9.5, 9.81
 
 
+def rk4(f, x: np.ndarray, h: float, n: int) -> np.ndarray:
+    """n classical Runge-Kutta steps of length h of x' = f(x) (the input held)."""
+    for _ in range(n):
+        k1 = f(x)
+        k2 = f(x + h / 2 * k1)
+        k3 = f(x + h / 2 * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
 def reference_step(x: np.ndarray, u: float, ts: float = 0.03, n: int = 10) -> np.ndarray:
     """One control step of J*phi'' = m g l sin(phi) - (b + K^2/R) phi' + (K/R) u by RK4."""
 
@@ -18,14 +29,7 @@ def reference_step(x: np.ndarray, u: float, ts: float = 0.03, n: int = 10) -> np
             [s[1], (M * G * L * math.sin(s[0]) - (B + K * K / R) * s[1] + K / R * u) / J]
         )
 
-    h = ts / n
-    for _ in range(n):
-        k1 = f(x)
-        k2 = f(x + h / 2 * k1)
-        k3 = f(x + h / 2 * k2)
-        k4 = f(x + h * k3)
-        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x
+    return rk4(f, x, ts / n, n)
 
 
 def wrap(a):
@@ -232,14 +236,7 @@ def cartpole_reference_step(s: np.ndarray, u: float, ts: float = 0.05, n: int = 
         a = np.linalg.solve(mass, force)
         return np.array([v, w, a[0], a[1]])
 
-    h = ts / n
-    for _ in range(n):
-        k1 = f(s)
-        k2 = f(s + h / 2 * k1)
-        k3 = f(s + h / 2 * k2)
-        k4 = f(s + h * k3)
-        s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return s
+    return rk4(f, s, ts / n, n)
 
 
 def test_cartpole_matches_its_equations_of_motion_with_saturation():

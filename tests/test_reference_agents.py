@@ -13,10 +13,8 @@ from mlac.app.experiment import make_environment, task_info
 from mlac.loop import EnvironmentLoop
 from mlac.reference import ReferenceLLR, ReferenceRBF
 from mlac.reference.common import exploration, saturate, select_action
-from mlac.reference.episode import run_episode
-from mlac.reference.mlac import mlac_step
-from mlac.reference.rmac import rmac_policy, rmac_step
-from mlac.reference.sac import sac_step
+from mlac.reference.episode import learning_step, run_episode
+from mlac.reference.rmac import rmac_policy
 from mlac.spec import flatten_observation
 
 TOLERANCE = {"rtol": 1e-9, "atol": 1e-9}
@@ -93,6 +91,7 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
     for approximator in reference.values():
         approximator.reset_traces()  # z_0 = 0 (Algorithm 1, line 1)
     x_tm1 = flatten_observation(timestep.observation)
+    reference_tm1 = None
     if algo == "rmac":
         u_start = saturate(np.zeros(task.action_dim), low, high)  # u_{-1}
         reference_tm1, policy = rmac_policy(
@@ -115,24 +114,13 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
         agent.update()
         x_t = flatten_observation(timestep.observation)
         r_t, discount_t = timestep.reward, timestep.discount
-        if algo == "sac":
-            step = sac_step(
-                settings, reference["critic"], reference["actor"], x_tm1, u, du, r_t,
-                discount_t, x_t, exploring,
-            )  # fmt: skip
-        elif algo == "mlac":
-            step = mlac_step(
-                settings, task, reference["critic"], reference["actor"], reference["process"],
-                x_tm1, u_pol, u, r_t, discount_t, x_t, k == 0, exploring,
-            )  # fmt: skip
-            if exploring:
-                np.testing.assert_allclose(agent.actor_error, step.actor_error, **TOLERANCE)
-        else:
-            step = rmac_step(
-                settings, task, reference["critic"], reference["process"],
-                reference["reference"], x_tm1, u, reference_tm1, r_t, discount_t, x_t,
-                exploring,
-            )  # fmt: skip
+        step = learning_step(
+            algo, settings, task, reference, x_tm1, u_pol, u, du, reference_tm1, r_t,
+            discount_t, x_t, k == 0, exploring,
+        )  # fmt: skip
+        if algo == "mlac" and exploring:
+            np.testing.assert_allclose(agent.actor_error, step.actor_error, **TOLERANCE)
+        if algo == "rmac":
             reference_tm1 = agent._reference_tm1.copy()  # R(x_k+1), from the fast agent's step
             np.testing.assert_allclose(reference_tm1, step.reference_t, **TOLERANCE)
         np.testing.assert_allclose(agent.td_error, step.td_error, **TOLERANCE)

@@ -8,9 +8,9 @@ import dm_env
 import numpy as np
 
 from mlac.reference.common import Function, exploration, saturate, select_action
-from mlac.reference.mlac import mlac_step
-from mlac.reference.rmac import rmac_policy, rmac_step
-from mlac.reference.sac import sac_step
+from mlac.reference.mlac import MLACStep, mlac_step
+from mlac.reference.rmac import RMACStep, rmac_policy, rmac_step
+from mlac.reference.sac import SACStep, sac_step
 from mlac.spec import TaskInfo, flatten_observation
 
 if TYPE_CHECKING:
@@ -48,6 +48,7 @@ def run_episode(
     # Line 3: u_0 is chosen as every later action: the policy's plus exploration (RMAC's
     # inverse model starts from u_{-1} = 0).
     u_tm1 = saturate(np.zeros(m), low, high)
+    reference_tm1 = None
     if algo == "rmac":
         reference_tm1, policy = rmac_policy(
             settings, task, approximators["process"], approximators["reference"], x_tm1,
@@ -68,25 +69,50 @@ def run_episode(
         r_t = float(timestep.reward)
         discount_t = 1.0 if timestep.discount is None else float(timestep.discount)
         # Lines 7-20: learn, and choose u_{k+1}.
-        if algo == "sac":
-            step = sac_step(
-                settings, approximators["critic"], approximators["actor"], x_tm1, u, du, r_t,
-                discount_t, x_t, exploring,
-            )  # fmt: skip
-        elif algo == "mlac":
-            step = mlac_step(
-                settings, task, approximators["critic"], approximators["actor"],
-                approximators["process"], x_tm1, u_pol, u, r_t, discount_t, x_t, k == 0,
-                exploring,
-            )  # fmt: skip
-        else:
-            step = rmac_step(
-                settings, task, approximators["critic"], approximators["process"],
-                approximators["reference"], x_tm1, u, reference_tm1, r_t, discount_t, x_t,
-                exploring,
-            )  # fmt: skip
+        step = learning_step(
+            algo, settings, task, approximators, x_tm1, u_pol, u, du, reference_tm1, r_t,
+            discount_t, x_t, k == 0, exploring,
+        )  # fmt: skip
+        if algo == "rmac":
             reference_tm1 = step.reference_t
         episode_return += r_t
         policy, x_tm1 = step.policy_t, x_t
         k += 1  # line 23
     return episode_return
+
+
+def learning_step(
+    algo: str,
+    settings: AgentConfig,
+    task: TaskInfo,
+    approximators: dict[str, Function],
+    x_tm1: np.ndarray,
+    u_pol_tm1: np.ndarray,
+    u_tm1: np.ndarray,
+    du_tm1: np.ndarray,
+    reference_tm1: np.ndarray | None,
+    r_t: float,
+    discount_t: float,
+    x_t: np.ndarray,
+    first_step: bool,
+    exploring: bool = True,
+) -> SACStep | MLACStep | RMACStep:
+    """Algorithm 1, lines 7-20, of ``algo``: its step function with the inputs it takes
+    (``reference_tm1``, R(x_k), only RMAC's; ``u_pol_tm1`` and ``first_step`` only MLAC's;
+    ``du_tm1`` only SAC's)."""
+    if algo == "sac":
+        return sac_step(
+            settings, approximators["critic"], approximators["actor"], x_tm1, u_tm1, du_tm1,
+            r_t, discount_t, x_t, exploring,
+        )  # fmt: skip
+    if algo == "mlac":
+        return mlac_step(
+            settings, task, approximators["critic"], approximators["actor"],
+            approximators["process"], x_tm1, u_pol_tm1, u_tm1, r_t, discount_t, x_t,
+            first_step, exploring,
+        )  # fmt: skip
+    return rmac_step(
+        settings, task, approximators["critic"], approximators["process"],
+        approximators["reference"], x_tm1, u_tm1, reference_tm1, r_t, discount_t, x_t,
+        exploring,
+    )  # fmt: skip
