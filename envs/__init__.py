@@ -1,19 +1,25 @@
-"""dm-control tasks over the MJCF plants in ``models/``, loaded like ``dm_control.suite``.
+"""dm-control tasks over MJCF plants: this package's, the suite's and a user's, by one name.
 
+``make("pendulum/swingup")``, ``make("dm_control:cartpole/balance")`` and
+``make("mjcf:plant.xml")`` (or ``load_mjcf("plant.xml")``) build them (``envs.registry``).
 ``envs`` imports nothing of ``mlac``: it states what a model-based agent needs to know of a
 task (``ModelInfo``, ``flatten_observation``) and ``mlac.spec`` adapts to it.
 """
 
 from __future__ import annotations
 
-import inspect
+from typing import TYPE_CHECKING
 
 from envs._gl import select_backend
 
 select_backend()  # must precede the first dm_control import
 
-from envs import cartpole, pendulum  # noqa: E402
+from envs import cartpole, pendulum, registry  # noqa: E402
 from envs.environment import Environment, ModelInfo, flatten_observation, model_info  # noqa: E402
+from envs.mjcf import load_mjcf  # noqa: E402
+
+if TYPE_CHECKING:
+    from dm_control.rl import control
 
 _DOMAINS = {"cartpole": cartpole, "pendulum": pendulum}
 
@@ -23,7 +29,10 @@ __all__ = [
     "ModelInfo",
     "flatten_observation",
     "load",
+    "load_mjcf",
+    "make",
     "model_info",
+    "names",
 ]
 
 ALL_TASKS: tuple[tuple[str, str], ...] = tuple(
@@ -61,11 +70,35 @@ def load(
         )
     factory = suite[task_name]
     task_kwargs = dict(task_kwargs or {})
-    allowed = [p for p in inspect.signature(factory).parameters if p != "environment_kwargs"]
-    unknown = sorted(set(task_kwargs) - set(allowed))
-    if unknown:
-        raise ValueError(
-            f"unknown task keyword argument(s) {', '.join(unknown)} for {domain_name}/"
-            f"{task_name}; allowed: {', '.join(allowed)}"
-        )
+    registry.check_keywords(
+        "task", task_kwargs, registry.factory_keywords(factory), f"{domain_name}/{task_name}"
+    )
     return factory(environment_kwargs=environment_kwargs, **task_kwargs)
+
+
+def make(
+    name: str, task_kwargs: dict | None = None, environment_kwargs: dict | None = None
+) -> control.Environment:
+    """The environment of a name: ``DOMAIN/TASK`` (this package's, ``ALL_TASKS``),
+    ``dm_control:DOMAIN/TASK`` (``dm_control.suite``) or ``mjcf:PATH`` (``load_mjcf``).
+
+    Args:
+      name: The environment's name (``envs.registry``).
+      task_kwargs: Keyword arguments of the task (e.g. ``time_limit``, ``random``).
+      environment_kwargs: Keyword arguments of the environment (e.g. ``control_timestep``).
+
+    Raises:
+      ValueError: For a bad name, an unknown task or keyword, or a model that cannot be
+        used; one message naming what is wrong and what is allowed.
+    """
+    parsed = registry.parse(name)
+    if parsed.source == "mjcf":
+        return load_mjcf(parsed.path, environment_kwargs=environment_kwargs, **(task_kwargs or {}))
+    if parsed.source == "dm_control":
+        return registry.load_suite(parsed.domain, parsed.task, task_kwargs, environment_kwargs)
+    return load(parsed.domain, parsed.task, task_kwargs, environment_kwargs)
+
+
+def names() -> tuple[str, ...]:
+    """Every task name ``make`` knows without a model file: this package's, then the suite's."""
+    return tuple(f"{d}/{t}" for d, t in ALL_TASKS) + registry.suite_tasks()

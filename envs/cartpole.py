@@ -20,6 +20,9 @@ N_SUB_STEPS = 10  # RK4 steps of 5 ms per control step
 STATE_WEIGHTS = (0.1, 5.0, 0.01, 0.1)  # Q = diag of (position, angle, velocity, angular velocity)
 INPUT_WEIGHT = 0.1  # P, of the motor command u in [-1, 1]
 SWINGUP_STATE = (0.0, math.pi, 0.0, 0.0)  # (x, angle, x velocity, angular velocity)
+#: Documented bounds of (position m, velocity m/s, angular velocity rad/s) that a swing-up
+#: stays within (a pole falling from upright reaches about 7.7 rad/s at the bottom).
+POSITION_BOUND, VELOCITY_BOUND, ANGULAR_VELOCITY_BOUND = 3.0, 5.0, 10.0
 
 SUITE = containers.TaggedTasks()
 
@@ -157,6 +160,15 @@ class SwingUp(base.Task):
     def angle_observations(self) -> dict[str, bool]:
         """Which observation entries are angles."""
         return {"position": False, "angle": True, "velocity": False}
+
+    def observation_ranges(self) -> dict[str, tuple]:
+        """The angle's range and the documented bounds of the others (``POSITION_BOUND``...)."""
+        speeds = np.array([VELOCITY_BOUND, ANGULAR_VELOCITY_BOUND])
+        return {
+            "position": (-POSITION_BOUND, POSITION_BOUND),
+            "angle": (-math.pi, math.pi),
+            "velocity": (-speeds, speeds),
+        }
 
     def reward_input_gradient(self, observation: np.ndarray, action: np.ndarray) -> np.ndarray:
         """dr/du at any state: -2 P u."""

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from dm_control.rl import control
+from dm_env import specs
 
 
 def flatten_observation(observation: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
@@ -39,6 +40,11 @@ class ModelInfo:
         the reward r(x_k, u_k) with respect to the input, at the flattened observation x_k and
         the action u_k (e.g. ``-2 P u`` for the quadratic reward of eq. (8)); None when the
         task does not provide it.
+      observation_low: The range each flattened element is known to stay in, low side: from a
+        bounded observation spec or the task's ``observation_ranges()``; NaN where unknown.
+      observation_high: As ``observation_low``, high side.
+      control_timestep: Seconds per control step.
+      step_limit: Control steps per episode (inf without a time limit).
     """
 
     action_low: np.ndarray
@@ -46,15 +52,21 @@ class ModelInfo:
     angle_mask: np.ndarray
     observation_names: tuple[str, ...]
     reward_input_gradient: Callable[[np.ndarray, np.ndarray], np.ndarray] | None
+    observation_low: np.ndarray
+    observation_high: np.ndarray
+    control_timestep: float = math.nan
+    step_limit: float = math.inf
 
 
 def model_info(env: control.Environment) -> ModelInfo:
     """Describes any dm-control environment for a model-based agent.
 
     Tasks may implement ``angle_observations() -> Mapping[str, bool | array]`` (which
-    observation entries are angles) and ``reward_input_gradient(observation, action)`` (dr/du
-    at a flattened observation and an action).  Tasks that do not are described with no angles
-    and no reward gradient.
+    observation entries are angles), ``observation_ranges() -> Mapping[str, (low, high)]``
+    (the range of an entry, NaN where unknown) and ``reward_input_gradient(observation,
+    action)`` (dr/du at a flattened observation and an action).  Tasks that do not are
+    described with no angles, the ranges of bounded observation specs only, and no reward
+    gradient.
 
     Args:
       env: A dm-control ``control.Environment`` (the suite's or this package's).
@@ -67,19 +79,40 @@ def model_info(env: control.Environment) -> ModelInfo:
     high = np.broadcast_to(np.asarray(spec.maximum, np.float64), spec.shape).ravel().copy()
     task = env.task
     angles = task.angle_observations() if hasattr(task, "angle_observations") else {}
-    mask, names = [], []
+    ranges = task.observation_ranges() if hasattr(task, "observation_ranges") else {}
+    mask, names, lows, highs = [], [], [], []
     for name, obs_spec in env.observation_spec().items():
         size = int(np.prod(obs_spec.shape))
         mask.append(np.broadcast_to(np.asarray(angles.get(name, False), np.bool_), (size,)))
         names.extend([name] * size)
+        if name in ranges:
+            entry_low, entry_high = ranges[name]
+        elif isinstance(obs_spec, specs.BoundedArray):
+            entry_low, entry_high = obs_spec.minimum, obs_spec.maximum
+        else:
+            entry_low = entry_high = math.nan
+        lows.append(np.broadcast_to(np.asarray(entry_low, np.float64), obs_spec.shape).ravel())
+        highs.append(np.broadcast_to(np.asarray(entry_high, np.float64), obs_spec.shape).ravel())
     gradient = getattr(task, "reward_input_gradient", None)
+    step_limit = getattr(env, "_step_limit", math.inf)
     return ModelInfo(
         action_low=low,
         action_high=high,
         angle_mask=np.concatenate(mask) if mask else np.zeros(0, np.bool_),
         observation_names=tuple(names),
         reward_input_gradient=gradient,
+        observation_low=_finite_or_nan(np.concatenate(lows) if lows else np.zeros(0)),
+        observation_high=_finite_or_nan(np.concatenate(highs) if highs else np.zeros(0)),
+        control_timestep=float(env.control_timestep()),
+        step_limit=float(step_limit) if math.isfinite(step_limit) else math.inf,
     )
+
+
+def _finite_or_nan(values: np.ndarray) -> np.ndarray:
+    """``values`` with infinite entries (an unbounded spec side) as NaN, i.e. unknown."""
+    values = np.array(values, np.float64)
+    values[~np.isfinite(values)] = math.nan
+    return values
 
 
 class Environment(control.Environment):
@@ -165,9 +198,23 @@ def input_weight(value: float) -> float:
     return float(value)
 
 
+#: The environment keywords of this package's tasks.
+ENVIRONMENT_KEYWORDS = ("control_timestep", "n_sub_steps")
+
+
 def build(physics, task, time_limit: float, defaults: dict, environment_kwargs: dict | None):
-    """An ``Environment`` of a shipped plant: ``environment_kwargs`` over the plant's
-    ``defaults`` (``control_timestep``, ``n_sub_steps``), without dm-control's legacy step
-    (observations need qpos and qvel only)."""
+    """An ``Environment`` of a plant: ``environment_kwargs`` over the plant's ``defaults``
+    (``control_timestep``, ``n_sub_steps``), without dm-control's legacy step (observations
+    need qpos and qvel only).
+
+    Raises:
+      ValueError: For an environment keyword other than ``ENVIRONMENT_KEYWORDS``.
+    """
+    unknown = sorted(set(environment_kwargs or {}) - set(ENVIRONMENT_KEYWORDS))
+    if unknown:
+        raise ValueError(
+            f"unknown environment keyword argument(s) {', '.join(unknown)}; allowed: "
+            f"{', '.join(ENVIRONMENT_KEYWORDS)}"
+        )
     kwargs = {"legacy_step": False, **defaults, **(environment_kwargs or {})}
     return Environment(physics, task, time_limit=time_limit, **kwargs)

@@ -21,6 +21,7 @@ STATE_WEIGHTS = (5.0, 0.1)  # Q = diag(5, 0.1) of eq. (8)
 INPUT_WEIGHT = 1.0  # P of eq. (8)
 SWINGUP_STATE = (math.pi, 0.0)  # hanging down, at rest
 BALANCE_OFFSET = 0.1  # rad: the largest initial angle of the balance task
+VELOCITY_BOUND = 8 * math.pi  # rad/s: the paper's outer RBF centres (the motor reaches ~±20)
 
 SUITE = containers.TaggedTasks()
 
@@ -179,6 +180,10 @@ class SwingUp(base.Task):
     def angle_observations(self) -> dict[str, bool]:
         """Which observation entries are angles."""
         return {"angle": True, "velocity": False}
+
+    def observation_ranges(self) -> dict[str, tuple[float, float]]:
+        """The angle's range and the velocity's documented bound (``VELOCITY_BOUND``)."""
+        return {"angle": (-math.pi, math.pi), "velocity": (-VELOCITY_BOUND, VELOCITY_BOUND)}
 
     def reward_input_gradient(self, observation: np.ndarray, action: np.ndarray) -> np.ndarray:
         """dr/du of eq. (8) at any state: -2 P u."""

@@ -24,11 +24,14 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 __all__ = [
     "ALGORITHMS",
     "APPROXIMATORS",
+    "DEFAULT_ENV",
+    "OPTIONAL_ROLES",
     "ROLES",
     "TABLE_I",
     "TUNINGS",
     "ConfigError",
     "ExperimentConfig",
+    "InputRanges",
     "LLRConfig",
     "RBFConfig",
     "blank",
@@ -36,6 +39,7 @@ __all__ = [
     "from_dict",
     "load_toml",
     "preset",
+    "reward_model",
     "set_field",
     "set_where_present",
     "to_dict",
@@ -47,7 +51,13 @@ APPROXIMATORS = ("rbf", "llr")
 TUNINGS = ("quick", "best")
 #: The approximators each algorithm has (its roles); a configuration holds only these.
 ROLES: dict[str, tuple[str, ...]] = {algo: AGENTS[algo].ROLES for algo in ALGORITHMS}
-_ALL_ROLES = ("critic", "actor", "process", "reference")
+#: The approximators an algorithm may have besides its roles: MLAC's learned reward model.
+OPTIONAL_ROLES: dict[str, tuple[str, ...]] = {
+    algo: AGENTS[algo].OPTIONAL_ROLES for algo in ALGORITHMS
+}
+_ALL_ROLES = ("critic", "actor", "process", "reference", "reward")
+#: The environment of the paper (``envs.registry`` names every other).
+DEFAULT_ENV = "pendulum/swingup"
 
 #: Names of earlier versions -> (their names now, the algorithm they belong to or None).
 RENAMED: dict[str, tuple[str, str | None]] = {
@@ -56,7 +66,31 @@ RENAMED: dict[str, tuple[str, str | None]] = {
     "agent.mlac_gradient_at": ("agent.gradient_at", "mlac"),
     "agent.rmac_reference": ("agent.reference_error", "rmac"),
     "agent.rmac_inverse": ("agent.inverse", "rmac"),
+    "domain": ("env", None),
+    "task": ("env", None),
 }
+
+
+@dataclass
+class InputRanges:
+    """The range of each element of the flattened state, from which the approximators'
+    sizes follow: RBF centre ranges (``lower``/``upper``) and LLR distance weights
+    (1 / span) where those are left empty.
+
+    Attributes:
+      low: Low side per state element; empty: from the task (``mlac.app.tasks``): a bounded
+        observation spec, the task's stated ranges (joint ranges, documented velocity
+        bounds), else a seeded warm-up of random actions.
+      high: High side, as ``low``.
+      warmup_episodes: Episodes of the warm-up that estimates the ranges the task does not
+        state (random corner actions held for random durations, seed 0).
+      margin: The warm-up's ranges are widened by this fraction of their span on each side.
+    """
+
+    low: tuple[float, ...] = ()
+    high: tuple[float, ...] = ()
+    warmup_episodes: int = 5
+    margin: float = 0.5
 
 
 @dataclass
@@ -69,29 +103,33 @@ class ExperimentConfig:
     Attributes:
       algo: "sac", "mlac" or "rmac"; chosen with the preset, it fixes the type of ``agent``
         and which roles exist.
-      domain: Domain name for ``envs.load``.
-      task: Task name for ``envs.load``.
+      env: The environment's name (``envs.make``): ``pendulum/swingup`` (this package's),
+        ``dm_control:cartpole/balance`` (the suite's) or ``mjcf:path/to/plant.xml``.
       task_kwargs: Keyword arguments of the task.
       environment_kwargs: Keyword arguments of the environment (e.g. ``n_sub_steps``).
       episodes: Episodes per learning experiment.
+      ranges: The state's input ranges (empty: from the task, see ``InputRanges``).
       agent: The algorithm's settings (``SACConfig``, ``MLACConfig`` or ``RMACConfig``).
       critic: The critic V(x) (every algorithm).
       actor: The actor pi(x) (SAC, MLAC).
       process: The process model f(x, u) (MLAC, RMAC).
       reference: The reference model R(x) (RMAC).
+      reward: The learned reward model r(x, u) (MLAC with ``agent.reward_gradient =
+        "learned"``; optional).
     """
 
     algo: Literal["sac", "mlac", "rmac"] = "mlac"
-    domain: str = "pendulum"
-    task: str = "swingup"
+    env: str = DEFAULT_ENV
     task_kwargs: dict[str, Any] = field(default_factory=dict)
     environment_kwargs: dict[str, Any] = field(default_factory=dict)
     episodes: int = 600
+    ranges: InputRanges = field(default_factory=InputRanges)
     agent: AgentConfig = field(default_factory=MLACConfig)
     critic: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
     actor: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
     process: RBFConfig | LLRConfig | None = field(default_factory=LLRConfig)
     reference: RBFConfig | LLRConfig | None = None
+    reward: RBFConfig | LLRConfig | None = None
 
     def __post_init__(self) -> None:
         _choice("algo", self.algo, ALGORITHMS)
@@ -103,17 +141,22 @@ class ExperimentConfig:
                 f"config.preset({self.algo!r}, ...)"
             )
         present = tuple(role for role in _ALL_ROLES if getattr(self, role) is not None)
-        if present != self.roles:
+        required = ROLES[self.algo]
+        if present[: len(required)] != required or not set(present[len(required) :]) <= set(
+            OPTIONAL_ROLES[self.algo]
+        ):
             raise ConfigError(
-                f"{self.algo.upper()} has the roles {', '.join(self.roles)}, this configuration "
+                f"{self.algo.upper()} has the roles {', '.join(required)}, this configuration "
                 f"{', '.join(present) or 'none'}; start from config.blank({self.algo!r}) or "
                 f"config.preset({self.algo!r}, ...)"
             )
 
     @property
     def roles(self) -> tuple[str, ...]:
-        """The approximators of ``algo``."""
-        return ROLES[self.algo]
+        """The approximators of this configuration: ``algo``'s roles, then the optional ones
+        it has (MLAC's reward model)."""
+        optional = OPTIONAL_ROLES[self.algo]
+        return ROLES[self.algo] + tuple(r for r in optional if getattr(self, r) is not None)
 
 
 def blank(algo: str) -> ExperimentConfig:
@@ -223,6 +266,16 @@ def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     return config
 
 
+def reward_model(config: ExperimentConfig) -> RBFConfig | LLRConfig:
+    """The default learned reward model r(x, u) of an MLAC configuration: the process
+    model's configuration (its input is the process model's, (x, u)), learning rate 0.5 for
+    an RBF (an LLR's memory samples are its targets, learning rate 0)."""
+    model = copy.deepcopy(config.process)
+    if isinstance(model, RBFConfig):
+        model.learning_rate = 0.5
+    return model
+
+
 def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ConfigError(f"unknown {name} {value!r}; allowed: {', '.join(allowed)}")
@@ -301,10 +354,13 @@ def upgrade(data: dict[str, Any]) -> dict[str, Any]:
     MLAC's zeroing rule becomes the switch the preset would set: "rbf" -> whether the process
     model is an RBF, "always" -> true, "never" -> false.
     """
+    data = copy.deepcopy(data)
+    if "domain" in data or "task" in data:
+        domain, task = data.pop("domain", "pendulum"), data.pop("task", "swingup")
+        data["env"] = f"{domain}/{task}"
     agent = data.get("agent")
     if not isinstance(agent, dict) or "algo" not in agent:
         return data
-    data = copy.deepcopy(data)
     agent = data["agent"]
     algo = data["algo"] = agent.pop("algo")
     for old, (new, _) in RENAMED.items():
@@ -334,9 +390,17 @@ def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:
         obj = kinds[data["kind"]]()
     hints = typing.get_type_hints(type(obj))
     names = [f.name for f in dataclasses.fields(obj) if getattr(obj, f.name) is not None]
+    if isinstance(obj, ExperimentConfig):
+        for key in data:
+            if key in OPTIONAL_ROLES[obj.algo] and getattr(obj, key) is None:
+                setattr(obj, key, reward_model(obj))  # an optional role, set: its default
+                names.append(key)
     for key, value in data.items():
         if isinstance(obj, ExperimentConfig) and key in _ALL_ROLES and key not in obj.roles:
-            raise ConfigError(f"{obj.algo.upper()} has no {key}; its roles: {', '.join(obj.roles)}")
+            raise ConfigError(
+                f"{obj.algo.upper()} has no {key}; its roles: "
+                f"{', '.join(ROLES[obj.algo] + OPTIONAL_ROLES[obj.algo])}"
+            )
         if key not in names:
             what = prefix.rstrip(".") or "the experiment"
             if isinstance(obj, AgentConfig):
@@ -411,7 +475,8 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(obj.learning_rate >= 0 and math.isfinite(obj.learning_rate), "learning_rate", ">= 0")
         need(0 <= obj.lam <= 1, "lam", "in [0, 1]")
     if isinstance(obj, RBFConfig):
-        need(len(obj.centres) > 0 and all(c >= 2 for c in obj.centres), "centres", "counts >= 2")
+        need(all(c >= 2 for c in obj.centres), "centres", "counts >= 2 (empty: from the task)")
+        need(obj.feature_budget >= 1, "feature_budget", ">= 1")
         need(0 < obj.isect < 1, "isect", "in (0, 1)")
         need(len(obj.lower) == len(obj.upper), "lower", "as long as upper")
     if isinstance(obj, LLRConfig):
@@ -427,8 +492,14 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(0 <= obj.gamma < 1, "gamma", "in [0, 1)")
     if isinstance(obj, MLACConfig):
         need(0 < obj.saturation_threshold <= 1, "saturation_threshold", "in (0, 1]")
+    if isinstance(obj, InputRanges):
+        need(len(obj.low) == len(obj.high), "low", "as long as high")
+        need(all(h > lo for lo, h in zip(obj.low, obj.high, strict=False)), "high", "above low")
+        need(obj.warmup_episodes >= 1, "warmup_episodes", ">= 1")
+        need(obj.margin >= 0, "margin", ">= 0")
     if isinstance(obj, ExperimentConfig):
         need(obj.episodes >= 1, "episodes", ">= 1")
+        need(isinstance(obj.env, str) and obj.env != "", "env", "an environment name")
 
 
 def load_toml(path: str | Path, base: ExperimentConfig) -> ExperimentConfig:

@@ -19,13 +19,16 @@ __all__ = [
 def render_agent(
     agent_path: str | Path,
     out: str | Path,
-    camera: str = "fixed",
+    camera: str | None = None,
     size: tuple[int, int] = (640, 480),
     fps: float = 30.0,
     slow_motion: float = 1.0,
 ) -> tuple[Path, Trajectory]:
     """Replays one greedy episode of a saved agent (``agent-seed<S>.npz``, or a run folder:
-    its first seed) and writes the video; returns (video path, trajectory).
+    its first seed) and writes the video; returns (video path, trajectory).  The agent's
+    configuration names its environment (``envs.make``), which is rebuilt; ``camera`` None
+    is the model's "fixed" camera, else its first, else MuJoCo's free camera.  The output
+    folder is created.
 
     Raises:
       ValueError: For a missing or corrupt agent file; RenderError for bad options.
@@ -41,6 +44,8 @@ def render_agent(
     config = read_agent_file(agent_path)[0]
     env = make_environment(config, 0)
     agent, _ = load_agent(agent_path, task_info(env))
-    trajectory = record_episode(env, agent, config.domain, config.task, config.task_kwargs)
+    trajectory = record_episode(
+        env, agent, config.env, config.task_kwargs, config.environment_kwargs
+    )
     frames = render_frames(trajectory, camera, size, fps, slow_motion)
     return write_video(frames, out, fps), trajectory

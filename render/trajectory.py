@@ -15,8 +15,7 @@ class Trajectory:
     """States recorded at each control step of one episode.
 
     Attributes:
-      domain: Domain of ``envs.load``.
-      task: Task of ``envs.load``.
+      env: The environment's name (``envs.make``).
       control_timestep: Seconds between recorded states.
       qpos: Joint positions, shape (steps + 1, nq), unwrapped (continuous in time).
       qvel: Joint velocities, shape (steps + 1, nv).
@@ -24,10 +23,10 @@ class Trajectory:
       rewards: Rewards, shape (steps,).
       observations: Flattened observations, shape (steps + 1, n).
       task_kwargs: Keyword arguments of the task.
+      environment_kwargs: Keyword arguments of the environment.
     """
 
-    domain: str
-    task: str
+    env: str
     control_timestep: float
     qpos: np.ndarray
     qvel: np.ndarray
@@ -35,6 +34,7 @@ class Trajectory:
     rewards: np.ndarray
     observations: np.ndarray
     task_kwargs: dict = field(default_factory=dict)
+    environment_kwargs: dict = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -45,10 +45,10 @@ class Trajectory:
         """Writes the trajectory as ``.npz`` (no pickle)."""
         path = Path(path)
         meta = {
-            "domain": self.domain,
-            "task": self.task,
+            "env": self.env,
             "control_timestep": self.control_timestep,
             "task_kwargs": self.task_kwargs,
+            "environment_kwargs": self.environment_kwargs,
         }
         np.savez(
             path,
@@ -77,24 +77,27 @@ class Trajectory:
                 arrays = {k: d[k] for k in ("qpos", "qvel", "actions", "rewards", "observations")}
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
             raise ValueError(f"{path} is not a readable trajectory file ({e})") from None
+        env = meta.get("env") or f"{meta['domain']}/{meta['task']}"  # or an earlier version's
         return cls(
-            meta["domain"],
-            meta["task"],
+            env,
             meta["control_timestep"],
             **arrays,
             task_kwargs=meta.get("task_kwargs", {}),
+            environment_kwargs=meta.get("environment_kwargs", {}),
         )
 
 
-def record_episode(environment, agent, domain: str, task: str, task_kwargs=None) -> Trajectory:
+def record_episode(
+    environment, agent, env: str, task_kwargs=None, environment_kwargs=None
+) -> Trajectory:
     """Runs one greedy episode (no exploration, no learning) and records its states.
 
     Args:
-      environment: A dm-control environment (``envs.load``).
+      environment: A dm-control environment (``envs.make``).
       agent: An agent with the acme actor protocol.
-      domain: The environment's domain name (to rebuild it for rendering).
-      task: Its task name.
+      env: The environment's name (to rebuild it for rendering).
       task_kwargs: Its task keyword arguments.
+      environment_kwargs: Its environment keyword arguments.
     """
     from envs import flatten_observation
 
@@ -116,8 +119,7 @@ def record_episode(environment, agent, domain: str, task: str, task_kwargs=None)
         qvel.append(physics.data.qvel.copy())
         observations.append(flatten_observation(timestep.observation))
     return Trajectory(
-        domain,
-        task,
+        env,
         float(environment.control_timestep()),
         np.array(qpos),
         np.array(qvel),
@@ -125,4 +127,5 @@ def record_episode(environment, agent, domain: str, task: str, task_kwargs=None)
         np.array(rewards, dtype=np.float64),
         np.array(observations),
         dict(task_kwargs or {}),
+        dict(environment_kwargs or {}),
     )

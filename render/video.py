@@ -36,7 +36,7 @@ def frame_times(duration: float, fps: float, slow_motion: float = 1.0) -> np.nda
 
 def render_frames(
     trajectory: Trajectory,
-    camera: str = "fixed",
+    camera: str | None = None,
     size: tuple[int, int] = (640, 480),
     fps: float = 30.0,
     slow_motion: float = 1.0,
@@ -53,11 +53,16 @@ def render_frames(
     """
     import mujoco
 
-    env = envs.load(trajectory.domain, trajectory.task, task_kwargs=trajectory.task_kwargs)
+    env = envs.make(trajectory.env, trajectory.task_kwargs, trajectory.environment_kwargs)
     model, data = env.physics.model.ptr, env.physics.data.ptr
     names = [model.camera(i).name for i in range(model.ncam)]
-    if camera not in names:
-        raise RenderError(f"unknown camera {camera!r}; the model's cameras: {', '.join(names)}")
+    if camera is None:  # "fixed" where the model has it, else its first camera, else free
+        camera = "fixed" if "fixed" in names or not names else names[0]
+    if camera not in names and not (camera == "fixed" and not names):
+        raise RenderError(
+            f"unknown camera {camera!r}; the model's cameras: {', '.join(names) or 'none'}"
+        )
+    camera_id = names.index(camera) if camera in names else -1  # -1: the free camera
     width, height = size
     limit = (model.vis.global_.offwidth, model.vis.global_.offheight)
     if width < 16 or height < 16 or width % 2 or height % 2:
@@ -75,7 +80,7 @@ def render_frames(
         raise RenderError(GL_PACKAGES.format(gl=os.environ.get("MUJOCO_GL"), error=e)) from None
     scene_flags = renderer.scene.flags
     scene_flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-    labels = env.model_info.observation_names
+    labels = envs.model_info(env).observation_names
     returns = np.concatenate(([0.0], np.cumsum(trajectory.rewards)))
     dt = trajectory.control_timestep
     last = len(trajectory.actions)
@@ -88,7 +93,7 @@ def render_frames(
             data.qvel[:] = (1 - frac) * trajectory.qvel[k] + frac * trajectory.qvel[nxt]
             mujoco.mj_normalizeQuat(model, data.qpos)
             mujoco.mj_forward(model, data)
-            renderer.update_scene(data, camera=camera)
+            renderer.update_scene(data, camera=camera_id)
             frame = renderer.render()
             if overlay:
                 obs = trajectory.observations[k]
@@ -116,13 +121,15 @@ def _draw_text(frame: np.ndarray, text: str) -> np.ndarray:
 
 
 def write_video(frames, path: str | Path, fps: float = 30.0) -> Path:
-    """Writes frames to an MP4 (H.264, via imageio-ffmpeg) or an animated GIF."""
+    """Writes frames to an MP4 (H.264, via imageio-ffmpeg) or an animated GIF; the folder
+    is created."""
     import imageio.v2 as imageio
 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".mp4", ".gif"):
         raise RenderError(f"video file must end in .mp4 or .gif, got {path.name}")
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{suffix}")
     if suffix == ".mp4":
         with imageio.get_writer(

@@ -59,7 +59,8 @@ def test_config_file_and_dotted_overrides(tmp_path):
         (["--set", "critic.learning_rate='fast'"], "critic.learning_rate must be a number"),
         (["--set", "critic.neighbours=0"], "critic.neighbours must be in [1, memory_size]"),
         (["--set", "agent.gamma=1.5"], "agent.gamma must be in [0, 1)"),
-        (["--set", "task=spin"], "unknown task 'spin'"),
+        (["--set", "env=pendulum/spin"], "unknown task 'spin'"),
+        (["--set", "task=spin"], "'task' is now 'env'"),
     ],
 )
 def test_bad_configuration_is_one_message_and_exit_2(tmp_path, capsys, argv, message):

@@ -30,7 +30,7 @@ def trajectory():
     from render import record_episode
 
     env = envs.load("pendulum", "swingup", task_kwargs={"time_limit": 0.6})
-    return record_episode(env, Bang(), "pendulum", "swingup", {"time_limit": 0.6})
+    return record_episode(env, Bang(), "pendulum/swingup", {"time_limit": 0.6})
 
 
 def test_recorded_trajectory(trajectory, tmp_path):
@@ -108,7 +108,7 @@ def test_no_gl_backend_names_the_packages_to_install():
     code = (
         "import envs, numpy as np\n"
         "from render import RenderError, Trajectory, render_frames\n"
-        "t = Trajectory('pendulum', 'swingup', 0.03, np.zeros((2, 1)), np.zeros((2, 1)),\n"
+        "t = Trajectory('pendulum/swingup', 0.03, np.zeros((2, 1)), np.zeros((2, 1)),\n"
         "               np.zeros((1, 1)), np.zeros(1), np.zeros((2, 2)))\n"
         "try:\n"
         "    next(render_frames(t, size=(64, 48)))\n"

@@ -81,6 +81,13 @@ def make_approximators(
             action_high=task.action_high,
         ),
         "reference": dict(angle_dims=task.angle_mask, out_dim=n, periodic=False),
+        # The reward model r(x, u) is periodic in the angles, as the reward is.
+        "reward": dict(
+            angle_dims=np.concatenate((task.angle_mask, np.zeros(m, np.bool_))),
+            out_dim=1,
+            action_low=task.action_low,
+            action_high=task.action_high,
+        ),
     }
     return {
         role: make_approximator(

@@ -95,8 +95,8 @@ class Agent(ABC):
     Set ``exploring = False`` for a greedy episode: no exploration, and no actor or
     reference-model learning (the critic and the process model still learn).
 
-    Subclasses define ``ROLES`` (the approximators they use), ``_policy(x)`` (the policy's
-    output) and ``_learn()``.
+    Subclasses define ``ROLES`` (the approximators they use), ``OPTIONAL_ROLES`` (those
+    they may use), ``_policy(x)`` (the policy's output) and ``_learn()``.
 
     Attributes:
       settings: The algorithm's settings (``SACConfig``, ``MLACConfig``, ``RMACConfig``).
@@ -106,6 +106,7 @@ class Agent(ABC):
     """
 
     ROLES: tuple[str, ...] = ()
+    OPTIONAL_ROLES: tuple[str, ...] = ()
     NAME = ""
 
     def __init__(
@@ -120,7 +121,8 @@ class Agent(ABC):
             raise ValueError(f"{self.NAME} needs approximators for {', '.join(missing)}")
         self.settings = settings
         self.task = task
-        self.approximators = {r: approximators[r] for r in self.ROLES}
+        roles = self.ROLES + tuple(r for r in self.OPTIONAL_ROLES if r in approximators)
+        self.approximators = {r: approximators[r] for r in roles}
         self.critic = approximators["critic"]
         self.gamma = float(settings.gamma)
         self.exploration = Exploration(

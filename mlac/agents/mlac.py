@@ -10,6 +10,7 @@ import numpy as np
 from mlac.agents._kernels import chain_rule_gradient
 from mlac.agents.base import Agent, AgentConfig
 from mlac.approximators.base import Approximator
+from mlac.errors import ConfigError
 from mlac.spec import TaskInfo
 
 
@@ -24,6 +25,11 @@ class MLACConfig(AgentConfig):
         policy action (the authors' code); "eq3": the product of eq. (3), dV/dx df/du,
         without the reward term, with dV/dx taken at the predicted next state
         x' = f(x_k, u_pol) as in "reward" (eq. (3) as printed writes it at x_k).
+      reward_gradient: Where "reward" takes dr/du from: "task": the task's known derivative
+        (the pendulum's -2 P u); "learned": a reward model r(x, u) learned from the observed
+        rewards (the ``reward`` approximator, the process model's input), for tasks that
+        give no derivative or whose reward is of the next state (dm-control's suite);
+        "auto": "task" where the task gives it, else "learned" (``mlac.defaults.resolve``).
       gradient_at: The policy action at which the gradient is taken: "current": the output
         of the actor being updated, pi_theta_k(x_k) (Algorithm 1, line 10: the gradient of
         the current actor); "selected": the action selected for x_k, which under
@@ -38,6 +44,7 @@ class MLACConfig(AgentConfig):
 
     update_order: Literal["algorithm1", "code"] = "algorithm1"
     gradient: Literal["reward", "eq3"] = "reward"
+    reward_gradient: Literal["auto", "task", "learned"] = "auto"
     gradient_at: Literal["current", "selected"] = "current"
     saturation_threshold: float = 0.92
     zero_gradient_near_bounds: bool = False
@@ -51,8 +58,10 @@ class MLAC(Agent):
 
         g = d/du [r(x_k, u) + gamma V(f(x_k, u))] = dr/du + gamma dV/dx'(x') df/du(x_k, u_pol)
 
-    with x' = f(x_k, u_pol) and dr/du from the task.  ``gradient = "eq3"`` leaves out the
-    reward term: g = dV/dx'(x') df/du (eq. (3)).  The actor moves by alpha_a * g * grad pi(x_k).
+    with x' = f(x_k, u_pol) and dr/du from the task, or from the input Jacobian of a learned
+    reward model r(x, u) (the ``reward`` approximator, trained on (x_k, u_k) -> r_{k+1} as
+    the process model is on x_{k+1}).  ``gradient = "eq3"`` leaves out the reward term:
+    g = dV/dx'(x') df/du (eq. (3)).  The actor moves by alpha_a * g * grad pi(x_k).
     The gradient is taken at the saturated output of the actor being updated,
     u_pol = pi_theta_k(x_k) (``gradient_at = "current"``; under Algorithm 1's order the
     action applied at x_k came from the actor before its previous update, so the actor is
@@ -66,6 +75,7 @@ class MLAC(Agent):
     """
 
     ROLES = ("critic", "actor", "process")
+    OPTIONAL_ROLES = ("reward",)
     NAME = "MLAC"
 
     def __init__(
@@ -86,8 +96,15 @@ class MLAC(Agent):
         self._centre_list, self._limit_list = centre.tolist(), limit.tolist()
         self._next_before_update = settings.update_order == "algorithm1"
         self._requery = self._next_before_update and settings.gradient_at == "current"
-        self._reward_gradient = self.task.reward_input_gradient
         self._use_reward = settings.gradient == "reward"
+        self.reward_model = self.approximators.get("reward")
+        source = settings.reward_gradient
+        if source == "auto":
+            source = "task" if task.reward_input_gradient is not None else "learned"
+        if source == "learned" and self.reward_model is None:
+            raise ConfigError("agent.reward_gradient = 'learned' needs a reward approximator")
+        self._learned_reward = source == "learned"
+        self._reward_gradient = task.reward_input_gradient
         self._z = np.empty(self._n + self._m)  # the process model's input (x, u_pol)
         self._zeroed = np.zeros(self._m, dtype=np.bool_)  # inputs whose df/du is zeroed
         self._no_reward = np.zeros(self._m)
@@ -116,12 +133,17 @@ class MLAC(Agent):
             zeroed[:] = [abs(u - c) > limit for u, c, limit in bounds]
         g = np.empty(self._m)
         if self._use_reward:
-            if self._reward_gradient is None:
-                raise ValueError(
-                    "MLAC's default gradient needs the reward's input derivative, which this "
-                    "task does not provide; set agent.gradient = 'eq3'"
+            if self._learned_reward:  # dr/du of the reward model at (x, u_pol): the process
+                _, reward_jacobian = self.reward_model.value_and_jacobian(self._z)  # input
+                reward_gradient = reward_jacobian[0, self._n :]
+            elif self._reward_gradient is not None:
+                reward_gradient = np.asarray(self._reward_gradient(x, u_pol), dtype=np.float64)
+            else:  # mlac.defaults.resolve refuses such a configuration before a run
+                raise ConfigError(
+                    "MLAC's gradient needs the reward's input derivative dr/du, which this task "
+                    "does not provide; set agent.reward_gradient = 'learned' (a learned reward "
+                    "model) or agent.gradient = 'eq3'"
                 )
-            reward_gradient = np.asarray(self._reward_gradient(x, u_pol), dtype=np.float64)
             chain_rule_gradient(dv, jacobian, self._n, zeroed, self.gamma, reward_gradient, g)
         else:
             chain_rule_gradient(dv, jacobian, self._n, zeroed, 1.0, self._no_reward, g)
@@ -156,6 +178,8 @@ class MLAC(Agent):
             # Without a requery or an exploration draw, the prediction was made at (x_k, u_k).
             same_input = not (requery or self._explored) and self._u.tolist() == u_pol.tolist()
         self._process_step(self.process, self.prediction if same_input else None)
+        if self.reward_model is not None:  # r(x_k, u_k) -> r_{k+1}, at the process input
+            self.reward_model.update_towards(self._z_process, np.array([self._r]))
         if g is not None:
             self.actor_error = g
             self.actor.update(x, g, self._u)

@@ -50,6 +50,16 @@ def _full_llr(memory: int, k: int, rng: np.random.Generator, cache_size: int = 4
     return llr
 
 
+def _full_llr5(memory: int, k: int, rng: np.random.Generator):
+    """A full LLR memory over a 5-D input in [-1, 1]^5 (no angles, unit distance weights)."""
+    from mlac.approximators import LLR
+
+    llr = LLR(5, 1, memory_size=memory, neighbours=k, learning_rate=0.3, trace_decay=0.6305)
+    for x in rng.uniform(-1.0, 1.0, (memory, 5)):
+        llr.update(x, 0.0, math.sin(x[0]) + x[1] * x[2])
+    return llr
+
+
 #: Fresh inputs drawn for the LLR entries, taken in turn: an input comes again only after
 #: 65,536 updates, when its sample has long been replaced (none of 2000 is left after 40,000).
 _FRESH = 1 << 16
@@ -148,6 +158,13 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
         costs[f"llr/query/N={memory}"] = _per_call(
             lambda big=big: big.value_and_jacobian(queries[next(i) & 63]), min_time
         )
+    # A 5-D input (the cart-pole's process model: 4 states and the action), k = 25.
+    queries5 = rng.uniform(-1.0, 1.0, (64, 5))
+    for memory in (2_000, 20_000):
+        llr5 = _full_llr5(memory, 25, rng)
+        costs[f"llr5/query/N={memory}"] = _per_call(
+            lambda llr5=llr5: llr5.value_and_jacobian(queries5[next(i) & 63]), min_time
+        )
     rbf = RBF(
         (15, 10),
         (-PI, -8 * PI),
@@ -174,9 +191,23 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
     return costs
 
 
-def step_costs(warmup_episodes: int = 25, rounds: int = 20) -> dict[str, float]:
-    """Per-control-step costs (environment included) of the six combinations, and of the
-    bare environment step, after ``warmup_episodes`` so that LLR memories are full.
+#: The combinations ``mlac bench`` times on other environments than the pendulum.
+OTHER_ENV_COMBINATIONS = (("mlac", "llr"), ("sac", "llr"))
+
+
+def step_costs(
+    warmup_episodes: int = 25,
+    rounds: int = 20,
+    env: str | None = None,
+    combinations: tuple[tuple[str, str], ...] | None = None,
+) -> dict[str, float]:
+    """Per-control-step costs (environment included) of agents, and of the bare environment.
+
+    On the paper's pendulum (``env`` None) these are the six Table I combinations, named
+    ``step/<algo>-<approx>``; on another environment (any ``envs.make`` name) MLAC-LLR and
+    SAC-LLR with their carried-over presets, named ``step/<env>/<algo>-<approx>``, and the
+    bare step ``step/<env>/env``.  The agents run ``warmup_episodes`` learning episodes
+    first (their memories fill).
 
     The measurements are interleaved: each of ``rounds`` rounds times one bare episode and
     one learning episode of every combination, and each cost is the fastest round, so that
@@ -184,51 +215,69 @@ def step_costs(warmup_episodes: int = 25, rounds: int = 20) -> dict[str, float]:
     """
     from mlac import config as cfg
     from mlac.agents import make_agent
-    from mlac.app.experiment import make_environment, task_info
+    from mlac.app.tasks import make_environment, preset_for, resolve_config, task_info
     from mlac.loop import EnvironmentLoop
 
-    env = make_environment(cfg.preset("sac", "rbf"), 0)
-    action = np.array([1.0])
+    if env is None:
+        prefix, combinations = (
+            "step",
+            combinations
+            or tuple(
+                (algo, approx) for algo in ("sac", "mlac", "rmac") for approx in ("rbf", "llr")
+            ),
+        )
+        configs = {c: cfg.preset(*c, "quick") for c in combinations}
+    else:
+        prefix, combinations = f"step/{env}", combinations or OTHER_ENV_COMBINATIONS
+        configs = {c: resolve_config(preset_for(*c, "quick", env)) for c in combinations}
+    bare = make_environment(next(iter(configs.values())), 0)
+    action = task_info(bare).action_high.copy()
 
     def bare_episode() -> float:
         start = time.perf_counter()
-        ts = env.reset()
+        ts = bare.reset()
         steps = 0
         while not ts.last():
-            ts = env.step(action)
+            ts = bare.step(action)
             steps += 1
         return (time.perf_counter() - start) / steps
 
     loops = {}
-    for algo in ("sac", "mlac", "rmac"):
-        for approx in ("rbf", "llr"):
-            config = cfg.preset(algo, approx, "quick")
-            environment = make_environment(config, 0)
-            agent = make_agent(config, task_info(environment), np.random.default_rng(0))
-            loop = EnvironmentLoop(environment, agent)
-            for _ in range(warmup_episodes):
-                loop.run_episode()
-            loops[f"step/{algo}-{approx}"] = loop
-    best = dict.fromkeys(["step/env", *loops], math.inf)
+    for (algo, approx), config in configs.items():
+        environment = make_environment(config, 0)
+        agent = make_agent(config, task_info(environment), np.random.default_rng(0))
+        loop = EnvironmentLoop(environment, agent)
+        for _ in range(warmup_episodes):
+            loop.run_episode()
+        loops[f"{prefix}/{algo}-{approx}"] = loop
+    best = dict.fromkeys([f"{prefix}/env", *loops], math.inf)
     for _ in range(rounds):
-        best["step/env"] = min(best["step/env"], bare_episode())
+        best[f"{prefix}/env"] = min(best[f"{prefix}/env"], bare_episode())
         for name, loop in loops.items():
             result = loop.run_episode()
             best[name] = min(best[name], result.wall_time / result.steps)
     return {name: value * 1e6 for name, value in best.items()}
 
 
-def run(json_output: bool = False, quick: bool = False) -> dict[str, float]:
-    """Measures and prints all costs (a table, or one JSON object of name -> microseconds)."""
+def run(json_output: bool = False, quick: bool = False, env: str | None = None) -> dict[str, float]:
+    """Measures and prints all costs (a table, or one JSON object of name -> microseconds):
+    the approximators, the pendulum's six agents, MLAC-LLR and SAC-LLR on the cart-pole,
+    and on ``env`` when given."""
     import json
 
+    warmup, rounds = (3, 3) if quick else (25, 20)
     costs = approximator_costs(quick=quick)
-    costs.update(step_costs(warmup_episodes=3 if quick else 25, rounds=3 if quick else 20))
+    costs.update(step_costs(warmup_episodes=warmup, rounds=rounds))
+    costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env="cartpole/swingup"))
+    if env is not None and env != "cartpole/swingup":
+        costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env=env))
     if json_output:
         print(json.dumps({k: round(v, 3) for k, v in costs.items()}))
     else:
-        env = costs["step/env"]
         for name, value in costs.items():
-            extra = f"  ({value / env:.2f} x step/env)" if name.startswith("step/") else ""
-            print(f"{name:24s} {value:9.2f} us{extra}")
+            extra = ""
+            if name.startswith("step/"):
+                base = name.rsplit("/", 1)[0] + "/env" if name.count("/") > 1 else "step/env"
+                extra = f"  ({value / costs[base]:.2f} x {base})"
+            print(f"{name:36s} {value:9.2f} us{extra}")
     return costs

@@ -29,9 +29,14 @@ def _demo(args: argparse.Namespace) -> int:
         ts = env.step(np.array([u]))
         total += ts.reward
         steps += 1
+    still = envs.load("pendulum", args.task)  # the yardstick of this task, measured
+    nothing, step = 0.0, still.reset()
+    while not step.last():
+        step = still.step(np.zeros(1))
+        nothing += step.reward
     print(
         f"pendulum/{args.task}: {steps} steps of {env.control_timestep():.3f} s, "
-        f"return {total:.1f} (doing nothing scores -4934.8), final angle "
+        f"return {total:.1f} (doing nothing scores {nothing:.1f}), final angle "
         f"{ts.observation['angle'][0]:+.3f} rad"
     )
     return 0
@@ -43,22 +48,20 @@ class UsageError(Exception):
 
 def _train(args: argparse.Namespace) -> int:
     """Runs learning experiments and writes the run folder."""
-    from mlac import config as cfg
-    from mlac.app.train import train
+    from mlac.app.train import RunFolderError, train
 
-    config = cfg.preset(args.algo, args.approx, args.tuning)
-    if args.config:
-        config = cfg.load_toml(args.config, config)
-    for name, value in _assignments(args.set):
-        config = cfg.set_field(config, name, value)
-    if args.episodes is not None:
-        config = cfg.set_field(config, "episodes", args.episodes)
+    config = _configure(args)
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
+    _check_workers(args.workers)
     seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 10))
-    _check_environment(config)
-    out = args.out or f"runs/train/{config.algo}-{args.approx}-{args.tuning}"
-    result = train(config, seeds, out, workers=args.workers, progress=not args.quiet)
+    out = args.out or f"runs/train/{_slug(config.env)}/{config.algo}-{args.approx}-{args.tuning}"
+    try:
+        result = train(
+            config, seeds, out, workers=args.workers, progress=not args.quiet, force=args.force
+        )
+    except RunFolderError as e:
+        raise UsageError(str(e)) from None
     finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
     for _, error in sorted(result.errors.items()):
         print(f"mlac: {error}", file=sys.stderr)
@@ -71,11 +74,58 @@ def _train(args: argparse.Namespace) -> int:
     if args.video and (result.out / f"agent-seed{seeds[0]}.npz").is_file():
         from render import render_agent
 
-        video, _ = render_agent(
-            result.out / f"agent-seed{seeds[0]}.npz", result.out / "swingup.mp4"
-        )
+        agent = result.out / f"agent-seed{seeds[0]}.npz"
+        video, _ = render_agent(agent, result.out / "swingup.mp4")
         print(f"video: {video}")
     return 1 if result.errors else 0
+
+
+def _configure(args: argparse.Namespace):
+    """The resolved configuration of ``mlac train``: the preset for the environment (Table I
+    on the paper's tasks, carried over elsewhere) with ``--config``, ``--set``, ``--env`` /
+    ``--model`` and ``--episodes`` applied, then the fields the task implies."""
+    from envs import registry
+    from mlac import config as cfg
+    from mlac.app.tasks import configure
+
+    assignments = _assignments(args.set)
+    env = f"{registry.MJCF_PREFIX}{args.model}" if args.model else args.env
+
+    def overrides(config):
+        if args.config:
+            config = cfg.load_toml(args.config, config)
+        for name, value in assignments:
+            config = cfg.set_field(config, name, value)
+        if env is not None:
+            config = cfg.set_field(config, "env", env)
+        if args.episodes is not None:
+            config = cfg.set_field(config, "episodes", args.episodes)
+        return config
+
+    try:
+        return configure(args.algo, args.approx, args.tuning, overrides)
+    except cfg.ConfigError:
+        raise
+    except ValueError as e:  # the environment cannot be built: one line, exit status 2
+        raise UsageError(str(e)) from None
+
+
+def _slug(env: str) -> str:
+    """A folder name for an environment name."""
+    from pathlib import Path
+
+    from envs import registry
+
+    parsed = registry.parse(env)
+    if parsed.source == "mjcf":
+        return Path(parsed.path).stem
+    prefix = "dm_control-" if parsed.source == "dm_control" else ""
+    return f"{prefix}{parsed.domain}-{parsed.task}"
+
+
+def _check_workers(workers: int | None) -> None:
+    if workers is not None and workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {workers}")
 
 
 def _assignments(items: Sequence[str] | None) -> list[tuple[str, object]]:
@@ -99,24 +149,16 @@ def toml_value(text: str) -> object:
         return text
 
 
-def _check_environment(config) -> None:
-    """Builds the environment once so that a bad task or an unbounded action fails early."""
-    from mlac.app.experiment import make_environment, task_info
-
-    try:
-        task_info(make_environment(config, 0))
-    except ValueError as e:
-        raise UsageError(str(e)) from None
-
-
 def _reproduce(args: argparse.Namespace) -> int:
     """Runs (or resumes) the paper's studies, then writes figures, metrics and the report."""
     from pathlib import Path
 
+    from mlac import config as cfg
     from mlac.app.report import load_reference_runs, write_report
     from mlac.app.reproduce import StudyError, consolidate, run_study
 
     tunings = ["quick", "best"] if args.tuning == "both" else [args.tuning]
+    _check_workers(args.workers)
     out = Path(args.out)
     try:
         result = run_study(
@@ -129,7 +171,9 @@ def _reproduce(args: argparse.Namespace) -> int:
             not args.quiet,
             overrides=_assignments(args.set),
         )
-    except StudyError as e:
+    except (StudyError, ValueError) as e:  # ConfigError is caught by main
+        if isinstance(e, cfg.ConfigError):
+            raise
         raise UsageError(str(e)) from None
     for error in result.errors:
         print(f"mlac: {error}", file=sys.stderr)
@@ -170,7 +214,10 @@ def _bench(args: argparse.Namespace) -> int:
     """Prints microseconds per approximator call and per control step."""
     from mlac.app.bench import run
 
-    run(json_output=args.json, quick=args.quick)
+    try:
+        run(json_output=args.json, quick=args.quick, env=args.env)
+    except ValueError as e:  # an environment that cannot be built
+        raise UsageError(str(e)) from None
     return 0
 
 
@@ -192,7 +239,15 @@ def build_parser() -> argparse.ArgumentParser:
     seeds = train.add_mutually_exclusive_group()
     seeds.add_argument("--seeds", type=int, help="run seeds 0 .. N-1 (default 10)")
     seeds.add_argument("--seed", type=int, help="run this one seed")
-    train.add_argument("--out", help="output folder (default runs/train/ALGO-APPROX-TUNING)")
+    where = train.add_mutually_exclusive_group()
+    where.add_argument(
+        "--env",
+        help="environment: DOMAIN/TASK (pendulum/swingup, the default; cartpole/swingup), "
+        "dm_control:DOMAIN/TASK (any dm-control suite task) or mjcf:FILE.xml",
+    )
+    where.add_argument("--model", metavar="FILE.xml", help="an MJCF plant (the generic task)")
+    train.add_argument("--out", help="output folder (default runs/train/ENV/ALGO-APPROX-TUNING)")
+    train.add_argument("--force", action="store_true", help="replace an earlier run in --out")
     train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
     train.add_argument("--quiet", action="store_true", help="no progress line")
     train.add_argument(
@@ -224,7 +279,9 @@ def build_parser() -> argparse.ArgumentParser:
     ren = sub.add_parser("render", help="video of a greedy episode of a saved agent")
     ren.add_argument("--agent", required=True, help="agent-seed<S>.npz, or a run folder")
     ren.add_argument("--out", default="swingup.mp4", help="output .mp4 or .gif (swingup.mp4)")
-    ren.add_argument("--camera", default="fixed", help="camera name (fixed)")
+    ren.add_argument(
+        "--camera", help="camera name (default: 'fixed', else the model's first, else free)"
+    )
     ren.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (640x480)")
     ren.add_argument("--fps", type=float, default=30.0, help="frames per second of video (30)")
     ren.add_argument(
@@ -235,6 +292,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="print microseconds per call and per control step")
     bench.add_argument("--json", action="store_true", help="one JSON object: name -> us")
     bench.add_argument("--quick", action="store_true", help="shorter runs, fewer sizes")
+    bench.add_argument(
+        "--env", help="also time the agents' steps on this environment (as train --env)"
+    )
     bench.set_defaults(func=_bench)
 
     demo = sub.add_parser("demo", help="run one episode of a hand-made swing-up controller")

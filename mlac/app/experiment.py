@@ -9,11 +9,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import dm_env
 import numpy as np
 
 from mlac.agents import Agent, DivergenceError, make_agent
+from mlac.app.tasks import make_environment, resolve_config, task_info
 from mlac.config import ExperimentConfig, from_dict, to_dict, upgrade
+from mlac.errors import ConfigError
 from mlac.loop import EnvironmentLoop, EpisodeResult
 from mlac.spec import TaskInfo
 
@@ -44,26 +45,6 @@ class ExperimentResult:
         return save_agent(path, self.agent, self.config)
 
 
-def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
-    """The experiment's environment (the application layer: this is where ``envs`` enters)."""
-    import envs
-
-    task_kwargs = dict(config.task_kwargs)
-    task_kwargs.setdefault("random", _task_seed(seed))
-    return envs.load(config.domain, config.task, task_kwargs, dict(config.environment_kwargs))
-
-
-def task_info(environment: dm_env.Environment) -> TaskInfo:
-    """The agent's view of an environment: ``envs``' model info."""
-    import envs
-
-    return TaskInfo.from_model_info(envs.model_info(environment))
-
-
-def _task_seed(seed: int) -> int:
-    return int(np.random.SeedSequence(seed).spawn(2)[1].generate_state(1)[0])
-
-
 def run_experiment(
     config: ExperimentConfig,
     seed: int,
@@ -80,6 +61,7 @@ def run_experiment(
       on_episode: Called after every episode (progress).
     """
     start = time.perf_counter()
+    config = resolve_config(config)  # a resolved configuration stays as it is
     environment = make_environment(config, seed)
     agent_stream = np.random.SeedSequence(seed).spawn(2)[0]
     agent = make_agent(config, task_info(environment), np.random.default_rng(agent_stream))
@@ -89,6 +71,8 @@ def run_experiment(
     error = None
     try:
         loop.run(config.episodes, config.agent.greedy_final_episode)
+    except ConfigError:  # a configuration error stops the run with its message
+        raise
     except (DivergenceError, ValueError, FloatingPointError) as e:
         error = f"seed {seed} stopped in episode {len(returns)}: {e}"
     wall = time.perf_counter() - start

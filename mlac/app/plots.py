@@ -1,4 +1,4 @@
-"""Learning curves: the mean return over experiments with a 95 % confidence band."""
+"""Learning curves: the mean return over experiments with a 95 % bootstrap band."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.app.stats import mean_ci
+from mlac.app.stats import bootstrap_band
 
 DO_NOTHING_RETURN = -4934.8  # 100 steps hanging down at rest: 100 * -5 pi^2
 
@@ -21,7 +21,7 @@ def learning_curve(
     styles: dict[str, dict] | None = None,
     xlim: tuple[float, float] | None = None,
 ) -> Path:
-    """Writes a PNG of mean learning curves with 95 % confidence bands.
+    """Writes a PNG of mean learning curves with 95 % percentile-bootstrap bands.
 
     Args:
       curves: Label -> returns of shape (experiments, episodes).
@@ -42,7 +42,7 @@ def learning_curve(
     shown_low, shown_high = np.inf, -np.inf
     for label, returns in curves.items():
         returns = np.atleast_2d(returns)
-        mean, low, high = mean_ci(returns, axis=0)
+        mean, low, high = bootstrap_band(returns)
         x = (np.arange(returns.shape[1]) + 1) * x_scale
         style = {"lw": 1.2, **(styles or {}).get(label, {})}
         (line,) = ax.plot(x, mean, label=f"{label} (n={returns.shape[0]})", **style)

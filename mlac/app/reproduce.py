@@ -22,6 +22,7 @@ from mlac.app.results import (
     read_experiment,
     write_experiment,
 )
+from mlac.app.tasks import configure
 from mlac.config import ExperimentConfig, from_dict, to_dict
 
 COMBINATIONS = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]
@@ -54,20 +55,38 @@ class StudyResult:
 def study_configs(
     tunings: Sequence[str], episodes: int, overrides: Sequence[tuple[str, object]] = ()
 ) -> dict[str, ExperimentConfig]:
-    """The study's configurations by name ``<tuning>_<algo>_<approx>``: Table I, with each
-    (dotted name, value) of ``overrides`` set in every configuration that has the field.
+    """The study's configurations by name ``<tuning>_<algo>_<approx>``, resolved: Table I,
+    with each (dotted name, value) of ``overrides`` set in every configuration that has the
+    field; an ``env`` override moves the presets to that environment (``configure``).
 
     Raises:
       ConfigError: When no configuration has an override's field, or its value is bad.
+      ValueError: For an environment that cannot be built.
     """
-    configs = {
-        f"{tuning}_{algo}_{approx}": cfg.set_field(
-            cfg.preset(algo, approx, tuning), "episodes", episodes
-        )
-        for tuning in tunings
-        for algo, approx in COMBINATIONS
-    }
-    return cfg.set_where_present(configs, overrides)
+    names = [(tuning, algo, approx) for tuning in tunings for algo, approx in COMBINATIONS]
+    # A field that none of the study's configurations has: one clear error, here.
+    cfg.set_where_present({f"{t}_{a}_{b}": cfg.preset(a, b, t) for t, a, b in names}, overrides)
+
+    def configured(tuning: str, algo: str, approx: str) -> ExperimentConfig:
+        def apply(config: ExperimentConfig) -> ExperimentConfig:
+            config = cfg.set_field(config, "episodes", episodes)
+            for name, value in _present(config, overrides):
+                config = cfg.set_field(config, name, value)
+            return config
+
+        return configure(algo, approx, tuning, apply)
+
+    return {f"{t}_{a}_{b}": configured(t, a, b) for t, a, b in names}
+
+
+def _present(
+    config: ExperimentConfig, overrides: Sequence[tuple[str, object]]
+) -> list[tuple[str, object]]:
+    """The overrides of fields ``config`` has (an optional role's, such as MLAC's reward
+    model, count)."""
+    names = set(cfg.field_names(config))
+    optional = cfg.OPTIONAL_ROLES[config.algo]
+    return [(n, v) for n, v in overrides if n in names or n.split(".")[0] in optional]
 
 
 def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool) -> None:

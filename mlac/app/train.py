@@ -14,10 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mlac.app.baselines import baseline_returns
 from mlac.app.experiment import run_experiment
 from mlac.app.parallel import Progress, run_jobs
-from mlac.app.plots import DO_NOTHING_RETURN, learning_curve
+from mlac.app.plots import learning_curve
 from mlac.app.results import atomic_write_text
+from mlac.app.tasks import resolve_config
 from mlac.config import ExperimentConfig, from_dict, to_dict
 
 
@@ -45,31 +47,60 @@ def _run_seed(config_data: dict, seed: int, out: str, report: Callable) -> tuple
     return seed, result.returns, result.wall_time, result.error
 
 
+#: The files a run folder holds (``train`` writes them; ``force`` removes earlier ones).
+RUN_FILES = ("returns.csv", "config.json", "curve.png")
+
+
+class RunFolderError(ValueError):
+    """The output folder holds an earlier run's results."""
+
+
 def train(
     config: ExperimentConfig,
     seeds: Sequence[int],
     out: str | Path,
     workers: int | None = None,
     progress: bool = True,
+    force: bool = False,
 ) -> TrainResult:
     """Runs one learning experiment per seed and writes the run folder.
 
     Writes ``returns.csv`` (seed, episode, return), ``config.json`` (the resolved
-    configuration, seeds, versions, wall time, errors), ``curve.png`` (mean and 95 % CI over
-    seeds) and ``agent-seed<S>.npz`` per seed.  Seeds run in parallel processes; each
-    experiment is a pure function of (config, seed), so the results do not depend on
-    ``workers``.
+    configuration, seeds, versions, wall time, errors), ``curve.png`` (mean and 95 %
+    bootstrap band over seeds, with the task's measured zero-action return) and
+    ``agent-seed<S>.npz`` per seed.  Seeds run in parallel processes; each experiment is a
+    pure function of (config, seed), so the results do not depend on ``workers``.
 
     Args:
-      config: The resolved configuration.
+      config: The configuration; the fields its task implies are filled first
+        (``mlac.app.tasks.resolve_config``) and recorded in ``config.json``.
       seeds: The experiments' seeds.
       out: The output folder (created).
-      workers: Parallel processes (default: all cores, at most one per seed).
+      workers: Parallel processes, >= 1 (default: all cores, at most one per seed).
       progress: Show a progress line on stderr.
+      force: Replace an earlier run's results in ``out`` (else refused).
+
+    Raises:
+      RunFolderError: When ``out`` holds results and ``force`` is not set.
+      ValueError: For ``workers`` < 1 or no seeds.
     """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     seeds = list(seeds)
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if not seeds:
+        raise ValueError("no seeds to run")
+    config = resolve_config(config)
+    earlier = [out / name for name in RUN_FILES if (out / name).exists()]
+    earlier += sorted(out.glob("agent-seed*.npz"))
+    if earlier and not force:
+        raise RunFolderError(
+            f"{out} holds the results of an earlier run ({earlier[0].name}, ...); use --force "
+            f"to replace them, or another --out"
+        )
+    for path in earlier:
+        path.unlink()
+    out.mkdir(parents=True, exist_ok=True)
     workers = max(1, min(workers or os.cpu_count() or 1, len(seeds)))
     data = to_dict(config)
     bar = Progress(config.episodes * len(seeds), enabled=progress)
@@ -103,14 +134,13 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
     complete = [r for r in returns.values() if len(r) == config.episodes]
     if complete:
         name = f"{config.algo.upper()}-{config.critic.kind.upper()}"
-        title = f"{name} on {config.domain}/{config.task}"
+        title = f"{name} on {config.env}"
+        nothing = float(baseline_returns(config, "zero", sorted(returns)).mean())
         learning_curve(
             {title: np.stack(complete)},
             out / "curve.png",
             title=title,
-            yardsticks={"doing nothing": DO_NOTHING_RETURN}
-            if config.domain == "pendulum"
-            else None,
+            yardsticks={f"doing nothing ({nothing:.1f})": nothing},
         )
 
 

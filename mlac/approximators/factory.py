@@ -24,23 +24,27 @@ class RBFConfig:
       learning_rate: alpha.
       lam: Trace decay lambda; the traces decay by gamma*lambda per step.
       centres: Number of centres per input dimension (state dimensions, then the action
-        dimensions for a process model).
+        dimensions for a process model); empty: ``DEFAULT_CENTRES`` per input.
       isect: Height at which neighbouring Gaussians intersect, in (0, 1).
       lower: Outer centres per input dimension, low side; empty: angles at -pi, actions at
-        the action bound, any other dimension must be given.
+        the action bound, any other dimension from the experiment's input ranges
+        (``mlac.defaults``).
       upper: Outer centres, high side (as ``lower``).
       wrap_angles: Wrap angle inputs to [-pi, pi) before computing features (the authors'
         code does not).
+      feature_budget: The most features (the product of ``centres``) the full tensor grid
+        may have; a larger grid is refused with a suggestion (LLR, or fewer centres).
     """
 
     kind: Literal["rbf"] = "rbf"
     learning_rate: float = 0.1
     lam: float = 0.0
-    centres: tuple[int, ...] = (10, 10)
+    centres: tuple[int, ...] = ()
     isect: float = 0.5
     lower: tuple[float, ...] = ()
     upper: tuple[float, ...] = ()
     wrap_angles: bool = True
+    feature_budget: int = 20_000
 
 
 @dataclass
@@ -78,6 +82,8 @@ class LLRConfig:
 
 
 ApproximatorConfig = RBFConfig | LLRConfig
+#: Centres per input of an RBF whose ``centres`` are left empty (Table I's smallest grid).
+DEFAULT_CENTRES = 10
 
 
 def make_approximator(
@@ -121,14 +127,16 @@ def make_approximator(
     try:
         if isinstance(config, RBFConfig):
             lower, upper = _rbf_ranges(config, name, angle_dims, action_low, action_high)
-            if len(config.centres) != in_dim:
+            centres = config.centres or (DEFAULT_CENTRES,) * in_dim
+            if len(centres) != in_dim:
                 raise ConfigError(
                     f"{name}.centres must give one count per input ({in_dim}: "
                     f"{'state' if action_low is None else 'state, then action'}), "
-                    f"got {list(config.centres)}"
+                    f"got {list(centres)}"
                 )
+            check_feature_budget(name, centres, config.feature_budget)
             return classes["rbf"](
-                config.centres,
+                centres,
                 lower,
                 upper,
                 out_dim=out_dim,
@@ -166,6 +174,19 @@ def make_approximator(
         raise ConfigError(f"{name}: {e}") from None
 
 
+def check_feature_budget(name: str, centres: tuple[int, ...], budget: int) -> None:
+    """Refuses a full tensor grid of more than ``budget`` features, suggesting what to do."""
+    features = math.prod(centres)
+    if features > budget:
+        fewer = max(2, int(budget ** (1 / len(centres))))
+        raise ConfigError(
+            f"{name}: an RBF grid of {' x '.join(map(str, centres))} = {features:,} features "
+            f"exceeds its feature budget of {budget:,} ({name}.feature_budget); use LLR "
+            f"(--approx llr) or fewer centres (e.g. {name}.centres = "
+            f"{[fewer] * len(centres)})"
+        )
+
+
 def _rbf_ranges(config, name, angle_dims, action_low, action_high):
     n_state = angle_dims.size - (0 if action_low is None else action_low.size)
     if config.lower:
@@ -186,6 +207,7 @@ def _rbf_ranges(config, name, angle_dims, action_low, action_high):
         else:
             raise ConfigError(
                 f"{name}.lower and {name}.upper must be given: input {j} is not an angle, "
-                f"so its RBF centre range is unknown"
+                f"so its RBF centre range is unknown (mlac.defaults.resolve sets it from the "
+                f"experiment's input ranges)"
             )
     return tuple(lower), tuple(upper)

@@ -1,0 +1,162 @@
+"""A configuration for any environment: its preset carried over, its sizes from the task.
+
+``preset_for`` is Table I on the paper's pendulum tasks and ``mlac.defaults.carry_over`` of
+it anywhere else; ``resolve_config`` fills the fields the task implies (``mlac.defaults``),
+taking the state's input ranges from the task -- a bounded observation spec, else the
+task's stated ranges (``observation_ranges()``: joint ranges, documented velocity bounds),
+else a seeded warm-up of random corner actions (``warm_up_ranges``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import dm_env
+import numpy as np
+
+from mlac import config as cfg
+from mlac import defaults
+from mlac.config import ExperimentConfig
+from mlac.spec import TaskInfo, flatten_observation
+
+#: The paper's tasks, where Table I applies as it is.
+PAPER_TASKS = ("pendulum/swingup", "pendulum/balance")
+WARMUP_SEED = 0
+#: The longest a warm-up holds one corner action, in seconds.
+WARMUP_HOLD_S = 0.5
+
+
+def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
+    """The experiment's environment (the application layer: this is where ``envs`` enters);
+    its random state (initial states) derives from ``seed``."""
+    import envs
+
+    task_kwargs = dict(config.task_kwargs)
+    task_kwargs.setdefault("random", task_seed(seed))
+    return envs.make(config.env, task_kwargs, dict(config.environment_kwargs))
+
+
+def task_seed(seed: int) -> int:
+    """The seed of an experiment's task (its second stream; the agent has the first)."""
+    return int(np.random.SeedSequence(seed).spawn(2)[1].generate_state(1)[0])
+
+
+def task_info(environment: dm_env.Environment) -> TaskInfo:
+    """The agent's view of an environment: ``envs``' model info."""
+    import envs
+
+    return TaskInfo.from_model_info(envs.model_info(environment))
+
+
+def preset_for(
+    algo: str,
+    approx: str,
+    tuning: str = "quick",
+    env: str = cfg.DEFAULT_ENV,
+    task_kwargs: dict | None = None,
+    environment_kwargs: dict | None = None,
+) -> ExperimentConfig:
+    """The Table I preset on the paper's tasks; on any other environment, the preset carried
+    over to its time step, episode length and action range (``mlac.defaults.carry_over``).
+
+    Raises:
+      ConfigError: For an unknown algorithm, approximator or tuning.
+      ValueError: For an environment that cannot be built.
+    """
+    config = cfg.preset(algo, approx, tuning)
+    config.env = env
+    config.task_kwargs = dict(task_kwargs or {})
+    config.environment_kwargs = dict(environment_kwargs or {})
+    if env in PAPER_TASKS:
+        return config
+    environment = make_environment(config, WARMUP_SEED)
+    info = _model_info(environment)
+    task = TaskInfo.from_model_info(info)
+    return defaults.carry_over(config, task, info.control_timestep, info.step_limit)
+
+
+def configure(
+    algo: str,
+    approx: str,
+    tuning: str,
+    overrides: Callable[[ExperimentConfig], ExperimentConfig] = lambda config: config,
+) -> ExperimentConfig:
+    """The resolved configuration of a preset with a user's ``overrides`` (a TOML file,
+    ``--set``...): applied to the paper's preset, which names the environment, then -- on
+    another environment -- again to the preset carried over to it (``preset_for``, with the
+    task and environment keywords the overrides give), then ``resolve_config``.
+
+    Raises:
+      ConfigError: For a bad field or one that does not fit the task.
+      ValueError: For an environment that cannot be built.
+    """
+    import envs
+
+    config = overrides(cfg.preset(algo, approx, tuning))
+    config.env = envs.registry.absolute(config.env)
+    if config.env not in PAPER_TASKS:
+        carried = preset_for(
+            algo, approx, tuning, config.env, config.task_kwargs, config.environment_kwargs
+        )
+        config = overrides(carried)
+        config.env = envs.registry.absolute(config.env)
+    return resolve_config(config)
+
+
+def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
+    """``config`` with the fields its task implies filled where empty (``mlac.defaults``).
+
+    Raises:
+      ConfigError: When a field does not fit the task (``mlac.defaults.resolve``).
+      ValueError: For an environment that cannot be built, or an unbounded action spec.
+    """
+    environment = make_environment(config, WARMUP_SEED)
+    info = _model_info(environment)
+    task = TaskInfo.from_model_info(info)
+    low, high = np.array(info.observation_low), np.array(info.observation_high)
+    unknown = np.isnan(low) | np.isnan(high)
+    if not config.ranges.low and unknown.any():
+        seen_low, seen_high = warm_up_ranges(
+            environment, task, config.ranges.warmup_episodes, config.ranges.margin
+        )
+        low[unknown], high[unknown] = seen_low[unknown], seen_high[unknown]
+    return defaults.resolve(config, task, low, high)
+
+
+def warm_up_ranges(
+    environment: dm_env.Environment, task: TaskInfo, episodes: int, margin: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The range of each flattened observation element over ``episodes`` episodes of random
+    corner actions of the action box, each held for a random 1 .. ``WARMUP_HOLD_S`` seconds
+    (seed ``WARMUP_SEED``), widened by ``margin`` times its span on each side (a constant
+    element gets +-1 around its value)."""
+    rng = np.random.default_rng(WARMUP_SEED)
+    hold = max(1, round(WARMUP_HOLD_S / environment.control_timestep()))
+    seen = []
+    for _ in range(episodes):
+        timestep = environment.reset()
+        seen.append(flatten_observation(timestep.observation))
+        left, action = 0, task.action_low
+        while not timestep.last():
+            if left == 0:
+                corner = rng.integers(0, 2, task.action_dim).astype(bool)
+                action = np.where(corner, task.action_high, task.action_low)
+                left = int(rng.integers(1, hold + 1))
+            timestep = environment.step(action)
+            left -= 1
+            seen.append(flatten_observation(timestep.observation))
+    states = np.array(seen)
+    low, high = states.min(axis=0), states.max(axis=0)
+    span = high - low
+    widen = np.where(span > 0, margin * span, 1.0)
+    return low - widen, high + widen
+
+
+def _model_info(environment: dm_env.Environment):
+    import envs
+
+    info = envs.model_info(environment)
+    if not math.isfinite(info.control_timestep) or info.control_timestep <= 0:
+        raise ValueError(f"the environment's control timestep is {info.control_timestep}")
+    return info

@@ -1,0 +1,162 @@
+"""Defaults for any task: how the pendulum's settings carry over, and the sizes a task implies.
+
+Table I was tuned for the paper's pendulum: 0.03 s control steps, 100-step episodes, an
+input in [-3, 3] and a quadratic reward.  ``carry_over`` moves those per-step quantities to
+another task by what they mean in time and in the task's units (the README's "Other plants"
+section gives the reasoning):
+
+=====================  ==================================================================
+quantity               carried over as
+=====================  ==================================================================
+gamma                  the same horizon in seconds: gamma' = gamma ** (Ts' / 0.03 s)
+                       (0.97 is a time constant of -Ts / ln(gamma) = 0.985 s)
+exploration sigma      the same share of the action range, and the same exploration
+                       power per second: sigma' = sigma * (h' / 3) * sqrt(0.03 s / Ts'),
+                       h' the mean half-range of the inputs, at most h'
+exploration interval   unchanged (a draw every 3rd step, the authors' code)
+LLR memory N           the same number of episodes remembered: N' = N * steps' / 100
+LLR neighbours k       at least 2 (d + 1) for d inputs (twice a local linear fit's unknowns)
+sizes                  left to ``resolve``: RBF centres and ranges, LLR distance weights
+=====================  ==================================================================
+
+``resolve`` fills what a task implies and a configuration leaves empty: the input ranges
+(``config.ranges``), RBF centres (``DEFAULT_CENTRES`` per input, refused beyond the feature
+budget) and centre ranges, LLR distance weights 1 / span per input, and where MLAC takes
+dr/du from (the task's, or a learned reward model).  Every filled value is written into the
+configuration, so ``config.json`` records it; every one can be set instead by its dotted name.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from mlac.agents import MLACConfig
+from mlac.approximators.factory import DEFAULT_CENTRES, LLRConfig, RBFConfig, check_feature_budget
+from mlac.config import ExperimentConfig, reward_model
+from mlac.errors import ConfigError
+from mlac.spec import TaskInfo
+
+__all__ = ["PAPER_ACTION_HALF_RANGE", "PAPER_STEPS", "PAPER_TIMESTEP", "carry_over", "resolve"]
+
+PAPER_TIMESTEP = 0.03  # s, the paper's Ts
+PAPER_STEPS = 100  # control steps per episode (3 s)
+PAPER_ACTION_HALF_RANGE = 3.0  # V: u in [-3, 3]
+
+
+def carry_over(
+    config: ExperimentConfig, task: TaskInfo, control_timestep: float, steps: float
+) -> ExperimentConfig:
+    """The (pendulum) configuration moved to a task of another time step, episode length
+    and action range (the module docstring's table); size fields are emptied for ``resolve``.
+
+    Args:
+      config: A configuration tuned for the paper's pendulum (a Table I preset).
+      task: The task's action bounds and state size.
+      control_timestep: The task's seconds per control step.
+      steps: The task's control steps per episode (inf: treated as the paper's 100).
+    """
+    config = copy.deepcopy(config)
+    ts_ratio = control_timestep / PAPER_TIMESTEP
+    agent = config.agent
+    agent.gamma = agent.gamma**ts_ratio
+    half_range = float(np.mean(0.5 * (task.action_high - task.action_low)))
+    sigma = agent.exploration.sigma * half_range / PAPER_ACTION_HALF_RANGE / math.sqrt(ts_ratio)
+    agent.exploration.sigma = min(sigma, half_range)
+    if isinstance(agent, MLACConfig):
+        agent.reward_gradient = "auto"
+    episode_ratio = steps / PAPER_STEPS if math.isfinite(steps) else 1.0
+    n, m = task.state_dim, task.action_dim
+    for role in config.roles:
+        approximator = getattr(config, role)
+        inputs = n + m if role in ("process", "reward") else n
+        if isinstance(approximator, LLRConfig):
+            approximator.memory_size = max(1, round(approximator.memory_size * episode_ratio))
+            approximator.neighbours = min(
+                approximator.memory_size, max(approximator.neighbours, 2 * (inputs + 1))
+            )
+            approximator.distance_weights = ()
+        else:
+            approximator.centres, approximator.lower, approximator.upper = (), (), ()
+    config.ranges.low, config.ranges.high = (), ()
+    return config
+
+
+def resolve(
+    config: ExperimentConfig, task: TaskInfo, low: Sequence[float], high: Sequence[float]
+) -> ExperimentConfig:
+    """The configuration with every field a task implies filled where it is empty.
+
+    Args:
+      config: The configuration (its given fields are kept).
+      task: The task as the agents see it (sizes, angles, action bounds, dr/du).
+      low: The state's input ranges where ``config.ranges`` is empty, low side, finite.
+      high: As ``low``, high side.
+
+    Raises:
+      ConfigError: When a given field does not fit the task, an RBF grid exceeds its
+        feature budget, or MLAC is to use a dr/du the task does not give.
+    """
+    config = copy.deepcopy(config)
+    n = task.state_dim
+    if not config.ranges.low:
+        angles = task.angle_mask.tolist()
+        pairs = list(zip(low, high, angles, strict=True))
+        config.ranges.low = tuple(-math.pi if a else float(lo) for lo, _, a in pairs)
+        config.ranges.high = tuple(math.pi if a else float(hi) for _, hi, a in pairs)
+    if len(config.ranges.low) != n:
+        raise ConfigError(
+            f"ranges.low and ranges.high must give one value per state element ({n}), got "
+            f"{len(config.ranges.low)}"
+        )
+    _resolve_reward_gradient(config, task)
+    state_low, state_high = np.array(config.ranges.low), np.array(config.ranges.high)
+    with_action = (
+        np.concatenate((state_low, task.action_low)),
+        np.concatenate((state_high, task.action_high)),
+    )
+    for role in config.roles:
+        approximator = getattr(config, role)
+        lo, hi = with_action if role in ("process", "reward") else (state_low, state_high)
+        if isinstance(approximator, RBFConfig):
+            if not approximator.centres:
+                approximator.centres = (DEFAULT_CENTRES,) * lo.size
+            if not approximator.lower:
+                approximator.lower, approximator.upper = tuple(lo.tolist()), tuple(hi.tolist())
+            check_feature_budget(role, approximator.centres, approximator.feature_budget)
+        elif not approximator.distance_weights:
+            approximator.distance_weights = tuple((1.0 / (hi - lo)).tolist())
+    return config
+
+
+def _resolve_reward_gradient(config: ExperimentConfig, task: TaskInfo) -> None:
+    """MLAC's source of dr/du: the task's where it gives one, else a learned reward model."""
+    agent = config.agent
+    if not isinstance(agent, MLACConfig):
+        return
+    if agent.gradient == "eq3":
+        if config.reward is not None:
+            raise ConfigError(
+                "reward (a learned reward model) is used only with agent.gradient = 'reward'; "
+                "remove it or set agent.gradient = 'reward'"
+            )
+        return
+    if agent.reward_gradient == "auto":
+        agent.reward_gradient = "task" if task.reward_input_gradient is not None else "learned"
+    if agent.reward_gradient == "task":
+        if task.reward_input_gradient is None:
+            raise ConfigError(
+                f"agent.reward_gradient = 'task', but {config.env} gives no reward derivative "
+                f"dr/du; set agent.reward_gradient = 'learned' (a learned reward model) or "
+                f"agent.gradient = 'eq3'"
+            )
+        if config.reward is not None:
+            raise ConfigError(
+                "reward (a learned reward model) is used only with agent.reward_gradient = "
+                "'learned'; remove it or set agent.reward_gradient = 'learned'"
+            )
+    elif config.reward is None:
+        config.reward = reward_model(config)
