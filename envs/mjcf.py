@@ -115,7 +115,8 @@ def _load_physics(path: str | os.PathLike) -> Physics:
     try:
         return Physics.from_xml_path(str(file))
     except ValueError as error:  # MuJoCo's compiler and XML parser raise ValueError
-        raise ValueError(f"cannot load model file {str(file)!r}: {error}") from error
+        message = " ".join(str(error).split())  # MuJoCo's message, on one line
+        raise ValueError(f"cannot load model file {str(file)!r}: {message}") from error
 
 
 def _sub_steps(control_timestep, timestep: float) -> int:

@@ -490,10 +490,12 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(obj.interval >= 1, "interval", ">= 1")
     if isinstance(obj, AgentConfig):
         need(0 <= obj.gamma < 1, "gamma", "in [0, 1)")
+        need(obj.reward_scale > 0 and math.isfinite(obj.reward_scale), "reward_scale", "> 0")
     if isinstance(obj, MLACConfig):
         need(0 < obj.saturation_threshold <= 1, "saturation_threshold", "in (0, 1]")
     if isinstance(obj, InputRanges):
-        need(len(obj.low) == len(obj.high), "low", "as long as high")
+        one_by_one = not obj.low or not obj.high  # set one, then the other (--set)
+        need(one_by_one or len(obj.low) == len(obj.high), "low", "as long as high")
         need(all(h > lo for lo, h in zip(obj.low, obj.high, strict=False)), "high", "above low")
         need(obj.warmup_episodes >= 1, "warmup_episodes", ">= 1")
         need(obj.margin >= 0, "margin", ">= 0")

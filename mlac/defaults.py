@@ -14,6 +14,10 @@ exploration sigma      the same share of the action range, and the same explorat
                        power per second: sigma' = sigma * (h' / 3) * sqrt(0.03 s / Ts'),
                        h' the mean half-range of the inputs, at most h'
 exploration interval   unchanged (a draw every 3rd step, the authors' code)
+reward scale           the agent learns from c r, c = 5 pi^2 (the pendulum's reward per
+                       step doing nothing) / the task's (suite: 1, the bound of its
+                       rewards), so that TD errors, values and actor steps keep Table I's
+                       scale (``mlac.app.tasks.reward_scale``)
 LLR memory N           the same number of episodes remembered: N' = N * steps' / 100
 LLR neighbours k       at least 2 (d + 1) for d inputs (twice a local linear fit's unknowns)
 sizes                  left to ``resolve``: RBF centres and ranges, LLR distance weights
@@ -48,18 +52,25 @@ PAPER_ACTION_HALF_RANGE = 3.0  # V: u in [-3, 3]
 
 
 def carry_over(
-    config: ExperimentConfig, task: TaskInfo, control_timestep: float, steps: float
+    config: ExperimentConfig,
+    task: TaskInfo,
+    control_timestep: float,
+    steps: float,
+    reward_scale: float = 1.0,
 ) -> ExperimentConfig:
-    """The (pendulum) configuration moved to a task of another time step, episode length
-    and action range (the module docstring's table); size fields are emptied for ``resolve``.
+    """The (pendulum) configuration moved to a task of another time step, episode length,
+    action range and reward scale (the module docstring's table); size fields are emptied
+    for ``resolve``.
 
     Args:
       config: A configuration tuned for the paper's pendulum (a Table I preset).
       task: The task's action bounds and state size.
       control_timestep: The task's seconds per control step.
       steps: The task's control steps per episode (inf: treated as the paper's 100).
+      reward_scale: The factor c the agent's rewards are multiplied by.
     """
     config = copy.deepcopy(config)
+    config.agent.reward_scale = float(reward_scale)
     ts_ratio = control_timestep / PAPER_TIMESTEP
     agent = config.agent
     agent.gamma = agent.gamma**ts_ratio
@@ -102,15 +113,15 @@ def resolve(
     """
     config = copy.deepcopy(config)
     n = task.state_dim
-    if not config.ranges.low:
+    if not config.ranges.low and not config.ranges.high:
         angles = task.angle_mask.tolist()
         pairs = list(zip(low, high, angles, strict=True))
         config.ranges.low = tuple(-math.pi if a else float(lo) for lo, _, a in pairs)
         config.ranges.high = tuple(math.pi if a else float(hi) for _, hi, a in pairs)
-    if len(config.ranges.low) != n:
+    if len(config.ranges.low) != n or len(config.ranges.high) != n:
         raise ConfigError(
             f"ranges.low and ranges.high must give one value per state element ({n}), got "
-            f"{len(config.ranges.low)}"
+            f"{len(config.ranges.low)} and {len(config.ranges.high)}"
         )
     _resolve_reward_gradient(config, task)
     state_low, state_high = np.array(config.ranges.low), np.array(config.ranges.high)

@@ -42,11 +42,16 @@ class AgentConfig:
       exploration: The exploration schedule.
       greedy_final_episode: The last episode of an experiment runs without exploration (and
         without actor or reference-model updates).
+      reward_scale: The agent learns from c r instead of the task's reward r (the TD error,
+        a learned reward model, a known dr/du); returns are reported unscaled.  1 on the
+        paper's tasks; ``mlac.defaults.carry_over`` gives other tasks the pendulum's reward
+        span, so that TD errors, values and actor steps keep Table I's scale.
     """
 
     gamma: float = 0.97
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     greedy_final_episode: bool = True
+    reward_scale: float = 1.0
 
 
 class Exploration:
@@ -125,6 +130,7 @@ class Agent(ABC):
         self.approximators = {r: approximators[r] for r in roles}
         self.critic = approximators["critic"]
         self.gamma = float(settings.gamma)
+        self._reward_scale = float(settings.reward_scale)
         self.exploration = Exploration(
             settings.exploration.sigma, settings.exploration.interval, task.action_dim, rng
         )
@@ -190,7 +196,7 @@ class Agent(ABC):
             self._u = action.copy()
         else:
             self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
-        self._r = float(next_timestep.reward)
+        self._r = float(next_timestep.reward) * self._reward_scale
         self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
         self._x_t = self._state(next_timestep.observation)
         self._observed = True

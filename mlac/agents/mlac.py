@@ -138,6 +138,8 @@ class MLAC(Agent):
                 reward_gradient = reward_jacobian[0, self._n :]
             elif self._reward_gradient is not None:
                 reward_gradient = np.asarray(self._reward_gradient(x, u_pol), dtype=np.float64)
+                if self._reward_scale != 1.0:
+                    reward_gradient = self._reward_scale * reward_gradient
             else:  # mlac.defaults.resolve refuses such a configuration before a run
                 raise ConfigError(
                     "MLAC's gradient needs the reward's input derivative dr/du, which this task "

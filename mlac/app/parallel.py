@@ -13,21 +13,36 @@ import numpy as np
 
 
 class Progress:
-    """One status line on stderr: episodes done, the latest return, time left."""
+    """One status line on stderr: episodes done, the latest return, time left.
+
+    Until the first episode finishes it says that it is starting (the first run on a
+    machine compiles the numba kernels, about a minute); the time left is estimated from
+    the episodes after the first, so the compilation does not inflate it.
+    """
+
+    STARTING = "starting (the first run on this machine compiles the kernels: about a minute)"
 
     def __init__(self, total: int, stream=None, enabled: bool = True) -> None:
         self.total, self.done = total, 0
         self.stream = stream or sys.stderr
         self.enabled = enabled
         self.start = time.perf_counter()
+        self._first: float | None = None  # when the first episode finished
         self._shown = 0.0
         self.latest = float("nan")
+        if enabled:
+            self.stream.write(self.STARTING)
+            self.stream.flush()
 
     def update(self, episode_return: float) -> None:
         """Counts one finished episode."""
         self.done += 1
         self.latest = episode_return
         now = time.perf_counter()
+        if self._first is None:
+            self._first = now
+            if self.enabled:
+                self.stream.write("\r" + " " * len(self.STARTING))
         if self.enabled and (now - self._shown > 0.2 or self.done == self.total):
             self._shown = now
             self.stream.write("\r" + self.line())
@@ -37,8 +52,11 @@ class Progress:
 
     def line(self) -> str:
         """The status line."""
-        elapsed = time.perf_counter() - self.start
-        left = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
+        now = time.perf_counter()
+        elapsed = now - self.start
+        left = float("nan")
+        if self._first is not None and self.done > 1 and now > self._first:
+            left = (now - self._first) / (self.done - 1) * (self.total - self.done)
         width = 24
         filled = int(width * self.done / max(self.total, 1))
         return (

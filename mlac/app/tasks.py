@@ -23,6 +23,8 @@ from mlac.spec import TaskInfo, flatten_observation
 #: The paper's tasks, where Table I applies as it is.
 PAPER_TASKS = ("pendulum/swingup", "pendulum/balance")
 WARMUP_SEED = 0
+#: The pendulum's reward per step when it does nothing (hanging at rest): 5 pi^2.
+PAPER_REWARD_MAGNITUDE = 5 * math.pi**2
 #: The longest a warm-up holds one corner action, in seconds.
 WARMUP_HOLD_S = 0.5
 
@@ -73,7 +75,28 @@ def preset_for(
     environment = make_environment(config, WARMUP_SEED)
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
-    return defaults.carry_over(config, task, info.control_timestep, info.step_limit)
+    scale = reward_scale(environment, task, env)
+    return defaults.carry_over(config, task, info.control_timestep, info.step_limit, scale)
+
+
+def reward_scale(environment: dm_env.Environment, task: TaskInfo, env: str) -> float:
+    """c = ``PAPER_REWARD_MAGNITUDE`` / m, to 4 significant digits: m is 1 for a suite task
+    (dm-control's rewards lie in [0, 1]), else the mean |r| of a zero-action episode (the
+    task's doing nothing, as the pendulum's); c = 1 where m is 0."""
+    import envs
+
+    if envs.registry.parse(env).source == "dm_control":
+        magnitude = 1.0
+    else:
+        timestep, rewards = environment.reset(), []
+        rest = np.clip(np.zeros(task.action_dim), task.action_low, task.action_high)
+        while not timestep.last():
+            timestep = environment.step(rest)
+            rewards.append(abs(float(timestep.reward)))
+        magnitude = float(np.mean(rewards))
+    if magnitude == 0 or not math.isfinite(magnitude):
+        return 1.0
+    return float(f"{PAPER_REWARD_MAGNITUDE / magnitude:.4g}")
 
 
 def configure(
@@ -116,7 +139,7 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
     task = TaskInfo.from_model_info(info)
     low, high = np.array(info.observation_low), np.array(info.observation_high)
     unknown = np.isnan(low) | np.isnan(high)
-    if not config.ranges.low and unknown.any():
+    if not (config.ranges.low or config.ranges.high) and unknown.any():
         seen_low, seen_high = warm_up_ranges(
             environment, task, config.ranges.warmup_episodes, config.ranges.margin
         )
@@ -127,13 +150,25 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
 def warm_up_ranges(
     environment: dm_env.Environment, task: TaskInfo, episodes: int, margin: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The range of each flattened observation element over ``episodes`` episodes of random
-    corner actions of the action box, each held for a random 1 .. ``WARMUP_HOLD_S`` seconds
-    (seed ``WARMUP_SEED``), widened by ``margin`` times its span on each side (a constant
-    element gets +-1 around its value)."""
+    """The range of each flattened observation element over a warm-up (``warm_up``),
+    widened by ``margin`` times its span on each side (a constant element gets +-1 around
+    its value)."""
+    states, _ = warm_up(environment, task, episodes)
+    low, high = states.min(axis=0), states.max(axis=0)
+    span = high - low
+    widen = np.where(span > 0, margin * span, 1.0)
+    return low - widen, high + widen
+
+
+def warm_up(
+    environment: dm_env.Environment, task: TaskInfo, episodes: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The flattened observations (steps + episodes, n) and rewards (steps,) of ``episodes``
+    episodes of random corner actions of the action box, each held for a random 1 ..
+    ``WARMUP_HOLD_S`` seconds (seed ``WARMUP_SEED``)."""
     rng = np.random.default_rng(WARMUP_SEED)
     hold = max(1, round(WARMUP_HOLD_S / environment.control_timestep()))
-    seen = []
+    seen, rewards = [], []
     for _ in range(episodes):
         timestep = environment.reset()
         seen.append(flatten_observation(timestep.observation))
@@ -146,11 +181,8 @@ def warm_up_ranges(
             timestep = environment.step(action)
             left -= 1
             seen.append(flatten_observation(timestep.observation))
-    states = np.array(seen)
-    low, high = states.min(axis=0), states.max(axis=0)
-    span = high - low
-    widen = np.where(span > 0, margin * span, 1.0)
-    return low - widen, high + widen
+            rewards.append(float(timestep.reward))
+    return np.array(seen), np.array(rewards)
 
 
 def _model_info(environment: dm_env.Environment):

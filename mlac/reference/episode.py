@@ -67,6 +67,8 @@ def run_episode(
         timestep = environment.step(u)
         x_t = flatten_observation(timestep.observation)
         r_t = float(timestep.reward)
+        episode_return += r_t
+        r_t *= settings.reward_scale  # what the agent learns from
         discount_t = 1.0 if timestep.discount is None else float(timestep.discount)
         # Lines 7-20: learn, and choose u_{k+1}.
         step = learning_step(
@@ -75,7 +77,6 @@ def run_episode(
         )  # fmt: skip
         if algo == "rmac":
             reference_tm1 = step.reference_t
-        episode_return += r_t
         policy, x_tm1 = step.policy_t, x_t
         k += 1  # line 23
     return episode_return

@@ -47,7 +47,8 @@ def actor_error(
     V(f(x, u))] = dr/du + gamma dV/dx'(x') df/du; with "eq3", g = dV/dx'(x') df/du, the
     product of eq. (3) without the reward term, where x' = f(x, u_pol) (eq. (3) as printed
     takes V's gradient at x_k).  With ``zero_gradient_near_bounds`` (Sec. IV-A), df/du is
-    zero for the inputs beyond ``saturation_threshold`` of the bound.
+    zero for the inputs beyond ``saturation_threshold`` of the bound.  dr/du is the task's
+    (the fast agent also offers a learned reward model, ``agent.reward_gradient``).
     """
     n = task.state_dim
     x_pred, df_dxu = process.value_and_jacobian(np.concatenate((x, u_pol)))  # x' = f(x, u)
@@ -60,7 +61,9 @@ def actor_error(
     dv_du = dv_dx[0] @ df_du
     if settings.gradient == "eq3":
         return dv_du
-    return task.reward_input_gradient(x, u_pol) + settings.gamma * dv_du
+    # dr/du of the reward the agent learns from, c r (c = settings.reward_scale)
+    dr_du = settings.reward_scale * task.reward_input_gradient(x, u_pol)
+    return dr_du + settings.gamma * dv_du
 
 
 def mlac_step(
