@@ -17,6 +17,7 @@ select_backend()  # must precede the first dm_control import
 from envs import cartpole, pendulum, registry  # noqa: E402
 from envs.environment import Environment, ModelInfo, flatten_observation, model_info  # noqa: E402
 from envs.mjcf import load_mjcf  # noqa: E402
+from envs.wrappers import ActionRepeat  # noqa: E402
 
 if TYPE_CHECKING:
     from dm_control.rl import control
@@ -25,6 +26,7 @@ _DOMAINS = {"cartpole": cartpole, "pendulum": pendulum}
 
 __all__ = [
     "ALL_TASKS",
+    "ActionRepeat",
     "Environment",
     "ModelInfo",
     "flatten_observation",

@@ -93,7 +93,9 @@ def model_info(env: control.Environment) -> ModelInfo:
             entry_low = entry_high = math.nan
         lows.append(np.broadcast_to(np.asarray(entry_low, np.float64), obs_spec.shape).ravel())
         highs.append(np.broadcast_to(np.asarray(entry_high, np.float64), obs_spec.shape).ravel())
-    gradient = getattr(task, "reward_input_gradient", None)
+    # Through an action repeat (envs.wrappers) a step's reward is several of the task's.
+    one_step = getattr(env, "repeat", 1) == 1
+    gradient = getattr(task, "reward_input_gradient", None) if one_step else None
     step_limit = getattr(env, "_step_limit", math.inf)
     return ModelInfo(
         action_low=low,

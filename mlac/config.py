@@ -107,6 +107,9 @@ class ExperimentConfig:
         ``dm_control:cartpole/balance`` (the suite's) or ``mjcf:path/to/plant.xml``.
       task_kwargs: Keyword arguments of the task.
       environment_kwargs: Keyword arguments of the environment (e.g. ``n_sub_steps``).
+      action_repeat: The agent acts every this many control steps of the environment, the
+        action held and the rewards summed (``envs.wrappers.ActionRepeat``); 1 on the
+        paper's tasks, carried over elsewhere to the step nearest the paper's 0.03 s.
       episodes: Episodes per learning experiment.
       ranges: The state's input ranges (empty: from the task, see ``InputRanges``).
       agent: The algorithm's settings (``SACConfig``, ``MLACConfig`` or ``RMACConfig``).
@@ -122,6 +125,7 @@ class ExperimentConfig:
     env: str = DEFAULT_ENV
     task_kwargs: dict[str, Any] = field(default_factory=dict)
     environment_kwargs: dict[str, Any] = field(default_factory=dict)
+    action_repeat: int = 1
     episodes: int = 600
     ranges: InputRanges = field(default_factory=InputRanges)
     agent: AgentConfig = field(default_factory=MLACConfig)
@@ -501,6 +505,7 @@ def validate(obj: Any, prefix: str = "") -> None:
         need(obj.margin >= 0, "margin", ">= 0")
     if isinstance(obj, ExperimentConfig):
         need(obj.episodes >= 1, "episodes", ">= 1")
+        need(obj.action_repeat >= 1, "action_repeat", ">= 1")
         need(isinstance(obj.env, str) and obj.env != "", "env", "an environment name")
 
 

@@ -8,6 +8,11 @@ section gives the reasoning):
 =====================  ==================================================================
 quantity               carried over as
 =====================  ==================================================================
+action repeat          R = round(0.03 s / Ts), at least 1: the agent acts at the step
+                       nearest the paper's (a suite task's 0.01 s: every 3rd step, 0.03 s);
+                       Ts' = R Ts is the agent's step in the rows below.  At very small
+                       steps the TD error's signal, r + gamma V(x') - V(x), drowns in the
+                       approximators' noise: a step of the paper's size keeps its scale
 gamma                  the same horizon in seconds: gamma' = gamma ** (Ts' / 0.03 s)
                        (0.97 is a time constant of -Ts / ln(gamma) = 0.985 s)
 exploration sigma      the same share of the action range, and the same exploration
@@ -44,11 +49,23 @@ from mlac.config import ExperimentConfig, reward_model
 from mlac.errors import ConfigError
 from mlac.spec import TaskInfo
 
-__all__ = ["PAPER_ACTION_HALF_RANGE", "PAPER_STEPS", "PAPER_TIMESTEP", "carry_over", "resolve"]
+__all__ = [
+    "PAPER_ACTION_HALF_RANGE",
+    "PAPER_STEPS",
+    "PAPER_TIMESTEP",
+    "action_repeat",
+    "carry_over",
+    "resolve",
+]
 
 PAPER_TIMESTEP = 0.03  # s, the paper's Ts
 PAPER_STEPS = 100  # control steps per episode (3 s)
 PAPER_ACTION_HALF_RANGE = 3.0  # V: u in [-3, 3]
+
+
+def action_repeat(control_timestep: float) -> int:
+    """R = round(0.03 s / Ts), at least 1: the action repeat nearest the paper's step."""
+    return max(1, round(PAPER_TIMESTEP / control_timestep))
 
 
 def carry_over(
@@ -65,8 +82,9 @@ def carry_over(
     Args:
       config: A configuration tuned for the paper's pendulum (a Table I preset).
       task: The task's action bounds and state size.
-      control_timestep: The task's seconds per control step.
-      steps: The task's control steps per episode (inf: treated as the paper's 100).
+      control_timestep: The agent's seconds per step (the task's control step times the
+        action repeat).
+      steps: The agent's steps per episode (inf: treated as the paper's 100).
       reward_scale: The factor c the agent's rewards are multiplied by.
     """
     config = copy.deepcopy(config)

@@ -398,3 +398,35 @@ def test_the_progress_line_says_it_compiles_and_estimates_from_the_second_episod
     assert "left --:--" in bar.line()  # one episode (with the compilation) says nothing
     bar.update(-1.0)
     assert "left --:--" not in bar.line()
+
+
+def test_an_action_repeat_holds_the_action_and_sums_the_rewards():
+    inner = envs.make("dm_control:cartpole/balance", {"random": 3})
+    repeated = envs.ActionRepeat(envs.make("dm_control:cartpole/balance", {"random": 3}), 3)
+    assert repeated.control_timestep() == pytest.approx(0.03)
+    assert repeated._step_limit == 334  # ceil(1000 / 3)
+    inner.reset(), repeated.reset()
+    total_inner = total_repeated = 0.0
+    action = np.array([0.3])
+    for _ in range(5):
+        step = repeated.step(action)
+        total_repeated += step.reward
+        for _ in range(3):
+            total_inner += inner.step(action).reward
+        np.testing.assert_array_equal(
+            step.observation["position"], inner.physics.bounded_position()
+        )
+    assert total_repeated == pytest.approx(total_inner, rel=1e-12)
+    info = envs.model_info(repeated)
+    assert info.control_timestep == pytest.approx(0.03) and info.step_limit == 334
+    ours = envs.model_info(envs.ActionRepeat(envs.make("pendulum/swingup"), 2))
+    assert ours.reward_input_gradient is None  # the task's dr/du is of one step's reward
+
+
+def test_the_carried_over_action_repeat_brings_the_step_nearest_the_papers():
+    assert defaults.action_repeat(0.01) == 3 and defaults.action_repeat(0.05) == 1
+    config = preset_for("mlac", "llr", env="dm_control:cartpole/balance")
+    assert config.action_repeat == 3 and config.agent.gamma == pytest.approx(0.97)
+    assert config.critic.memory_size == round(2000 * 334 / 100)
+    result = run_experiment(cfg.set_field(short(config, 0.3), "episodes", 2), 0)
+    assert len(result.returns) == 2 and np.isfinite(result.returns).all()

@@ -36,7 +36,10 @@ def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
 
     task_kwargs = dict(config.task_kwargs)
     task_kwargs.setdefault("random", task_seed(seed))
-    return envs.make(config.env, task_kwargs, dict(config.environment_kwargs))
+    environment = envs.make(config.env, task_kwargs, dict(config.environment_kwargs))
+    if config.action_repeat == 1:
+        return environment
+    return envs.ActionRepeat(environment, config.action_repeat)
 
 
 def task_seed(seed: int) -> int:
@@ -60,7 +63,9 @@ def preset_for(
     environment_kwargs: dict | None = None,
 ) -> ExperimentConfig:
     """The Table I preset on the paper's tasks; on any other environment, the preset carried
-    over to its time step, episode length and action range (``mlac.defaults.carry_over``).
+    over (``mlac.defaults.carry_over``): an action repeat that brings the agent's step
+    nearest the paper's 0.03 s (``defaults.action_repeat``), then that step's gamma and
+    exploration, the episode length's memories, the action range and the reward scale.
 
     Raises:
       ConfigError: For an unknown algorithm, approximator or tuning.
@@ -72,6 +77,8 @@ def preset_for(
     config.environment_kwargs = dict(environment_kwargs or {})
     if env in PAPER_TASKS:
         return config
+    inner = _model_info(make_environment(config, WARMUP_SEED))
+    config.action_repeat = defaults.action_repeat(inner.control_timestep)
     environment = make_environment(config, WARMUP_SEED)
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
