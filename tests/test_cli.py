@@ -109,3 +109,10 @@ def test_bench_names(capsys):
     for name in names:
         assert np.isfinite(costs[name]) and costs[name] > 0, name
     assert costs["step/mlac-llr"] > costs["step/env"]
+    assert costs["llr5/query/N=20000"] > costs["llr5/query/N=2000"] > 0
+    cartpole = step_costs(warmup_episodes=1, rounds=1, env="cartpole/swingup")
+    assert set(cartpole) == {
+        "step/cartpole/swingup/env",
+        "step/cartpole/swingup/mlac-llr",
+        "step/cartpole/swingup/sac-llr",
+    }

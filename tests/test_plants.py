@@ -430,3 +430,26 @@ def test_the_carried_over_action_repeat_brings_the_step_nearest_the_papers():
     assert config.critic.memory_size == round(2000 * 334 / 100)
     result = run_experiment(cfg.set_field(short(config, 0.3), "episodes", 2), 0)
     assert len(result.returns) == 2 and np.isfinite(result.returns).all()
+
+
+def test_reproduce_moves_the_study_to_another_environment():
+    from mlac.app.reproduce import study_configs
+
+    with pytest.raises(ConfigError, match="feature budget"):
+        study_configs(["quick"], 2, [("env", "cartpole/swingup")])
+    configs = study_configs(
+        ["quick"], 2, [("env", "cartpole/swingup"), ("process.centres", [5, 5, 5, 5, 4])]
+    )
+    assert {c.env for c in configs.values()} == {"cartpole/swingup"}
+    assert configs["quick_mlac_rbf"].process.centres == (5, 5, 5, 5, 4)
+    assert configs["quick_mlac_llr"].critic.distance_weights != (1.0, 0.1)
+
+
+@pytest.mark.parametrize("algo", ["mlac", "sac"])
+def test_the_committed_tuned_cart_pole_configurations_load(algo):
+    from pathlib import Path
+
+    path = Path(__file__).parent.parent / "runs" / "plants" / f"cartpole-swingup-{algo}.toml"
+    config = resolve_config(cfg.load_toml(path, preset_for(algo, "llr", env="cartpole/swingup")))
+    assert config.critic.memory_size == 10_000
+    assert config.critic.distance_weights == (0.05, 1.0, 0.05, 0.2)

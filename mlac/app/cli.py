@@ -48,6 +48,7 @@ class UsageError(Exception):
 
 def _train(args: argparse.Namespace) -> int:
     """Runs learning experiments and writes the run folder."""
+    from mlac import config as cfg
     from mlac.app.train import RunFolderError, train
 
     config = _configure(args)
@@ -55,7 +56,9 @@ def _train(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
     _check_workers(args.workers)
     seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 10))
-    out = args.out or f"runs/train/{_slug(config.env)}/{config.algo}-{args.approx}-{args.tuning}"
+    run = f"{config.algo}-{args.approx}-{args.tuning}"
+    where = "" if config.env == cfg.DEFAULT_ENV else f"{_slug(config.env)}/"
+    out = args.out or f"runs/train/{where}{run}"
     try:
         result = train(
             config, seeds, out, workers=args.workers, progress=not args.quiet, force=args.force
