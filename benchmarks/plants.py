@@ -73,7 +73,14 @@ def episodes_to(returns: np.ndarray, level: float) -> str:
 
 
 def holds(run: Path) -> tuple[int, int]:
-    """Seeds whose greedy episode holds the pole near upright for the last second."""
+    """Seeds whose greedy episode holds the pole near upright for the last second (replayed
+    from the agent files ``run.sh`` writes; they are not committed).
+
+    Raises:
+      SystemExit: When the run folder holds no agent files.
+    """
+    if not any(run.glob("agent-seed*.npz")):
+        raise SystemExit(f"{run} holds no agent files (not committed): run runs/plants/run.sh")
     held = total = 0
     for path in sorted(run.glob("agent-seed*.npz")):
         seed = int(path.stem.removeprefix("agent-seed"))
@@ -106,7 +113,7 @@ def main() -> None:
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for folder, (env, level, meaning) in LEVELS.items():
-        runs = sorted(p for p in (root / folder).glob("*-llr") if (p / "returns.csv").is_file())
+        runs = sorted(p for p in (root / folder).glob("*-llr*") if (p / "returns.csv").is_file())
         if not runs:
             continue
         curves, baselines = {}, None
@@ -124,7 +131,7 @@ def main() -> None:
             dz, dr = interval(final, zero), interval(final, random)
             name = run.name.upper()
             curves[name] = returns
-            if folder == "cartpole-swingup" and run.name.startswith("mlac"):
+            if folder == "cartpole-swingup" and run.name.startswith("mlac-llr"):
                 held, total = holds(run)
                 target = f"holds in {held} of {total} (target: 4 of 5): " + (
                     "reached" if held >= 4 else "**not reached**"

@@ -355,7 +355,8 @@ def upgrade(data: dict[str, Any]) -> dict[str, Any]:
     options of all three algorithms, all four roles) in the current layout, e.g. to load an
     old agent file; a configuration of the current layout is returned as it is.
 
-    MLAC's zeroing rule becomes the switch the preset would set: "rbf" -> whether the process
+    ``domain`` and ``task`` become the environment name ``env`` ("DOMAIN/TASK").  MLAC's
+    zeroing rule becomes the switch the preset would set: "rbf" -> whether the process
     model is an RBF, "always" -> true, "never" -> false.
     """
     data = copy.deepcopy(data)

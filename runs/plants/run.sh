@@ -17,5 +17,5 @@ train() {  # ENV FOLDER EPISODES [TUNED_EPISODES]
   done
 }
 train cartpole/swingup cartpole-swingup 600 600
-train dm_control:cartpole/balance dm_control-cartpole-balance 100 200
-train dm_control:pendulum/swingup dm_control-pendulum-swingup 100
+train dm_control:cartpole/balance dm_control-cartpole-balance 100 600
+train dm_control:pendulum/swingup dm_control-pendulum-swingup 600
