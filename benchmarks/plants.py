@@ -10,7 +10,7 @@ experiment's environment of each seed, ``mlac.app.baselines``), and the final re
 margin over each baseline with the 95 % bootstrap interval of the difference (two samples,
 10,000 resamples).  On the cart-pole swing-up it also replays each seed's greedy episode
 and counts the seeds that hold the pole within 0.2 rad of upright for the last second.
-Writes ``<folder>/curves.png`` and ``README.md`` in ``--runs``; five seeds decide little,
+Writes ``<folder>/curves.png`` and ``TABLE.md`` in ``--runs``; five seeds decide little,
 which the table says.
 """
 

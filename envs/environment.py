@@ -58,6 +58,10 @@ class ModelInfo:
     step_limit: float = math.inf
 
 
+#: dm-control's bound of an unlimited actuator (MuJoCo's mjMAXVAL): read as no bound.
+UNBOUNDED = 1e10
+
+
 def model_info(env: control.Environment) -> ModelInfo:
     """Describes any dm-control environment for a model-based agent.
 
@@ -77,6 +81,8 @@ def model_info(env: control.Environment) -> ModelInfo:
     spec = env.action_spec()
     low = np.broadcast_to(np.asarray(spec.minimum, np.float64), spec.shape).ravel().copy()
     high = np.broadcast_to(np.asarray(spec.maximum, np.float64), spec.shape).ravel().copy()
+    # dm-control gives an unlimited actuator the bounds +-mjMAXVAL (1e10): unbounded.
+    low[low <= -UNBOUNDED], high[high >= UNBOUNDED] = -math.inf, math.inf
     task = env.task
     angles = task.angle_observations() if hasattr(task, "angle_observations") else {}
     ranges = task.observation_ranges() if hasattr(task, "observation_ranges") else {}

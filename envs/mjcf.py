@@ -77,7 +77,7 @@ def load_mjcf(
         initial state, drawn from the task's ``random``.
       random: Seed or ``np.random.RandomState``.
       environment_kwargs: ``control_timestep`` (0.05 s), ``n_sub_steps`` (default: the model's
-        timesteps per control step, rounded up) and any other ``control.Environment`` keyword.
+        timesteps per control step, rounded up); no other keyword.
 
     Returns:
       The environment.
@@ -107,7 +107,7 @@ def load_mjcf(
 
 
 def _load_physics(path: str | os.PathLike) -> Physics:
-    file = Path(path)
+    file = Path(os.path.expanduser(path))
     if not file.exists():
         raise ValueError(f"model file {str(file)!r} does not exist")
     if not file.is_file():

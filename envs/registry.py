@@ -16,7 +16,6 @@ import inspect
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 from dm_control.rl import control
 
@@ -140,12 +139,7 @@ def load_suite(
     check_keywords("environment", dict(environment_kwargs or {}), SUITE_ENVIRONMENT_KEYWORDS, name)
     if environment_kwargs:
         task_kwargs["environment_kwargs"] = dict(environment_kwargs)
-    return tasks[task](**task_kwargs)
-
-
-def model_path(path: str) -> Path:
-    """A model file's path, checked to exist."""
-    p = Path(os.path.expanduser(path))
-    if not p.is_file():
-        raise ValueError(f"model file {path} does not exist")
-    return p
+    try:
+        return tasks[task](**task_kwargs)
+    except TypeError as e:  # a keyword the task sets itself, or a value of the wrong type
+        raise ValueError(f"{SUITE_PREFIX}{domain}/{task}: {e}") from None

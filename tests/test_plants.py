@@ -51,6 +51,10 @@ def short(config: cfg.ExperimentConfig, seconds: float = 0.5) -> cfg.ExperimentC
 @pytest.mark.parametrize(("domain", "task"), suite.ALL_TASKS)
 def test_every_suite_task_loads_by_name_and_the_agents_specs_match(domain, task):
     env = envs.make(f"dm_control:{domain}/{task}")
+    if np.any(np.abs(env.action_spec().maximum) >= 1e10):  # lqr: unlimited actuators
+        with pytest.raises(ValueError, match="the action spec must be bounded"):
+            task_info(env)
+        return
     info = task_info(env)
     sizes = [int(np.prod(spec.shape)) for spec in env.observation_spec().values()]
     assert info.state_dim == sum(sizes)
@@ -125,8 +129,9 @@ def test_carry_over_keeps_the_horizon_the_exploration_power_and_the_episodes_rem
 
 def test_the_reward_scale_brings_a_task_to_the_pendulums_scale():
     assert preset_for("sac", "llr", env="cartpole/swingup").agent.reward_scale == 1.0  # 5 pi^2
-    suite_scale = preset_for("sac", "llr", env="dm_control:cartpole/balance").agent.reward_scale
-    assert suite_scale == pytest.approx(5 * math.pi**2, rel=1e-3)
+    suite = preset_for("sac", "llr", env="dm_control:cartpole/balance")  # rewards in [0, 3]
+    assert suite.action_repeat == 3
+    assert suite.agent.reward_scale == pytest.approx(5 * math.pi**2 / 3, rel=1e-3)
 
 
 def test_a_reward_scale_multiplies_what_the_agent_learns_from_not_the_returns():
@@ -320,6 +325,16 @@ def test_a_bad_model_file_is_one_message_exit_2_and_nothing_written(tmp_path, ca
             ["--set", "environment_kwargs.xml='a.xml'"],
             "unknown environment keyword argument(s) xml",
         ),
+        (
+            ["--env", "dm_control:lqr/lqr_2_1", "--set", "task_kwargs.time_limit=10.0"],
+            "the action spec must be bounded",
+        ),
+        (["--env", "dm_control:lqr/lqr_2_1"], "time_limit is infinite"),
+        (
+            ["--env", "dm_control:fish/swim", "--set", "environment_kwargs.control_timestep=0.01"],
+            "multiple values for keyword argument 'control_timestep'",
+        ),
+        (["--set", "task_kwargs.time_limit='x'"], "a task or environment keyword is bad"),
         (["--workers", "0"], "--workers must be >= 1, got 0"),
         (["--workers", "-1"], "--workers must be >= 1, got -1"),
         (
@@ -453,3 +468,27 @@ def test_the_committed_tuned_cart_pole_configurations_load(algo):
     config = resolve_config(cfg.load_toml(path, preset_for(algo, "llr", env="cartpole/swingup")))
     assert config.critic.memory_size == 10_000
     assert config.critic.distance_weights == (0.05, 1.0, 0.05, 0.2)
+
+
+def test_a_repeat_the_user_sets_is_kept_and_the_rest_carried_over_to_its_step():
+    from mlac.app.tasks import configure
+
+    def overrides(config, repeat=None):
+        config = cfg.set_field(config, "env", "dm_control:cartpole/swingup")
+        return config if repeat is None else cfg.set_field(config, "action_repeat", repeat)
+
+    carried = configure("mlac", "llr", "quick", overrides)
+    assert carried.action_repeat == 3 and carried.agent.gamma == pytest.approx(0.97)
+    assert carried.agent.reward_scale == pytest.approx(5 * math.pi**2 / 3, rel=1e-3)
+    every_step = configure("mlac", "llr", "quick", lambda c: overrides(c, 1))
+    assert every_step.action_repeat == 1 and every_step.agent.gamma == pytest.approx(
+        0.97 ** (1 / 3)
+    )
+    assert every_step.critic.memory_size == 20_000
+
+
+def test_a_task_starting_at_its_target_gets_a_bounded_reward_scale(tmp_path):
+    (tmp_path / "double.xml").write_text(DOUBLE_PENDULUM)
+    env = f"mjcf:{tmp_path / 'double.xml'}"
+    noisy = preset_for("sac", "llr", env=env, task_kwargs={"initial_noise": 0.01})
+    assert noisy.agent.reward_scale < 1e4  # not 5 pi^2 / (a tiny zero-action reward)

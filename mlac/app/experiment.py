@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from dm_control.rl.control import PhysicsError
 
 from mlac.agents import Agent, DivergenceError, make_agent
 from mlac.app.tasks import make_environment, resolve_config, task_info
@@ -73,7 +74,7 @@ def run_experiment(
         loop.run(config.episodes, config.agent.greedy_final_episode)
     except ConfigError:  # a configuration error stops the run with its message
         raise
-    except (DivergenceError, ValueError, FloatingPointError) as e:
+    except (DivergenceError, PhysicsError, ValueError, FloatingPointError) as e:
         error = f"seed {seed} stopped in episode {len(returns)}: {e}"
     wall = time.perf_counter() - start
     return ExperimentResult(config, seed, np.array(returns), wall, agent, error)

@@ -9,6 +9,7 @@ else a seeded warm-up of random corner actions (``warm_up_ranges``).
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
 
@@ -36,7 +37,10 @@ def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
 
     task_kwargs = dict(config.task_kwargs)
     task_kwargs.setdefault("random", task_seed(seed))
-    environment = envs.make(config.env, task_kwargs, dict(config.environment_kwargs))
+    try:
+        environment = envs.make(config.env, task_kwargs, dict(config.environment_kwargs))
+    except TypeError as e:  # a keyword's value of the wrong type, deep in dm-control
+        raise ValueError(f"{config.env}: a task or environment keyword is bad: {e}") from None
     if config.action_repeat == 1:
         return environment
     return envs.ActionRepeat(environment, config.action_repeat)
@@ -61,11 +65,13 @@ def preset_for(
     env: str = cfg.DEFAULT_ENV,
     task_kwargs: dict | None = None,
     environment_kwargs: dict | None = None,
+    action_repeat: int | None = None,
 ) -> ExperimentConfig:
     """The Table I preset on the paper's tasks; on any other environment, the preset carried
     over (``mlac.defaults.carry_over``): an action repeat that brings the agent's step
     nearest the paper's 0.03 s (``defaults.action_repeat``), then that step's gamma and
     exploration, the episode length's memories, the action range and the reward scale.
+    ``action_repeat`` given: that repeat, and the rest carried over to its step.
 
     Raises:
       ConfigError: For an unknown algorithm, approximator or tuning.
@@ -78,29 +84,35 @@ def preset_for(
     if env in PAPER_TASKS:
         return config
     inner = _model_info(make_environment(config, WARMUP_SEED))
-    config.action_repeat = defaults.action_repeat(inner.control_timestep)
+    config.action_repeat = action_repeat or defaults.action_repeat(inner.control_timestep)
     environment = make_environment(config, WARMUP_SEED)
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
-    scale = reward_scale(environment, task, env)
+    scale = reward_scale(environment, task, env, config.action_repeat)
     return defaults.carry_over(config, task, info.control_timestep, info.step_limit, scale)
 
 
-def reward_scale(environment: dm_env.Environment, task: TaskInfo, env: str) -> float:
-    """c = ``PAPER_REWARD_MAGNITUDE`` / m, to 4 significant digits: m is 1 for a suite task
-    (dm-control's rewards lie in [0, 1]), else the mean |r| of a zero-action episode (the
-    task's doing nothing, as the pendulum's); c = 1 where m is 0."""
+def reward_scale(
+    environment: dm_env.Environment, task: TaskInfo, env: str, action_repeat: int = 1
+) -> float:
+    """c = ``PAPER_REWARD_MAGNITUDE`` / m, to 4 significant digits, m the magnitude of the
+    agent's reward per step: for a suite task the action repeat R (dm-control's rewards lie
+    in [0, 1] per step, R of them summed); else the mean |r| of a zero-action episode (the
+    task's doing nothing, as the pendulum's), at least a tenth of the mean |r| of a warm-up
+    episode (so that a task starting at its target does not get a huge c); c = 1 where m
+    is 0."""
     import envs
 
     if envs.registry.parse(env).source == "dm_control":
-        magnitude = 1.0
+        magnitude = float(action_repeat)
     else:
         timestep, rewards = environment.reset(), []
         rest = np.clip(np.zeros(task.action_dim), task.action_low, task.action_high)
         while not timestep.last():
             timestep = environment.step(rest)
             rewards.append(abs(float(timestep.reward)))
-        magnitude = float(np.mean(rewards))
+        warm = float(np.abs(warm_up(environment, task, 1)[1]).mean())
+        magnitude = max(float(np.mean(rewards)), 0.1 * warm)
     if magnitude == 0 or not math.isfinite(magnitude):
         return 1.0
     return float(f"{PAPER_REWARD_MAGNITUDE / magnitude:.4g}")
@@ -115,7 +127,8 @@ def configure(
     """The resolved configuration of a preset with a user's ``overrides`` (a TOML file,
     ``--set``...): applied to the paper's preset, which names the environment, then -- on
     another environment -- again to the preset carried over to it (``preset_for``, with the
-    task and environment keywords the overrides give), then ``resolve_config``.
+    task and environment keywords and the action repeat the overrides give), then
+    ``resolve_config``.
 
     Raises:
       ConfigError: For a bad field or one that does not fit the task.
@@ -123,11 +136,24 @@ def configure(
     """
     import envs
 
-    config = overrides(cfg.preset(algo, approx, tuning))
+    preset = cfg.preset(algo, approx, tuning)
+    config = overrides(preset)
     config.env = envs.registry.absolute(config.env)
     if config.env not in PAPER_TASKS:
+        preset.action_repeat = 2  # does the user set the repeat? (then it stays theirs)
+        repeat = (
+            config.action_repeat
+            if overrides(preset).action_repeat == config.action_repeat
+            else None
+        )
         carried = preset_for(
-            algo, approx, tuning, config.env, config.task_kwargs, config.environment_kwargs
+            algo,
+            approx,
+            tuning,
+            config.env,
+            config.task_kwargs,
+            config.environment_kwargs,
+            action_repeat=repeat,
         )
         config = overrides(carried)
         config.env = envs.registry.absolute(config.env)
@@ -141,6 +167,10 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
       ConfigError: When a field does not fit the task (``mlac.defaults.resolve``).
       ValueError: For an environment that cannot be built, or an unbounded action spec.
     """
+    import envs
+
+    config = copy.deepcopy(config)
+    config.env = envs.registry.absolute(config.env)  # a saved agent finds its model file
     environment = make_environment(config, WARMUP_SEED)
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
@@ -171,8 +201,26 @@ def warm_up(
     environment: dm_env.Environment, task: TaskInfo, episodes: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """The flattened observations (steps + episodes, n) and rewards (steps,) of ``episodes``
-    episodes of random corner actions of the action box, each held for a random 1 ..
-    ``WARMUP_HOLD_S`` seconds (seed ``WARMUP_SEED``)."""
+    episodes of random corner actions of the action box, each held for a random 1 step to
+    ``WARMUP_HOLD_S`` seconds (seed ``WARMUP_SEED``).
+
+    Raises:
+      ValueError: When the simulation fails under those actions.
+    """
+    from dm_control.rl.control import PhysicsError
+
+    try:
+        return _warm_up(environment, task, episodes)
+    except PhysicsError as e:
+        raise ValueError(
+            f"the simulation failed under random corner actions of the action box ({e}); a "
+            f"smaller ctrlrange or control timestep helps, or give ranges.low and ranges.high"
+        ) from None
+
+
+def _warm_up(
+    environment: dm_env.Environment, task: TaskInfo, episodes: int
+) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(WARMUP_SEED)
     hold = max(1, round(WARMUP_HOLD_S / environment.control_timestep()))
     seen, rewards = [], []
@@ -193,9 +241,16 @@ def warm_up(
 
 
 def _model_info(environment: dm_env.Environment):
+    """The environment's model info, checked: a finite, positive step and episode length
+    (learning, the warm-up and the baselines run whole episodes)."""
     import envs
 
     info = envs.model_info(environment)
     if not math.isfinite(info.control_timestep) or info.control_timestep <= 0:
         raise ValueError(f"the environment's control timestep is {info.control_timestep}")
+    if not math.isfinite(info.step_limit):
+        raise ValueError(
+            "the environment's episodes never end (time_limit is infinite); learning needs "
+            "a finite task_kwargs.time_limit"
+        )
     return info
