@@ -20,9 +20,9 @@ exploration sigma      the same share of the action range, and the same explorat
                        h' the mean half-range of the inputs, at most h'
 exploration interval   unchanged (a draw every 3rd step, the authors' code)
 reward scale           the agent learns from c r, c = 5 pi^2 (the pendulum's reward per
-                       step doing nothing) / the task's (suite: 1, the bound of its
-                       rewards), so that TD errors, values and actor steps keep Table I's
-                       scale (``mlac.app.tasks.reward_scale``)
+                       step doing nothing) / the task's per agent step (suite: R, its
+                       rewards lie in [0, 1] per step), so that TD errors, values and
+                       actor steps keep Table I's scale (``mlac.app.tasks.reward_scale``)
 LLR memory N           the same number of episodes remembered: N' = N * steps' / 100
 LLR neighbours k       at least 2 (d + 1) for d inputs (twice a local linear fit's unknowns)
 sizes                  left to ``resolve``: RBF centres and ranges, LLR distance weights
