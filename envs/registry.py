@@ -126,20 +126,18 @@ def load_suite(
             f"{', '.join(sorted(suite._DOMAINS))}"
         )
     tasks = suite._DOMAINS[domain].SUITE
+    name = f"{SUITE_PREFIX}{domain}/{task}"
     if task not in tasks:
         raise ValueError(
             f"unknown task {task!r} of dm_control suite domain {domain!r}; available tasks: "
             f"{', '.join(sorted(tasks))}"
         )
     task_kwargs = dict(task_kwargs or {})
-    check_keywords(
-        "task", task_kwargs, factory_keywords(tasks[task]), f"{SUITE_PREFIX}{domain}/{task}"
-    )
-    name = f"{SUITE_PREFIX}{domain}/{task}"
+    check_keywords("task", task_kwargs, factory_keywords(tasks[task]), name)
     check_keywords("environment", dict(environment_kwargs or {}), SUITE_ENVIRONMENT_KEYWORDS, name)
     if environment_kwargs:
         task_kwargs["environment_kwargs"] = dict(environment_kwargs)
     try:
         return tasks[task](**task_kwargs)
     except TypeError as e:  # a keyword the task sets itself, or a value of the wrong type
-        raise ValueError(f"{SUITE_PREFIX}{domain}/{task}: {e}") from None
+        raise ValueError(f"{name}: {e}") from None

@@ -108,6 +108,7 @@ class MLAC(Agent):
         self._z = np.empty(self._n + self._m)  # the process model's input (x, u_pol)
         self._zeroed = np.zeros(self._m, dtype=np.bool_)  # inputs whose df/du is zeroed
         self._no_reward = np.zeros(self._m)
+        self._reward_target = np.zeros(1)  # r_{k+1}, the reward model's target
         self._actor_pair = np.empty((2, self._n))  # (x_k+1, x_k) for one batched actor call
         self._critic_states = np.empty((3, self._n))  # (x', x_k+1, x_k)
 
@@ -181,7 +182,8 @@ class MLAC(Agent):
             same_input = not (requery or self._explored) and self._u.tolist() == u_pol.tolist()
         self._process_step(self.process, self.prediction if same_input else None)
         if self.reward_model is not None:  # r(x_k, u_k) -> r_{k+1}, at the process input
-            self.reward_model.update_towards(self._z_process, np.array([self._r]))
+            self._reward_target[0] = self._r
+            self.reward_model.update_towards(self._z_process, self._reward_target)
         if g is not None:
             self.actor_error = g
             self.actor.update(x, g, self._u)

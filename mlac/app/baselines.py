@@ -15,9 +15,9 @@ POLICIES = ("zero", "random")
 
 
 class FixedPolicy:
-    """An actor of the loop's protocol that learns nothing: the action in the middle of the
-    action box ("zero": zero where the box holds it), or one drawn uniformly from the box at
-    every step ("random")."""
+    """An actor of the loop's protocol that learns nothing: the zero action ("zero"; clipped
+    into the action box where the box does not hold zero), or one drawn uniformly from the
+    box at every step ("random")."""
 
     def __init__(self, policy: str, low: np.ndarray, high: np.ndarray, seed: int) -> None:
         if policy not in POLICIES:

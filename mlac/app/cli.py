@@ -174,9 +174,9 @@ def _reproduce(args: argparse.Namespace) -> int:
             not args.quiet,
             overrides=_assignments(args.set),
         )
-    except (StudyError, ValueError) as e:  # ConfigError is caught by main
-        if isinstance(e, cfg.ConfigError):
-            raise
+    except cfg.ConfigError:  # main prints it
+        raise
+    except (StudyError, ValueError) as e:
         raise UsageError(str(e)) from None
     for error in result.errors:
         print(f"mlac: {error}", file=sys.stderr)

@@ -83,8 +83,10 @@ def preset_for(
     config.environment_kwargs = dict(environment_kwargs or {})
     if env in PAPER_TASKS:
         return config
-    inner = _model_info(make_environment(config, WARMUP_SEED))
-    config.action_repeat = action_repeat or defaults.action_repeat(inner.control_timestep)
+    if action_repeat is None:  # the repeat nearest the paper's step, from the task's own
+        inner = _model_info(make_environment(config, WARMUP_SEED))
+        action_repeat = defaults.action_repeat(inner.control_timestep)
+    config.action_repeat = action_repeat
     environment = make_environment(config, WARMUP_SEED)
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
@@ -134,11 +136,8 @@ def configure(
       ConfigError: For a bad field or one that does not fit the task.
       ValueError: For an environment that cannot be built.
     """
-    import envs
-
     preset = cfg.preset(algo, approx, tuning)
     config = overrides(preset)
-    config.env = envs.registry.absolute(config.env)
     if config.env not in PAPER_TASKS:
         preset.action_repeat = 2  # does the user set the repeat? (then it stays theirs)
         repeat = (
@@ -156,8 +155,7 @@ def configure(
             action_repeat=repeat,
         )
         config = overrides(carried)
-        config.env = envs.registry.absolute(config.env)
-    return resolve_config(config)
+    return resolve_config(config)  # which also makes a model file's path absolute
 
 
 def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
