@@ -26,11 +26,9 @@ import numpy as np
 from scipy import stats
 
 from mlac.app.baselines import baseline_returns
-from mlac.app.experiment import load_agent, read_agent_file
+from mlac.app.experiment import replay_final_episode
 from mlac.app.plots import learning_curve
-from mlac.app.tasks import make_environment, task_info
 from mlac.config import from_dict
-from mlac.loop import EnvironmentLoop
 
 #: Environment folder -> (environment name, the level "episodes to" counts to, its meaning).
 LEVELS = {
@@ -83,18 +81,12 @@ def holds(run: Path) -> tuple[int, int]:
         raise SystemExit(f"{run} holds no agent files (not committed): run runs/plants/run.sh")
     held = total = 0
     for path in sorted(run.glob("agent-seed*.npz")):
-        seed = int(path.stem.removeprefix("agent-seed"))
-        config = read_agent_file(path)[0]
-        environment = make_environment(config, seed)
-        agent, _ = load_agent(path, task_info(environment))
         angles: list[float] = []
 
         def record(_agent, _action, timestep, angles=angles):
             angles.append(abs(float(timestep.observation["angle"][0])))
 
-        EnvironmentLoop(environment, agent, step_hooks=[record]).run_episode(
-            greedy=True, learn=False
-        )
+        _, _, environment = replay_final_episode(path, step_hooks=[record])
         last = round(HOLD_SECONDS / environment.control_timestep())
         held += max(angles[-last:]) < HOLD_ANGLE
         total += 1

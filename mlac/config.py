@@ -357,13 +357,19 @@ def upgrade(data: dict[str, Any]) -> dict[str, Any]:
 
     ``domain`` and ``task`` become the environment name ``env`` ("DOMAIN/TASK").  MLAC's
     zeroing rule becomes the switch the preset would set: "rbf" -> whether the process
-    model is an RBF, "always" -> true, "never" -> false.
+    model is an RBF, "always" -> true, "never" -> false.  A configuration saved before the
+    greedy episode's learning and RMAC's exploration steps were options ran under the rules
+    of then: ``agent.greedy_learning = "models"`` and ``agent.exploration_steps = "aligned"``.
     """
     data = copy.deepcopy(data)
     if "domain" in data or "task" in data:
         domain, task = data.pop("domain", "pendulum"), data.pop("task", "swingup")
         data["env"] = f"{domain}/{task}"
     agent = data.get("agent")
+    if isinstance(agent, dict) and "greedy_learning" not in agent:
+        agent["greedy_learning"] = "models"
+        if data.get("algo", agent.get("algo")) == "rmac":
+            agent["exploration_steps"] = "aligned"
     if not isinstance(agent, dict) or "algo" not in agent:
         return data
     agent = data["agent"]

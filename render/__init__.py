@@ -2,10 +2,11 @@
 
 from pathlib import Path
 
-from render.trajectory import Trajectory, record_episode
+from render.trajectory import Recorder, Trajectory, record_episode
 from render.video import RenderError, frame_times, render_frames, write_video
 
 __all__ = [
+    "Recorder",
     "RenderError",
     "Trajectory",
     "frame_times",
@@ -24,16 +25,20 @@ def render_agent(
     fps: float = 30.0,
     slow_motion: float = 1.0,
 ) -> tuple[Path, Trajectory]:
-    """Replays one greedy episode of a saved agent (``agent-seed<S>.npz``, or a run folder:
-    its first seed) and writes the video; returns (video path, trajectory).  The agent's
-    configuration names its environment (``envs.make``), which is rebuilt; ``camera`` None
-    is the model's "fixed" camera, else its first, else MuJoCo's free camera.  The output
-    folder is created.
+    """Replays the greedy final episode of a saved agent (``agent-seed<S>.npz``, or a run
+    folder: its first seed) and writes the video; returns (video path, trajectory).
+
+    The episode runs through the training's code path (``replay_final_episode``: the agent
+    as it was at the start of its final episode, ``update`` and the greedy episode's
+    learning included), so its return is the experiment's final return in ``returns.csv``.
+    The agent's configuration names its environment (``envs.make``), which is rebuilt;
+    ``camera`` None is the model's "fixed" camera, else its first, else MuJoCo's free
+    camera.  The output folder is created.
 
     Raises:
       ValueError: For a missing or corrupt agent file; RenderError for bad options.
     """
-    from mlac.app.experiment import load_agent, make_environment, read_agent_file, task_info
+    from mlac.app.experiment import read_agent_file, replay_final_episode
 
     agent_path = Path(agent_path)
     if agent_path.is_dir():
@@ -41,11 +46,14 @@ def render_agent(
         if not found:
             raise ValueError(f"{agent_path} holds no agent-seed<S>.npz file")
         agent_path = found[0]
-    config = read_agent_file(agent_path)[0]
-    env = make_environment(config, 0)
-    agent, _ = load_agent(agent_path, task_info(env))
-    trajectory = record_episode(
-        env, agent, config.env, config.task_kwargs, config.environment_kwargs
-    )
+    config = read_agent_file(agent_path).config
+    recorders: list[Recorder] = []
+
+    def wrap(environment):
+        recorders.append(Recorder(environment))
+        return recorders[-1]
+
+    replay_final_episode(agent_path, wrap=wrap)
+    trajectory = recorders[0].trajectory(config.env, config.task_kwargs, config.environment_kwargs)
     frames = render_frames(trajectory, camera, size, fps, slow_motion)
     return write_video(frames, out, fps), trajectory

@@ -41,6 +41,11 @@ class Trajectory:
         """Simulated seconds."""
         return len(self.actions) * self.control_timestep
 
+    @property
+    def episode_return(self) -> float:
+        """The sum of the rewards, added in order as the environment loop adds them."""
+        return float(sum(self.rewards.tolist(), 0.0))
+
     def save(self, path: str | Path) -> Path:
         """Writes the trajectory as ``.npz`` (no pickle)."""
         path = Path(path)
@@ -87,10 +92,67 @@ class Trajectory:
         )
 
 
+class Recorder:
+    """An environment whose resets and steps are recorded: joint positions and velocities,
+    applied inputs, rewards and observations (everything else is the environment's)."""
+
+    def __init__(self, environment) -> None:
+        self._environment = environment
+        self._spec = environment.action_spec()
+        self.qpos: list[np.ndarray] = []
+        self.qvel: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.rewards: list[float] = []
+        self.observations: list[np.ndarray] = []
+
+    def __getattr__(self, name: str):
+        return getattr(self._environment, name)
+
+    def reset(self):
+        """Resets the environment and starts the record at the initial state."""
+        timestep = self._environment.reset()
+        for record in (self.qpos, self.qvel, self.actions, self.rewards, self.observations):
+            record.clear()
+        self._record(timestep)
+        return timestep
+
+    def step(self, action):
+        """Steps the environment and records the applied input and the new state."""
+        timestep = self._environment.step(action)
+        self.actions.append(np.clip(action, self._spec.minimum, self._spec.maximum))
+        self.rewards.append(timestep.reward)
+        self._record(timestep)
+        return timestep
+
+    def _record(self, timestep) -> None:
+        from envs import flatten_observation
+
+        physics = self._environment.physics
+        self.qpos.append(physics.data.qpos.copy())
+        self.qvel.append(physics.data.qvel.copy())
+        self.observations.append(flatten_observation(timestep.observation))
+
+    def trajectory(self, env: str, task_kwargs=None, environment_kwargs=None) -> Trajectory:
+        """The recorded episode."""
+        return Trajectory(
+            env,
+            float(self._environment.control_timestep()),
+            np.array(self.qpos),
+            np.array(self.qvel),
+            np.array(self.actions),
+            np.array(self.rewards, dtype=np.float64),
+            np.array(self.observations),
+            dict(task_kwargs or {}),
+            dict(environment_kwargs or {}),
+        )
+
+
 def record_episode(
     environment, agent, env: str, task_kwargs=None, environment_kwargs=None
 ) -> Trajectory:
-    """Runs one greedy episode (no exploration, no learning) and records its states.
+    """Runs one greedy episode without learning (``EnvironmentLoop.run_episode(greedy=True,
+    learn=False)``) and records its states; ``render_agent`` replays a trained agent's final
+    episode with its learning instead (``mlac.app.experiment.replay_final_episode``).
 
     Args:
       environment: A dm-control environment (``envs.make``).
@@ -99,33 +161,8 @@ def record_episode(
       task_kwargs: Its task keyword arguments.
       environment_kwargs: Its environment keyword arguments.
     """
-    from envs import flatten_observation
+    from mlac.loop import EnvironmentLoop
 
-    physics = environment.physics
-    spec = environment.action_spec()
-    agent.exploring = False
-    timestep = environment.reset()
-    agent.observe_first(timestep)
-    qpos, qvel = [physics.data.qpos.copy()], [physics.data.qvel.copy()]
-    actions, rewards = [], []
-    observations = [flatten_observation(timestep.observation)]
-    while not timestep.last():
-        action = agent.select_action(timestep.observation)
-        timestep = environment.step(action)
-        agent.observe(action, timestep)
-        actions.append(np.clip(action, spec.minimum, spec.maximum))
-        rewards.append(timestep.reward)
-        qpos.append(physics.data.qpos.copy())
-        qvel.append(physics.data.qvel.copy())
-        observations.append(flatten_observation(timestep.observation))
-    return Trajectory(
-        env,
-        float(environment.control_timestep()),
-        np.array(qpos),
-        np.array(qvel),
-        np.array(actions),
-        np.array(rewards, dtype=np.float64),
-        np.array(observations),
-        dict(task_kwargs or {}),
-        dict(environment_kwargs or {}),
-    )
+    recorder = Recorder(environment)
+    EnvironmentLoop(recorder, agent).run_episode(greedy=True, learn=False)
+    return recorder.trajectory(env, task_kwargs, environment_kwargs)

@@ -13,6 +13,7 @@ from mlac.agents.base import Exploration, td_error
 from mlac.app.experiment import load_agent, make_environment, run_experiment, task_info
 from mlac.approximators.base import Approximator
 from mlac.loop import EnvironmentLoop
+from mlac.reference.common import explores
 from mlac.spec import TaskInfo
 
 PENDULUM = TaskInfo([-3.0], [3.0], [True, False], lambda x, u: -2.0 * u)
@@ -82,11 +83,15 @@ def test_td_error_bootstraps_at_truncation_only():
 
 
 def test_exploration_schedule_draws_every_interval_steps():
+    assert [k for k in range(9) if explores(k, 0, 3)] == [0, 3, 6]
+    assert [k for k in range(9) if explores(k, 5, 1)] == list(range(9))
+    # RMAC in the authors' code: shifted by one step, u_0 only in the first episode
+    assert [k for k in range(9) if explores(k, 0, 3, shifted=True)] == [0, 1, 4, 7]
+    assert [k for k in range(9) if explores(k, 1, 3, shifted=True)] == [1, 4, 7]
     e = Exploration(1.0, 3, 1, np.random.default_rng(0))
-    draws = [e.draw(k)[0] for k in range(9)]
-    assert all(d != 0 for d in draws[::3])
-    assert all(d == 0 for i, d in enumerate(draws) if i % 3)
-    assert all(Exploration(1.0, 1, 1, np.random.default_rng(0)).draw(k)[0] != 0 for k in range(5))
+    draws = [e.draw()[0] for _ in range(5)]
+    assert len(set(draws)) == 5 and all(d != 0 for d in draws)
+    assert Exploration(0.0, 3, 1, np.random.default_rng(0)).draw()[0] == 0
 
 
 @pytest.mark.parametrize("approx", ["rbf", "llr"])

@@ -12,7 +12,13 @@ from mlac.agents.base import Exploration
 from mlac.app.experiment import make_environment, task_info
 from mlac.loop import EnvironmentLoop
 from mlac.reference import ReferenceLLR, ReferenceRBF
-from mlac.reference.common import exploration, saturate, select_action
+from mlac.reference.common import (
+    exploration,
+    explores,
+    greedy_learning,
+    saturate,
+    select_action,
+)
 from mlac.reference.episode import learning_step, run_episode
 from mlac.reference.rmac import rmac_policy
 from mlac.spec import flatten_observation
@@ -22,7 +28,12 @@ TOLERANCE = {"rtol": 1e-9, "atol": 1e-9}
 SMALL_MEMORIES = {"critic": 150, "actor": 150, "reference": 150}
 
 OPTIONS = {
-    "sac": [{}, {"agent.update_order": "code"}, {"agent.exploration.interval": 1}],
+    "sac": [
+        {},
+        {"agent.update_order": "code"},
+        {"agent.exploration.interval": 1},
+        {"agent.greedy_learning": "models"},
+    ],
     "mlac": [
         {},
         {"agent.update_order": "code"},
@@ -31,12 +42,14 @@ OPTIONS = {
         {"agent.zero_gradient_near_bounds": "flip"},
         {"agent.saturation_threshold": 0.6, "agent.zero_gradient_near_bounds": True},
         {"agent.exploration.interval": 1},
+        {"agent.greedy_learning": "all"},
     ],
     "rmac": [
         {},
         {"agent.inverse": "code"},
         {"agent.reference_error": "stale"},
         {"agent.exploration.interval": 1},
+        {"agent.exploration_steps": "aligned", "agent.greedy_learning": "models"},
     ],
 }
 #: The approximators' options, set in every role of the algorithm ("*.name").
@@ -85,6 +98,7 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
     (so that rounding-level differences cannot compound over the episode)."""
     task, settings, algo = agent.task, config.agent, config.algo
     low, high = task.action_low, task.action_high
+    learning = "all" if exploring else greedy_learning(algo, settings.greedy_learning)
     agent.exploring = exploring
     timestep = env.reset()
     agent.observe_first(timestep)
@@ -114,11 +128,23 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
         agent.update()
         x_t = flatten_observation(timestep.observation)
         r_t, discount_t = timestep.reward, timestep.discount
+        if learning == "none":  # nothing learns: the parameters stay, the next action as is
+            assert_same_parameters(agent.approximators, reference)
+            if algo == "rmac":
+                reference_tm1, policy = rmac_policy(
+                    settings, task, reference["process"], reference["reference"], x_t, x_tm1, u
+                )
+                np.testing.assert_allclose(agent._reference_tm1, reference_tm1, **TOLERANCE)
+            else:
+                policy = reference["actor"].value(x_t)
+            x_tm1 = x_t
+            k += 1
+            continue
         step = learning_step(
             algo, settings, task, reference, x_tm1, u_pol, u, du, reference_tm1, r_t,
-            discount_t, x_t, k == 0, exploring,
+            discount_t, x_t, k == 0, learning == "all",
         )  # fmt: skip
-        if algo == "mlac" and exploring:
+        if algo == "mlac" and learning == "all":
             np.testing.assert_allclose(agent.actor_error, step.actor_error, **TOLERANCE)
         if algo == "rmac":
             reference_tm1 = agent._reference_tm1.copy()  # R(x_k+1), from the fast agent's step
@@ -158,13 +184,97 @@ def _run_fast_episode(agent, env) -> None:
 
 
 @pytest.mark.parametrize("interval", [1, 3])
-def test_the_reference_exploration_schedule_draws_what_the_agents_draw(interval):
+def test_the_reference_exploration_draws_what_the_agents_draw(interval):
     fast = Exploration(0.7, interval, 2, np.random.default_rng(5))
     rng = np.random.default_rng(5)
     for k in range(5000):
-        np.testing.assert_array_equal(
-            fast.draw(k % 100), exploration(k % 100, 0.7, interval, rng, 2)
-        )
+        explored = explores(k % 100, k // 100, interval)
+        expected = exploration(explored, 0.7, rng, 2)
+        np.testing.assert_array_equal(fast.draw() if explored else fast.zero, expected)
+
+
+def explored_steps(algo: str, options: dict, episodes: int = 3, greedy_last: bool = True):
+    """The steps of each episode at which the fast agent's action carries exploration."""
+    config = configuration(algo, "llr", options)
+    env = make_environment(config, 0)
+    agent = make_agent(config, task_info(env), np.random.default_rng(0))
+    steps = []
+    for episode in range(episodes):
+        agent.exploring = not (greedy_last and episode == episodes - 1)
+        timestep = env.reset()
+        agent.observe_first(timestep)
+        k, explored = 0, []
+        while not timestep.last():
+            action = agent.select_action(timestep.observation)
+            if agent._explored:
+                explored.append(k)
+            timestep = env.step(action)
+            agent.observe(action, timestep)
+            agent.update()
+            k += 1
+        steps.append(explored)
+    return steps
+
+
+@pytest.mark.parametrize("algo", ["sac", "mlac"])
+def test_sac_and_mlac_explore_steps_0_3_to_99_in_every_learning_episode(algo):
+    steps = explored_steps(algo, {})
+    assert steps[0] == steps[1] == list(range(0, 100, 3))
+    assert steps[2] == []  # the greedy final episode
+
+
+def test_rmac_explores_steps_1_4_to_97_and_u0_only_in_its_first_episode():
+    """The authors' RMAC schedule (reference/libacrl.md section 7), the default."""
+    steps = explored_steps("rmac", {})
+    assert steps[0] == [0, *range(1, 98, 3)]
+    assert steps[1] == list(range(1, 98, 3))
+    assert steps[2] == []
+    assert explored_steps("rmac", {"agent.exploration.interval": 1})[1] == list(range(1, 100))
+    aligned = explored_steps("rmac", {"agent.exploration_steps": "aligned"})
+    assert aligned[0] == aligned[1] == list(range(0, 100, 3))
+
+
+def parameters_after_a_greedy_episode(algo: str, approx: str, options: dict) -> dict:
+    """The roles whose learned parameters change in a greedy episode after two learning
+    episodes."""
+    config = configuration(algo, approx, options)
+    env = make_environment(config, 1)
+    agent = make_agent(config, task_info(env), np.random.default_rng(1))
+    loop = EnvironmentLoop(env, agent)
+    loop.run_episode()
+    loop.run_episode()
+    before = {k: v.copy() for k, v in agent.state_dict().items()}
+    loop.run_episode(greedy=True)
+    after = agent.state_dict()
+    learned = [k for k in before if not k.endswith("/traces")]  # RBF traces move with any call
+    return {k.split("/")[0] for k in learned if not np.array_equal(before[k], after[k])}
+
+
+@pytest.mark.parametrize(
+    ("algo", "approx", "learns"),
+    [
+        ("sac", "llr", {"critic", "actor"}),  # the LLR actor stores (x_k, u_k), error 0
+        ("sac", "rbf", {"critic"}),  # an RBF actor's step with error 0 changes nothing
+        ("mlac", "llr", {"critic", "process"}),
+        ("mlac", "rbf", {"critic", "process"}),
+        ("rmac", "llr", set()),
+        ("rmac", "rbf", set()),
+    ],
+)
+def test_the_greedy_episode_learns_what_the_authors_code_learns(algo, approx, learns):
+    assert parameters_after_a_greedy_episode(algo, approx, {}) == learns
+
+
+@pytest.mark.parametrize("algo", cfg.ALGORITHMS)
+def test_the_greedy_learning_options(algo):
+    models = {"sac": {"critic"}, "mlac": {"critic", "process"}, "rmac": {"critic", "process"}}
+    assert (
+        parameters_after_a_greedy_episode(algo, "llr", {"agent.greedy_learning": "none"}) == set()
+    )
+    changed = parameters_after_a_greedy_episode(algo, "llr", {"agent.greedy_learning": "models"})
+    assert changed == models[algo]
+    everything = parameters_after_a_greedy_episode(algo, "llr", {"agent.greedy_learning": "all"})
+    assert everything == set(cfg.ROLES[algo])
 
 
 @pytest.mark.parametrize("approx", cfg.APPROXIMATORS)
@@ -184,7 +294,7 @@ def test_reference_episodes_from_scratch_give_the_fast_agents_returns(algo, appr
         greedy = episode == 2
         fast = loop.run_episode(greedy=greedy).episode_return
         reference = run_episode(
-            algo, config.agent, task, functions, env_reference, rng, exploring=not greedy
+            algo, config.agent, task, functions, env_reference, rng, not greedy, episode
         )
         if (algo, approx) == ("rmac", "rbf"):
             # RMAC-RBF's closed loop amplifies last-bit differences of the RBF Jacobian through

@@ -87,17 +87,45 @@ def test_bad_options_get_one_clear_message(trajectory, tmp_path):
         render_agent(corrupt, tmp_path / "v.mp4")
 
 
-def test_render_cli_from_a_trained_agent(tmp_path):
+def final_returns(run) -> dict[int, float]:
+    import csv
+
+    with open(run / "returns.csv") as f:
+        rows = list(csv.DictReader(f))
+    last = max(int(r["episode"]) for r in rows)
+    return {int(r["seed"]): float(r["return"]) for r in rows if int(r["episode"]) == last}
+
+
+def test_render_cli_from_a_trained_agent(tmp_path, capsys):
     from mlac.app.cli import main
 
     run = tmp_path / "run"
-    argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "1", "--seed", "0"]
+    argv = ["train", "--algo", "sac", "--approx", "llr", "--episodes", "3", "--seed", "4"]
     assert main([*argv, "--out", str(run), "--quiet", "--video"]) == 0
     assert (run / "swingup.mp4").stat().st_size > 1000
     out = tmp_path / "s.mp4"
+    capsys.readouterr()
     assert main(["render", "--agent", str(run), "--out", str(out), "--size", "160x120"]) == 0
     assert out.stat().st_size > 1000
+    # the printed return is the training's final (greedy) return, to the last digit
+    assert f"return {final_returns(run)[4]!r} over" in capsys.readouterr().out
     assert main(["render", "--agent", str(run), "--size", "big"]) == 2
+
+
+@pytest.mark.parametrize("approx", ["rbf", "llr"])
+@pytest.mark.parametrize("algo", ["sac", "mlac", "rmac"])
+def test_the_replayed_final_episode_is_the_trainings(tmp_path, algo, approx):
+    """``mlac render`` replays the greedy final episode through the training's code path
+    (``update`` and the greedy episode's learning included): the same return, bit for bit."""
+    from mlac import config as cfg
+    from mlac.app.experiment import replay_final_episode
+    from mlac.app.train import train
+
+    config = cfg.set_field(cfg.preset(algo, approx, "quick"), "episodes", 4)
+    train(config, [3], tmp_path, workers=1, progress=False)
+    result, _, _ = replay_final_episode(tmp_path / "agent-seed3.npz")
+    assert result.greedy and result.episode == 3
+    assert result.episode_return == final_returns(tmp_path)[3]
 
 
 def test_no_gl_backend_names_the_packages_to_install():

@@ -6,6 +6,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import dm_env
 import numpy as np
@@ -13,7 +14,7 @@ import numpy as np
 from mlac.agents._kernels import process_sample
 from mlac.approximators.base import Approximator
 from mlac.errors import DivergenceError
-from mlac.reference.common import td_error
+from mlac.reference.common import explores, greedy_learning, td_error
 from mlac.spec import TaskInfo, flatten_observation
 
 __all__ = ["Agent", "AgentConfig", "DivergenceError", "Exploration", "ExplorationConfig"]
@@ -40,8 +41,14 @@ class AgentConfig:
     Attributes:
       gamma: Discount factor.
       exploration: The exploration schedule.
-      greedy_final_episode: The last episode of an experiment runs without exploration (and
-        without actor or reference-model updates).
+      greedy_final_episode: The last episode of an experiment runs without exploration.
+      greedy_learning: What learns in a greedy episode: "code": what the authors' code
+        learns in its greedy final episode (SAC: the critic and the actor, whose error
+        delta Delta u is then 0 but whose LLR memory still stores a sample; MLAC: all but the
+        actor; RMAC: nothing); "all": every update of a learning episode; "models": the
+        critic and the process and reward models, not the actor or the reference model (the
+        rule of this library's first studies, e.g. ``runs/paper-interval-1``); "none":
+        nothing.
       reward_scale: The agent learns from c r instead of the task's reward r (the TD error,
         a learned reward model, a known dr/du); returns are reported unscaled.  1 on the
         paper's tasks; ``mlac.defaults.carry_over`` gives other tasks the pendulum's reward
@@ -51,14 +58,15 @@ class AgentConfig:
     gamma: float = 0.97
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     greedy_final_episode: bool = True
+    greedy_learning: Literal["code", "all", "models", "none"] = "code"
     reward_scale: float = 1.0
 
 
 class Exploration:
-    """Gaussian exploration Delta u ~ N(0, sigma^2), drawn fresh every ``interval`` steps.
+    """Gaussian exploration Delta u ~ N(0, sigma^2), drawn fresh on the steps that explore.
 
-    At step k of an episode the term is a fresh draw when k mod interval == 0 and exactly zero
-    otherwise (the draw is not held), as in the authors' code; interval 1 is Algorithm 1.
+    Which steps explore is the agent's schedule (``Agent._explores``: every ``interval``
+    steps, the authors' code); between them the term is exactly zero (the draw is not held).
     Normals are taken from the generator in blocks (the same numbers, in the same order, as
     one draw at a time, at a fraction of the cost).
     """
@@ -74,9 +82,9 @@ class Exploration:
         self._next = 0
         self.zero = np.zeros(action_dim)  # returned (shared, not to be modified) between draws
 
-    def draw(self, k: int) -> np.ndarray:
-        """The exploration term of step k (a new array when drawn, ``zero`` otherwise)."""
-        if k % self.interval or self.sigma == 0.0:
+    def draw(self) -> np.ndarray:
+        """A fresh exploration term (a new array; ``zero`` when sigma is 0)."""
+        if self.sigma == 0.0:
             return self.zero
         if self._next + self._m > self._block.size:
             rest = self._block[self._next :]
@@ -97,8 +105,8 @@ class Agent(ABC):
     ``select_action`` returns: the agent holds it keyed by the step, so a loop may pass
     copies of the observations.  A loop that does not learn may leave ``update`` out.
 
-    Set ``exploring = False`` for a greedy episode: no exploration, and no actor or
-    reference-model learning (the critic and the process model still learn).
+    Set ``exploring = False`` for a greedy episode: no exploration, and what learns is
+    ``settings.greedy_learning`` (by default the authors' code's rule per algorithm).
 
     Subclasses define ``ROLES`` (the approximators they use), ``OPTIONAL_ROLES`` (those
     they may use), ``_policy(x)`` (the policy's output) and ``_learn()``.
@@ -135,6 +143,8 @@ class Agent(ABC):
             settings.exploration.sigma, settings.exploration.interval, task.action_dim, rng
         )
         self.exploring = True
+        self.greedy_learning = greedy_learning(self.NAME.lower(), settings.greedy_learning)
+        self.episode = -1  # the agent's episode (counted by observe_first)
         self.td_error = math.nan
         self._low, self._high = task.action_low, task.action_high
         self._angles = task.angle_mask
@@ -162,6 +172,7 @@ class Agent(ABC):
         for approximator in self.approximators.values():
             approximator.reset_traces()
         self._k = 0
+        self.episode += 1
         self._x_tm1 = self._state(timestep.observation)
         self._observed = False
         self._next_step = -1
@@ -184,7 +195,7 @@ class Agent(ABC):
             output = self._policy(self._state(observation))
         self._u_pol = self._saturate(output)
         zero = self.exploration.zero
-        self._du = self.exploration.draw(self._k) if self.exploring else zero
+        self._du = self.exploration.draw() if self.exploring and self._explores() else zero
         self._explored = self._du is not zero
         action = self._saturate(output + self._du) if self._explored else self._u_pol.copy()
         self._action = action
@@ -202,9 +213,19 @@ class Agent(ABC):
         self._observed = True
 
     def update(self) -> None:
-        """Learns from the last transition (Algorithm 1) and moves on to x_{k+1}."""
-        self._learn()
+        """Learns from the last transition (Algorithm 1) and moves on to x_{k+1}; in a greedy
+        episode under ``greedy_learning`` "none" it only chooses the next action."""
+        if self.exploring or self.greedy_learning != "none":
+            self._learn()
+        else:
+            self._next_policy = self._policy(self._x_t)
         self._advance()
+
+    @property
+    def policy_learns(self) -> bool:
+        """Whether this step updates the actor or the reference model: in a learning
+        episode, and in a greedy one under ``greedy_learning`` "all"."""
+        return self.exploring or self.greedy_learning == "all"
 
     def _advance(self) -> None:
         """Moves on to x_{k+1}, holding ``_next_policy`` as the policy output for step k + 1."""
@@ -214,6 +235,10 @@ class Agent(ABC):
         self._observed = False
 
     # ------------------------------------------------------------------ shared pieces
+
+    def _explores(self) -> bool:
+        """Whether the current step k draws exploration: k mod interval == 0 (the code)."""
+        return explores(self._k, self.episode, self.exploration.interval)
 
     def _start_episode(self) -> None:  # noqa: B027 - optional hook
         """Per-episode set-up of a subclass (none by default)."""

@@ -155,7 +155,8 @@ class MLAC(Agent):
     def _learn(self) -> None:
         x = self._x_tm1
         u_pol = self._u_pol
-        requery = self.exploring and self._requery and self._k > 0
+        learns = self.policy_learns
+        requery = learns and self._requery and self._k > 0
         if requery:  # the selected action predates the last actor update: query it again,
             pair = self._actor_pair  # with line 9's next action (the actor update reuses x_k)
             pair[0] = self._x_t
@@ -167,7 +168,7 @@ class MLAC(Agent):
         g = None
         td_values = None
         same_input = False
-        if self.exploring:
+        if learns:
             jacobian = self._predict_next_state(x, u_pol)
             # The critic does not change before its own update (line 19): one call gives
             # V and dV/dx at x' for the gradient and V(x_k+1), V(x_k) for the TD error.

@@ -11,6 +11,7 @@ import numpy as np
 from mlac.agents.base import Agent, AgentConfig
 from mlac.angles import wrap_angle
 from mlac.approximators.base import Approximator
+from mlac.reference.common import explores
 from mlac.spec import TaskInfo
 
 
@@ -26,10 +27,15 @@ class RMACConfig(AgentConfig):
       inverse: "taylor": the action from the first-order Taylor inverse of the process model
         around (x_k, u_{k-1}), as an increment on u_{k-1} (the paper); "code": the authors'
         LLR variant, the model around (x_{k-1}, u_{k-1}) solved for the absolute action.
+      exploration_steps: Which steps explore: "code": the authors' RMAC schedule, the action
+        chosen after a step k with k mod interval == 0 (steps 1, 4, ..., 97 of 100 at
+        interval 3), and u_0 only in the agent's first episode; "aligned": steps 0, 3, ...,
+        99 in every episode, as SAC and MLAC.
     """
 
     reference_error: Literal["fresh", "stale"] = "fresh"
     inverse: Literal["taylor", "code"] = "taylor"
+    exploration_steps: Literal["code", "aligned"] = "code"
 
 
 class RMAC(Agent):
@@ -68,6 +74,11 @@ class RMAC(Agent):
         self._absolute = settings.inverse == "code"
         self._angle_index = np.flatnonzero(self._angles).tolist()
         self._reference_tm1 = np.zeros(self._n)
+        self._shifted = settings.exploration_steps == "code"
+
+    def _explores(self) -> bool:
+        """The authors' RMAC schedule (``exploration_steps = "code"``) or SAC's."""
+        return explores(self._k, self.episode, self.exploration.interval, self._shifted)
 
     def _start_episode(self) -> None:
         self._u = self._u_start.copy()
@@ -119,7 +130,7 @@ class RMAC(Agent):
     def _learn(self) -> None:
         x = self._x_tm1
         reference_x = self._reference_tm1  # R(x_k) from before the last reference update
-        x_r = self.best_reachable_state(x) if self.exploring else None
+        x_r = self.best_reachable_state(x) if self.policy_learns else None
         self._next_policy = self._policy(self._x_t)  # Algorithm 1, lines 12-13
         if x_r is not None:
             if self._stale:

@@ -53,7 +53,7 @@ class SAC(Agent):
         delta = self._critic_step()
         if self._next_before_update:  # Algorithm 1, line 9: u_{k+1} from the actor before line 10
             self._next_policy = self.actor.value(self._x_t)
-        if self.exploring:
+        if self.policy_learns:  # in the code's greedy episode too: error 0, an LLR stores u_k
             self.actor.update(self._x_tm1, delta * self._du, self._u)
         if not self._next_before_update:
             self._next_policy = self.actor.value(self._x_t)

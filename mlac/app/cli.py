@@ -209,7 +209,10 @@ def _render(args: argparse.Namespace) -> int:
         )
     except ValueError as e:  # RenderError is a ValueError
         raise UsageError(str(e)) from None
-    print(f"wrote {path}: return {trajectory.rewards.sum():.1f} over {trajectory.duration:.2f} s")
+    print(
+        f"wrote {path}: the final greedy episode, return {trajectory.episode_return!r} over "
+        f"{trajectory.duration:.2f} s"
+    )
     return 0
 
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 import time
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from dm_control.rl.control import PhysicsError
@@ -15,7 +16,6 @@ from dm_control.rl.control import PhysicsError
 from mlac.agents import Agent, DivergenceError, make_agent
 from mlac.app.tasks import make_environment, resolve_config, task_info
 from mlac.config import ExperimentConfig, from_dict, to_dict, upgrade
-from mlac.errors import ConfigError
 from mlac.loop import EnvironmentLoop, EpisodeResult
 from mlac.spec import TaskInfo
 
@@ -29,9 +29,12 @@ class ExperimentResult:
       seed: Its seed.
       returns: Return of each episode, shape (episodes,).
       wall_time: Seconds it took.
-      agent: The trained agent.
-      error: Why it stopped early (e.g. divergence), or None; ``returns`` then holds the
+      agent: The trained agent, as it is after the last episode.
+      error: Why it stopped early (a divergence), or None; ``returns`` then holds the
         episodes completed.
+      final_state: The agent's arrays (``Agent.state_dict``) at the start of the last
+        episode, the one ``returns[-1]`` scores (the greedy final episode); None when the
+        experiment stopped before it.
     """
 
     config: ExperimentConfig
@@ -40,10 +43,17 @@ class ExperimentResult:
     wall_time: float
     agent: Agent
     error: str | None = None
+    final_state: dict[str, np.ndarray] | None = None
 
     def save_agent(self, path: str | Path) -> Path:
-        """Writes the trained agent and its configuration to one ``.npz`` (``save_agent``)."""
-        return save_agent(path, self.agent, self.config)
+        """Writes the agent as it was at the start of the final episode (after the last one
+        when the experiment stopped early) with its configuration (``save_agent``), so that
+        ``replay_final_episode`` repeats the final episode and its return."""
+        if self.final_state is None:
+            return save_agent(path, self.agent, self.config, self.seed, len(self.returns))
+        return save_agent(
+            path, self.agent, self.config, self.seed, self.config.episodes - 1, self.final_state
+        )
 
 
 def run_experiment(
@@ -69,33 +79,81 @@ def run_experiment(
     returns: list[float] = []
     hooks = [lambda episode: returns.append(episode.episode_return)]
     loop = EnvironmentLoop(environment, agent, hooks=hooks + ([on_episode] if on_episode else []))
-    error = None
+    error, final_state = None, None
+    last = config.episodes - 1
     try:
-        loop.run(config.episodes, config.agent.greedy_final_episode)
-    except ConfigError:  # a configuration error stops the run with its message
-        raise
-    except (DivergenceError, PhysicsError, ValueError, FloatingPointError) as e:
-        error = f"seed {seed} stopped in episode {len(returns)}: {e}"
+        for episode in range(config.episodes):
+            if episode == last:
+                final_state = agent.state_dict()  # copies: what the final episode starts from
+            loop.run_episode(greedy=config.agent.greedy_final_episode and episode == last)
+    except DIVERGENCE as e:  # only a divergence; any other error stops the run with its message
+        error = f"seed {seed} diverged in episode {len(returns)}: {type(e).__name__}: {e}"
+        final_state = None
     wall = time.perf_counter() - start
-    return ExperimentResult(config, seed, np.array(returns), wall, agent, error)
+    return ExperimentResult(config, seed, np.array(returns), wall, agent, error, final_state)
+
+
+#: What ends one experiment as a result (its episodes so far and why), not the whole run: the
+#: agent's divergence checks, MuJoCo's simulation failures and floating-point errors.
+DIVERGENCE = (DivergenceError, PhysicsError, FloatingPointError, np.linalg.LinAlgError)
 
 
 # ------------------------------------------------------------------ agent files
 
 
-def save_agent(path: str | Path, agent: Agent, config: ExperimentConfig) -> Path:
+def save_agent(
+    path: str | Path,
+    agent: Agent,
+    config: ExperimentConfig,
+    seed: int = 0,
+    episode: int | None = None,
+    state: dict[str, np.ndarray] | None = None,
+) -> Path:
     """Writes an agent to one ``.npz`` file: its approximators' arrays and, as JSON, the
-    experiment's resolved configuration and the task's bounds (no pickle)."""
+    experiment's resolved configuration, the task's bounds, the experiment's seed and the
+    episode the arrays precede (no pickle).
+
+    Args:
+      path: The file.
+      agent: The agent.
+      config: Its experiment's resolved configuration.
+      seed: The experiment's seed (the environment's random state derives from it).
+      episode: The index of the episode the arrays precede (default: after ``config``'s
+        episodes).
+      state: The arrays to write (default: ``agent.state_dict()``).
+    """
     path = Path(path)
-    meta = json.dumps({"config": to_dict(config), "task": agent.task.to_json()})
+    episode = config.episodes if episode is None else episode
+    meta = {"config": to_dict(config), "task": agent.task.to_json(), "seed": seed}
+    meta["episode"] = episode
     tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, __meta__=np.array(meta), **agent.state_dict())
+    arrays = agent.state_dict() if state is None else state
+    np.savez(tmp, __meta__=np.array(json.dumps(meta)), **arrays)
     tmp.replace(path)
     return path
 
 
-def read_agent_file(path: str | Path) -> tuple[ExperimentConfig, TaskInfo, dict[str, np.ndarray]]:
-    """Reads a file written by ``save_agent``: (config, task info, arrays).
+class AgentFile(NamedTuple):
+    """What an agent file holds (``read_agent_file``).
+
+    Attributes:
+      config: The experiment's resolved configuration.
+      task: The task's bounds and angle mask.
+      arrays: The approximators' arrays.
+      seed: The experiment's seed (0 in files of earlier versions).
+      episode: The index of the episode the arrays precede (None in files of earlier
+        versions, which hold the agent after its last episode).
+    """
+
+    config: ExperimentConfig
+    task: TaskInfo
+    arrays: dict[str, np.ndarray]
+    seed: int
+    episode: int | None
+
+
+def read_agent_file(path: str | Path) -> AgentFile:
+    """Reads a file written by ``save_agent``.
 
     Raises:
       ValueError: When the file is missing, not an agent file or corrupt.
@@ -109,9 +167,10 @@ def read_agent_file(path: str | Path) -> tuple[ExperimentConfig, TaskInfo, dict[
         meta = json.loads(str(arrays.pop("__meta__")))
         config = from_dict(upgrade(meta["config"]))  # files of earlier versions load too
         task = TaskInfo.from_json(meta["task"])
+        seed, episode = int(meta.get("seed", 0)), meta.get("episode")
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         raise ValueError(f"{path} is not a readable mlac agent file ({e})") from None
-    return config, task, arrays
+    return AgentFile(config, task, arrays, seed, None if episode is None else int(episode))
 
 
 def load_agent(
@@ -129,13 +188,50 @@ def load_agent(
     Raises:
       ValueError: When the file is missing or not a readable agent file.
     """
-    config, saved_task, arrays = read_agent_file(path)
-    agent = make_agent(config, task or saved_task, np.random.default_rng(seed))
+    saved = read_agent_file(path)
+    agent = make_agent(saved.config, task or saved.task, np.random.default_rng(seed))
     try:
-        agent.load_state_dict(arrays)
+        agent.load_state_dict(saved.arrays)
     except (KeyError, ValueError) as e:
         raise ValueError(
             f"{path}: the agent's arrays do not match its configuration ({e})"
         ) from None
+    agent.episode = saved.episode - 1 if saved.episode else agent.episode
     agent.exploring = False
-    return agent, config
+    return agent, saved.config
+
+
+def replay_final_episode(
+    path: str | Path,
+    step_hooks: Sequence[Callable[[Agent, np.ndarray, object], None]] = (),
+    wrap: Callable[[object], object] | None = None,
+) -> tuple[EpisodeResult, Agent, object]:
+    """Runs the greedy final episode of the experiment that saved ``path`` once more, through
+    the code path of the training (``EnvironmentLoop.run_episode(greedy=True)``, ``update``
+    and the greedy episode's learning rule included): the agent as it was at the start of
+    that episode, in the environment of the experiment's seed reset as often as before it.
+    Its return equals the experiment's final return (``returns.csv``) whenever that episode
+    was greedy and the task draws its random numbers only at resets (the pendulum: one
+    fixed initial state).
+
+    Args:
+      path: An agent file of ``mlac train`` (``agent-seed<S>.npz``).
+      step_hooks: Called with (agent, action, timestep) after every step (recording).
+      wrap: Wraps the environment before the episode (e.g. a recorder of its states).
+
+    Returns:
+      (the episode's result, the agent after it, the environment).
+
+    Raises:
+      ValueError: When the file is missing or not a readable agent file.
+    """
+    saved = read_agent_file(path)
+    environment = make_environment(saved.config, saved.seed)
+    for _ in range(saved.episode or 0):  # the task's random state as at the final episode
+        environment.reset()
+    agent, _ = load_agent(path, task_info(environment), saved.seed)
+    if wrap is not None:
+        environment = wrap(environment)
+    loop = EnvironmentLoop(environment, agent, step_hooks=step_hooks)
+    loop.episodes_done = saved.episode or 0  # the result carries the episode's index
+    return loop.run_episode(greedy=True), agent, environment

@@ -30,13 +30,36 @@ def saturate(u: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     return np.minimum(np.maximum(u, low), high)
 
 
-def exploration(
-    k: int, sigma: float, interval: int, rng: np.random.Generator, m: int
-) -> np.ndarray:
-    """Algorithm 1, line 21: Delta u_k ~ N(0, sigma^2), drawn fresh every ``interval`` steps
-    (k mod interval == 0) and zero in between (the authors' schedule; interval 1 draws on
-    every step)."""
-    if k % interval or sigma == 0.0:
+# What the authors' code learns in its greedy final episode (``greedy_learning = "code"``):
+# SAC everything, MLAC all but the actor, RMAC nothing (reference/libacrl.md sections 6, 8).
+GREEDY_LEARNING_OF_THE_CODE = {"sac": "all", "mlac": "models", "rmac": "none"}
+
+
+def greedy_learning(algo: str, setting: str) -> str:
+    """What learns in a greedy episode: "all", "models" (the critic and the process and
+    reward models, not the actor or the reference model) or "none"; ``setting`` "code" is
+    the authors' code's rule for ``algo``."""
+    return GREEDY_LEARNING_OF_THE_CODE[algo] if setting == "code" else setting
+
+
+def explores(k: int, episode: int, interval: int, shifted: bool = False) -> bool:
+    """Whether step k of an episode gets a fresh exploration draw (Algorithm 1, lines 3 and
+    21, on the authors' schedule).
+
+    Every ``interval`` steps, from step 0 (k mod interval == 0; interval 1 is Algorithm 1
+    literally); ``shifted`` is RMAC's schedule in the authors' code: the action chosen at
+    step k - 1 with k - 1 mod interval == 0 is explored (steps 1, 4, ..., 97 of 100 at
+    interval 3), and the first action u_0 only in the experiment's first episode (0).
+    """
+    if not shifted:
+        return k % interval == 0
+    return episode == 0 if k == 0 else (k - 1) % interval == 0
+
+
+def exploration(explored: bool, sigma: float, rng: np.random.Generator, m: int) -> np.ndarray:
+    """Algorithm 1, line 21: Delta u_k ~ N(0, sigma^2) on a step that ``explores``, and
+    exactly zero on the others (the draw is not held)."""
+    if not explored or sigma == 0.0:
         return np.zeros(m)
     return sigma * rng.standard_normal(m)
 

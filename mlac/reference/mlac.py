@@ -79,7 +79,7 @@ def mlac_step(
     discount_t: float,
     x_t: np.ndarray,
     first_step: bool,
-    exploring: bool = True,
+    policy_learns: bool = True,
 ) -> MLACStep:
     """Learns from (x_k, u_k, r_{k+1}, x_{k+1}) and chooses pi(x_{k+1}) (Algorithm 1, MLAC).
 
@@ -96,7 +96,8 @@ def mlac_step(
       discount_t: 0 at a termination, else 1.
       x_t: x_{k+1}.
       first_step: Whether k = 0 (the actor has not changed since u_pol_tm1 was selected).
-      exploring: False in a greedy episode: no actor update.
+      policy_learns: False for a step whose actor does not learn (a greedy episode
+        under ``greedy_learning`` "models"; ``greedy_learning`` says which).
     """
     # Line 7, eq. (1a): the TD error of the critic before its update.
     v_tm1 = critic.value(x_tm1)[0]
@@ -109,7 +110,7 @@ def mlac_step(
     # with g taken at the current actor's output at x_k (under Algorithm 1's order, u_pol_tm1
     # came from the actor before its last update) or at the selected action.
     g = None
-    if exploring:
+    if policy_learns:
         current = algorithm1 and settings.gradient_at == "current" and not first_step
         u_pol = (
             saturate(actor.value(x_tm1), task.action_low, task.action_high)

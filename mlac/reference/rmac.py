@@ -102,7 +102,7 @@ def rmac_step(
     r_t: float,
     discount_t: float,
     x_t: np.ndarray,
-    exploring: bool = True,
+    policy_learns: bool = True,
 ) -> RMACStep:
     """Learns from (x_k, u_k, r_{k+1}, x_{k+1}) and chooses u_{k+1} (Algorithm 1, RMAC).
 
@@ -118,7 +118,8 @@ def rmac_step(
       r_t: r_{k+1}.
       discount_t: 0 at a termination, else 1.
       x_t: x_{k+1}.
-      exploring: False in a greedy episode: no reference-model update.
+      policy_learns: False for a step whose reference model does not learn (a greedy episode
+        under ``greedy_learning`` "models"; ``greedy_learning`` says which).
     """
     # Line 7, eq. (1a): the TD error of the critic before its update.
     v_tm1 = critic.value(x_tm1)[0]
@@ -126,7 +127,7 @@ def rmac_step(
     delta = td_error(r_t, discount_t, settings.gamma, v_tm1, v_t)
     # Lines 12-13: u_{k+1} from R and f as they are before this step's updates.
     reference_t, policy_t = rmac_policy(settings, task, process, reference, x_t, x_tm1, u_tm1)
-    if exploring:
+    if policy_learns:
         # Line 14: the best reachable state from x_k.
         x_r = best_reachable_state(task, critic, process, x_tm1)
         # Line 15, eq. (5): eta <- eta + alpha_r (x_r - x^_{k+1}) grad R(x_k), with

@@ -34,7 +34,7 @@ def sac_step(
     r_t: float,
     discount_t: float,
     x_t: np.ndarray,
-    exploring: bool = True,
+    policy_learns: bool = True,
 ) -> SACStep:
     """Learns from (x_k, u_k, r_{k+1}, x_{k+1}) and chooses pi(x_{k+1}) (Algorithm 1, SAC).
 
@@ -48,7 +48,8 @@ def sac_step(
       r_t: r_{k+1}.
       discount_t: 0 at a termination, else 1.
       x_t: x_{k+1}.
-      exploring: False in a greedy episode: no actor update.
+      policy_learns: False for a step whose actor does not learn (a greedy episode
+        under ``greedy_learning`` "models"; ``greedy_learning`` says which).
     """
     # Line 7, eq. (1a): the TD error of the critic before its update.
     v_tm1 = critic.value(x_tm1)[0]
@@ -59,7 +60,7 @@ def sac_step(
     policy_before = actor.value(x_t) if next_before_update else None
     # Line 10, eq. (2): the actor moves along the explored direction,
     # theta_a <- theta_a + alpha_a delta_k Delta u_k grad pi(x_k) (an LLR actor stores u_k).
-    if exploring:
+    if policy_learns:
         actor.update(x_tm1, delta * du_tm1, u_tm1)
     # The authors' code ("code") chooses the next action only after line 10.
     policy_t = policy_before if next_before_update else actor.value(x_t)
