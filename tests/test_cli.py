@@ -91,8 +91,8 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
     monkeypatch.setattr(train_module, "run_experiment", flaky)
     out = tmp_path / "run"
     argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "4", "--seeds", "2"]
-    assert main([*argv, "--workers", "1", "--out", str(out), "--quiet"]) == 1
-    assert "seed 1 stopped in episode" in capsys.readouterr().err
+    assert main([*argv, "--workers", "1", "--out", str(out), "--quiet"]) == 0  # a result
+    assert "seed 1 diverged in episode" in capsys.readouterr().err
     returns = read_returns(out)
     assert [e for s, e in returns if s == 0] == [0, 1, 2, 3]
     meta = json.loads((out / "config.json").read_text())

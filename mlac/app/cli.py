@@ -67,12 +67,13 @@ def _train(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
     for _, error in sorted(result.errors.items()):
-        print(f"mlac: {error}", file=sys.stderr)
+        print(f"mlac: {error} (its episodes are in returns.csv)", file=sys.stderr)
     if finals:
+        diverged = f", {len(result.errors)} diverged" if result.errors else ""
         print(
             f"{len(finals)} experiment(s) of {config.episodes} episodes in "
-            f"{result.wall_time:.1f} s; mean final return {sum(finals) / len(finals):.1f}; "
-            f"results in {result.out}"
+            f"{result.wall_time:.1f} s{diverged}; mean final return "
+            f"{sum(finals) / len(finals):.1f}; results in {result.out}"
         )
     if args.video and (result.out / f"agent-seed{seeds[0]}.npz").is_file():
         from render import render_agent
@@ -80,7 +81,7 @@ def _train(args: argparse.Namespace) -> int:
         agent = result.out / f"agent-seed{seeds[0]}.npz"
         video, _ = render_agent(agent, result.out / "swingup.mp4")
         print(f"video: {video}")
-    return 1 if result.errors else 0
+    return 0
 
 
 def _configure(args: argparse.Namespace):
@@ -178,17 +179,19 @@ def _reproduce(args: argparse.Namespace) -> int:
         raise
     except (StudyError, ValueError) as e:
         raise UsageError(str(e)) from None
-    for error in result.errors:
-        print(f"mlac: {error}", file=sys.stderr)
+    diverged = [(n, e) for n, seeds in result.errors.items() for e in seeds.values()]
+    for name, error in diverged:
+        print(f"mlac: {name}: {error} (counted in the report)", file=sys.stderr)
     if result.returns:
         consolidate(out, result.returns)
         reference = load_reference_runs(Path(args.reference)) if args.reference else None
-        report = write_report(out, result.returns, reference)
+        report = write_report(out, result.returns, reference, errors=result.errors)
         print(
             f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; "
-            f"{len(result.returns)} configuration(s) complete; report: {report}"
+            f"{len(result.returns)} configuration(s) complete, {len(diverged)} experiment(s) "
+            f"diverged; report: {report}"
         )
-    return 1 if result.errors else 0
+    return 0
 
 
 def _parse_size(text: str) -> tuple[int, int]:

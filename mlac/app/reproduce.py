@@ -40,14 +40,15 @@ class StudyResult:
 
     Attributes:
       returns: ``<tuning>_<algo>_<approx>`` -> (experiments, episodes) returns, for the
-        configurations whose experiments all finished.
-      errors: Experiments that stopped early, with why.
+        configurations whose experiments are all on disk; a diverged experiment's row holds
+        the episodes it completed, then NaN.
+      errors: ``<tuning>_<algo>_<approx>`` -> seed -> why that experiment diverged.
       wall_time: Seconds this call spent running experiments.
       ran: Number of experiments this call ran (the others were already on disk).
     """
 
     returns: dict[str, np.ndarray]
-    errors: list[str]
+    errors: dict[str, dict[int, str]]
     wall_time: float
     ran: int
 
@@ -116,10 +117,10 @@ def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool
 
 
 def _run_one(config_data: dict, seed: int, path: str, digest: str, report) -> tuple:
+    """One experiment into its file; a diverged one is a result too (its episodes and why)."""
     config = from_dict(config_data)
     result = run_experiment(config, seed, lambda r: report(r.episode_return))
-    if result.error is None:
-        write_experiment(Path(path), result.returns, seed, digest, result.wall_time)
+    write_experiment(Path(path), result.returns, seed, digest, result.wall_time, result.error)
     return path, result.error
 
 
@@ -140,7 +141,10 @@ def run_study(
 
     Each finished experiment is one small file ``<out>/<name>/seed-XX.npz`` written
     atomically, so an interrupted study resumes where it stopped; a corrupt or truncated
-    file is reported by name and recomputed.
+    file is reported by name and recomputed.  An experiment that diverges is a result as
+    well: its file holds the episodes it completed and why it stopped, and the report counts
+    it.  Any other error (a configuration or programming error) stops the study at once
+    with its message; the experiments already written stay.
 
     Raises:
       StudyError: When ``out`` holds results of other configurations (and not ``force``).
@@ -175,39 +179,46 @@ def run_study(
     workers = max(1, min(workers or os.cpu_count() or 1, max(len(jobs), 1)))
     bar = Progress(len(jobs) * episodes, stream=stream, enabled=progress and bool(jobs))
     start = time.perf_counter()
-    errors = [e for _, e in run_jobs(_run_one, jobs, workers, bar) if e]
+    for _ in run_jobs(_run_one, jobs, workers, bar):
+        pass
     wall = time.perf_counter() - start
     if jobs:
         manifest = out / "study.json"
         data = json.loads(manifest.read_text())
         data["last_run"] = {"experiments": len(jobs), "workers": workers, "wall_time_s": wall}
         atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
-    returns = collect(out, configs, experiments)
+    returns, errors = collect(out, configs, experiments)
     return StudyResult(returns, errors, wall, len(jobs))
 
 
 def collect(
     out: Path, configs: dict[str, ExperimentConfig], experiments: int
-) -> dict[str, np.ndarray]:
-    """The returns of every configuration whose experiments 0..experiments-1 are all on disk."""
-    returns = {}
+) -> tuple[dict[str, np.ndarray], dict[str, dict[int, str]]]:
+    """(returns, errors) of every configuration whose experiments 0..experiments-1 are all on
+    disk: (experiments, episodes) arrays, a diverged experiment's row padded with NaN after
+    the episodes it completed, and name -> seed -> why it diverged."""
+    returns, errors = {}, {}
     for name, config in configs.items():
         digest = config_hash(config)
-        rows = []
+        rows = np.full((experiments, config.episodes), np.nan)
+        diverged = {}
         for seed in range(experiments):
+            path = out / name / f"seed-{seed:02d}.npz"
             try:
-                rows.append(
-                    read_experiment(out / name / f"seed-{seed:02d}.npz", config.episodes, digest)[0]
-                )
+                values, _, error = read_experiment(path, config.episodes, digest)
             except CorruptResult:
                 break
-        if len(rows) == experiments:
-            returns[name] = np.stack(rows)
-    return returns
+            rows[seed, : values.size] = values
+            if error:
+                diverged[seed] = error
+        else:
+            returns[name], errors[name] = rows, diverged
+    return returns, errors
 
 
 def consolidate(out: Path, returns: dict[str, np.ndarray]) -> Path:
-    """Writes ``returns.npz``: one (experiments, episodes) array per configuration."""
+    """Writes ``returns.npz``: one (experiments, episodes) array per configuration (NaN after
+    the last episode of a diverged experiment)."""
     path = out / "returns.npz"
     tmp = out / ".returns.tmp.npz"
     np.savez_compressed(tmp, **returns)

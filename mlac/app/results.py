@@ -39,9 +39,15 @@ class CorruptResult(ValueError):
 
 
 def write_experiment(
-    path: Path, returns: np.ndarray, seed: int, digest: str, wall_time: float
+    path: Path,
+    returns: np.ndarray,
+    seed: int,
+    digest: str,
+    wall_time: float,
+    error: str | None = None,
 ) -> None:
-    """Writes one experiment's returns atomically as ``.npz`` (no pickle)."""
+    """Writes one experiment's returns atomically as ``.npz`` (no pickle); a diverged
+    experiment's file holds the episodes it completed and ``error``, why it stopped."""
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
     np.savez(
         tmp,
@@ -49,26 +55,35 @@ def write_experiment(
         seed=np.array(seed),
         config_hash=np.array(digest),
         wall_time=np.array(wall_time),
+        error=np.array(error or ""),
     )
     tmp.replace(path)
 
 
-def read_experiment(path: Path, episodes: int, digest: str) -> tuple[np.ndarray, float]:
-    """Reads and checks one experiment file: (returns, wall time).
+def read_experiment(
+    path: Path, episodes: int, digest: str
+) -> tuple[np.ndarray, float, str | None]:
+    """Reads and checks one experiment file: (returns, wall time, why it diverged or None).
+
+    A finished experiment holds ``episodes`` finite returns; a diverged one the finite
+    returns of the episodes it completed (fewer) and the reason.
 
     Raises:
-      CorruptResult: When it cannot be read, is of another configuration, or does not hold
-        ``episodes`` finite returns.
+      CorruptResult: When it cannot be read, is of another configuration, or its returns
+        are not as described.
     """
     try:
         with np.load(path, allow_pickle=False) as data:
             returns = np.asarray(data["returns"], np.float64)
             found = str(data["config_hash"])
             wall = float(data["wall_time"])
+            error = str(data["error"]) if "error" in data.files else ""
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         raise CorruptResult(f"{path}: unreadable ({e})") from None
     if found != digest:
         raise CorruptResult(f"{path}: written for another configuration ({found} != {digest})")
-    if returns.shape != (episodes,) or not np.isfinite(returns).all():
+    complete = returns.shape == (episodes,)
+    partial = returns.ndim == 1 and returns.size < episodes and bool(error)
+    if not (complete or partial) or not np.isfinite(returns).all():
         raise CorruptResult(f"{path}: expected {episodes} finite returns, got {returns.shape}")
-    return returns, wall
+    return returns, wall, error or None
