@@ -91,3 +91,12 @@ def test_unsupported_env_is_refused(name):
         optimum.compute_optimum(name)
     with pytest.raises(ValueError, match="supported: pendulum/swingup"):
         optimum.load_optimum(name)
+
+
+def test_the_cli_prints_the_cached_optimum(capsys):
+    from mlac.app.cli import main
+
+    assert main(["optimum"]) == 0
+    cached = optimum.load_optimum()
+    assert f"optimal return {cached.episode_return:.4f}" in capsys.readouterr().out
+    assert main(["optimum", "--env", "pendulum/balance"]) == 2

@@ -1,4 +1,5 @@
-"""The ``mlac`` command line: ``train``, ``reproduce``, ``render``, ``bench`` and ``demo``."""
+"""The ``mlac`` command line: ``train``, ``reproduce``, ``render``, ``bench``, ``optimum`` and
+``demo``."""
 
 from __future__ import annotations
 
@@ -230,6 +231,26 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _optimum(args: argparse.Namespace) -> int:
+    """Prints the task's optimal return (the committed cache, or computed anew)."""
+    from mlac.app.optimum import compute_optimum, load_optimum, write_cache
+
+    try:
+        found = compute_optimum(args.env) if args.compute else load_optimum(args.env)
+    except ValueError as e:  # an environment without an optimum
+        raise UsageError(str(e)) from None
+    if found is None:
+        raise UsageError(f"no cached optimum for {args.env}; run mlac optimum --compute")
+    if args.compute:
+        print(f"wrote {write_cache(found)}")
+    print(
+        f"{found.env}: optimal return {found.episode_return:.4f} (the DP policy's rollout "
+        f"{found.dp_return:.4f}; grid {found.n_theta} x {found.n_omega} states, "
+        f"{found.n_inputs} inputs; L-BFGS-B ftol {found.ftol:g}, gtol {found.gtol:g})"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mlac`` command."""
     parser = argparse.ArgumentParser(
@@ -305,6 +326,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--env", help="also time the agents' steps on this environment (as train --env)"
     )
     bench.set_defaults(func=_bench)
+
+    opt = sub.add_parser("optimum", help="the best achievable return of the swing-up task")
+    opt.add_argument("--env", default="pendulum/swingup", help="the task (pendulum/swingup)")
+    opt.add_argument(
+        "--compute", action="store_true", help="compute it anew (about a minute) and cache it"
+    )
+    opt.set_defaults(func=_optimum)
 
     demo = sub.add_parser("demo", help="run one episode of a hand-made swing-up controller")
     demo.add_argument("--task", default="swingup", choices=["swingup", "balance"])
