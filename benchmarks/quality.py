@@ -1,11 +1,20 @@
-"""The learning-quality benchmark: 10 seeds x 600 episodes of each Table I configuration.
+"""The learning-quality benchmark: 30 seeds x 600 episodes of each Table I configuration.
 
-Usage: python benchmarks/quality.py [--seeds 10] [--episodes 600] [--out runs/quality]
+Usage: python benchmarks/quality.py [--seeds 30] [--episodes 600] [--out runs/quality]
        [--only mlac-llr-best ...] [--set NAME=VALUE ...] [--workers N]
-Prints, per configuration, the mean return of episodes 1-50 and 41-50, the last 50 learning
-episodes and the final greedy episode, with 95 % confidence intervals over seeds, then the
-quality bars with the measured value and whether each is met.  ``--set`` changes a field
-of every configuration that has it (e.g. ``--set agent.update_order='"code"'``).
+
+Prints, per configuration, the study's metrics (``mlac.app.analysis.metrics``, the same
+functions as ``mlac reproduce``'s report): the experiments finished, diverged and failed
+(diverged, or a last-50 mean below -1500), and for the first 50 learning episodes, the last
+50 learning episodes before the greedy final one, and the greedy final episode: the mean,
+median and IQM over the finished seeds, each with its 95 % BCa bootstrap interval
+(``scipy.stats.bootstrap``, 10,000 resamples); the first learning episode at which the mean
+curve reaches -1000; and the gap of the final greedy mean to the task's optimum where it is
+known.  It writes them to ``<out>/summary.json``.  There are no pass/fail bars: the earlier
+10-seed bars were miscalibrated and were retired (issue 13); compare configurations, or a
+``--set`` change against the defaults, by their intervals.  ``--set`` changes a field of
+every configuration that has it (e.g. ``--set agent.update_order='"code"'``).  All 12
+configurations at 30 seeds take about 30 minutes on 2 cores.
 """
 
 from __future__ import annotations
@@ -18,26 +27,47 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
+from mlac.app import analysis
 from mlac.app.cli import toml_value
-from mlac.app.stats import mean_ci
 from mlac.app.train import train
 
-# (configuration, metric, threshold): the quality bars, each "mean >= threshold".
-CRITERIA = [
-    ("mlac-llr-quick", "ep41-50", -1300.0),
-    ("mlac-llr-best", "final", -880.0),
-    ("sac-rbf-best", "final", -1200.0),
-] + [
-    (f"{algo}-{approx}-{tuning}", "final", -1500.0)
-    for tuning in cfg.TUNINGS
-    for algo in cfg.ALGORITHMS
-    for approx in cfg.APPROXIMATORS
-]
+
+def padded(returns: dict[int, np.ndarray], episodes: int) -> np.ndarray:
+    """Seed -> returns (shorter where an experiment diverged) as (seeds, episodes), NaN after
+    the episodes a diverged experiment completed."""
+    r = np.full((len(returns), episodes), np.nan)
+    for i, seed in enumerate(sorted(returns)):
+        values = np.asarray(returns[seed], dtype=np.float64)[:episodes]
+        r[i, : values.size] = values
+    return r
+
+
+def summary_line(name: str, m: dict) -> str:
+    """One configuration's metrics as printed."""
+    w: analysis.Windows = m["windows"]
+    f: analysis.Failures = m["failures"]
+    parts = [
+        f"{name}: n {m['finished']} of {m['experiments']}, failures {f.count} "
+        f"(diverged {len(f.diverged)}, below {analysis.FAIL_LEVEL:.0f}: {len(f.below)})"
+    ]
+    for which in analysis.METRIC_WINDOWS:
+        if m[f"{which}_mean"] is None:
+            continue
+        parts.append(
+            f"  {which} ({w.describe(which)}): mean {m[f'{which}_mean']}, "
+            f"median {m[f'{which}_median']}, IQM {m[f'{which}_iqm']}"
+        )
+    gap = m["final_gap_percent"]
+    parts.append(
+        f"  mean curve at {analysis.SWUNG_UP:.0f}: {m['episode_at_-1000'] or 'never'}; "
+        + ("gap to the optimum unknown" if gap is None else f"gap to the optimum {gap.value:.1f} %")
+    )
+    return "\n".join(parts)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--episodes", type=int, default=600)
     parser.add_argument("--out", default="runs/quality")
     parser.add_argument("--workers", type=int)
@@ -57,29 +87,24 @@ def main() -> None:
     }
     overrides = [(f, toml_value(v)) for f, _, v in (item.partition("=") for item in args.set)]
     configs = cfg.set_where_present(configs, overrides)
+    optimum = {}
     for name, config in configs.items():
         result = train(
             config, range(args.seeds), Path(args.out) / name, args.workers, progress=False
         )
-        r = np.stack([v for v in result.returns.values() if len(v) == args.episodes])
-        summary = {}
-        for label, block in [
-            ("first50", r[:, :50]),
-            ("ep41-50", r[:, 40:50]),
-            ("last50", r[:, -51:-1]),
-            ("final", r[:, -1:]),
-        ]:
-            m, lo, hi = mean_ci(block.mean(axis=1))
-            summary[label] = [round(float(m), 1), round(float(lo), 1), round(float(hi), 1)]
-        summary["wall_s"] = round(result.wall_time, 1)
-        rows[name] = summary
-        print(name, json.dumps(summary), flush=True)
+        if config.env not in optimum:
+            optimum[config.env] = analysis.task_optimum(config.env)
+        m = analysis.metrics(
+            padded(result.returns, config.episodes),
+            config.agent.greedy_final_episode,
+            optimum[config.env],
+        )
+        record = analysis.metrics_record(m)
+        record["diverged_seeds"] = {str(s): e for s, e in sorted(result.errors.items())}
+        record["wall_s"] = round(result.wall_time, 1)
+        rows[name] = record
+        print(summary_line(name, m), flush=True)
     print(f"total wall time {time.perf_counter() - start:.0f} s")
-    for name, metric, threshold in CRITERIA:
-        if name in rows:
-            value = rows[name][metric][0]
-            verdict = "met" if value >= threshold else "NOT met"
-            print(f"{name:16s} {metric:8s} {value:8.1f} >= {threshold:7.1f}  {verdict}")
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "summary.json").write_text(
         json.dumps({"set": args.set, "seeds": args.seeds, "rows": rows}, indent=1) + "\n"

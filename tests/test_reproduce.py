@@ -1,15 +1,13 @@
-"""``mlac reproduce``: a tiny study end to end, resumption, the statistics and the claims logic."""
+"""``mlac reproduce``: a tiny study end to end, resumption, the manifest (the statistics and
+the findings' verdicts: ``test_analysis.py``)."""
 
 import json
 
 import numpy as np
 import pytest
-from scipy import stats
 
-from mlac.app import analysis
 from mlac.app.cli import main
 from mlac.app.reproduce import StudyError, collect, run_study, study_configs
-from mlac.app.stats import bootstrap_ci, iqm, mean_ci
 
 
 def tiny(out, **kwargs):
@@ -35,8 +33,17 @@ def test_tiny_study_through_the_cli(tmp_path, monkeypatch):
     ]
     report = (out / "REPORT.md").read_text()
     assert "quick_mlac_llr" in report and "need both tunings" in report
-    header = (out / "metrics.csv").read_text().splitlines()[0]
-    assert header.startswith("configuration,experiments,first50_mean")
+    assert "2 experiments × 5 episodes" in report and "600 episodes on" not in report
+    header = (out / "metrics.csv").read_text().splitlines()[0].split(",")
+    assert header[:6] == [
+        "configuration",
+        "experiments",
+        "finished",
+        "diverged",
+        "failures",
+        "below_-1500",
+    ]
+    assert "first50_median" in header and "diverged_seeds" in header
 
 
 def test_resume_gives_the_same_results_as_one_run(tmp_path, monkeypatch):
@@ -79,87 +86,7 @@ def test_study_has_the_twelve_table_i_configurations():
     assert configs["quick_mlac_llr"].actor.learning_rate == 0.18
     assert configs["best_sac_rbf"].actor.isect == 0.9
     assert configs["best_rmac_llr"].reference.neighbours == 15
-    assert collect(__import__("pathlib").Path("/nonexistent"), configs, 1) == {}
-
-
-def test_statistics_agree_with_scipy():
-    rng = np.random.default_rng(3)
-    x = rng.normal(-1000, 200, size=30)
-    _, low, high = mean_ci(x[:, None])
-    ref = stats.t.interval(0.95, 29, loc=x.mean(), scale=stats.sem(x))
-    assert (low[0], high[0]) == pytest.approx(ref)
-    assert iqm(x) == pytest.approx(stats.trim_mean(x, 0.25))
-    assert iqm(np.arange(8.0)) == pytest.approx(np.mean([2, 3, 4, 5]))
-    lo, hi = bootstrap_ci(x, resamples=9999, seed=0)
-    ref = stats.bootstrap((x,), np.mean, method="percentile", rng=np.random.default_rng(0))
-    assert (lo, hi) == pytest.approx(
-        (ref.confidence_interval.low, ref.confidence_interval.high), rel=1e-12
-    )
-    d = analysis.difference(x + 50, x)
-    assert d.value == pytest.approx(50) and d.low < 50 < d.high
-
-
-def synthetic(first, last, n=30, episodes=600, noise=20.0, seed=0):
-    """Returns whose first 50 and last 50 episodes average ``first`` and ``last``."""
-    rng = np.random.default_rng(seed)
-    curve = np.linspace(first, last, episodes)
-    curve[:50], curve[-50:] = first, last
-    return curve + rng.normal(0, noise, (n, episodes))
-
-
-def paper_like():
-    """A study in which every finding of the paper holds."""
-    q = {  # (first 50, last 50) per configuration, quick tuning
-        "sac_rbf": (-3500, -1300),
-        "sac_llr": (-2500, -900),
-        "mlac_rbf": (-3550, -1250),
-        "mlac_llr": (-1900, -870),
-        "rmac_rbf": (-3500, -1280),
-        "rmac_llr": (-1800, -1000),
-    }
-    b = {
-        "sac_rbf": (-4000, -1100),
-        "sac_llr": (-2600, -880),
-        "mlac_rbf": (-4100, -1150),
-        "mlac_llr": (-2000, -860),
-        "rmac_rbf": (-4100, -1160),
-        "rmac_llr": (-2100, -1300),
-    }
-    out = {}
-    for i, (k, v) in enumerate(q.items()):
-        out[f"quick_{k}"] = synthetic(*v, seed=i)
-    for i, (k, v) in enumerate(b.items()):
-        out[f"best_{k}"] = synthetic(*v, seed=10 + i)
-    # RMAC-LLR's steepest start: its first 10 episodes are the best.
-    out["quick_rmac_llr"][:, :10] += 600
-    return out
-
-
-def test_claims_hold_on_a_paper_like_study():
-    findings = analysis.check_findings(paper_like())
-    assert [f.key for f in findings] == [f"C{i}" for i in range(1, 9)]
-    assert all(f.holds for f in findings), [(f.key, f.evidence) for f in findings if not f.holds]
-
-
-@pytest.mark.parametrize(
-    ("change", "broken"),
-    [
-        (("quick_sac_rbf", 0, 2000), "C1"),  # SAC-RBF's start better than SAC-LLR's
-        (("quick_mlac_rbf", 0, 1500), "C3"),  # MLAC-RBF's start better than SAC-RBF's
-        (("quick_sac_rbf", 1, 390), "C4"),  # SAC-LLR only slightly better at the end
-        (("quick_rmac_llr", 1, 200), "C5"),  # RMAC-LLR reaches the best final return
-        (("best_rmac_llr", 1, 500), "C6"),  # RMAC-LLR better than RMAC-RBF
-        (("best_mlac_rbf", 1, -400), "C7"),  # MLAC-RBF much worse than SAC-RBF
-        (("best_sac_rbf", 0, 600), "C8"),  # best-tuned SAC-RBF starts as quickly
-    ],
-)
-def test_each_claim_can_fail(change, broken):
-    data = paper_like()
-    name, which, shift = change
-    block = slice(0, 50) if which == 0 else slice(-50, None)
-    data[name][:, block] += shift
-    findings = {f.key: f for f in analysis.check_findings(data)}
-    assert not findings[broken].holds, findings[broken].evidence
+    assert collect(__import__("pathlib").Path("/nonexistent"), configs, 1) == ({}, {})
 
 
 def test_the_manifest_keeps_the_last_run(tmp_path, monkeypatch):

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.app.stats import bootstrap_band
+from mlac.app.stats import bootstrap_band, bootstrap_interval
 
 DO_NOTHING_RETURN = -4934.8  # 100 steps hanging down at rest: 100 * -5 pi^2
 
@@ -20,8 +20,12 @@ def learning_curve(
     yardsticks: dict[str, float] | None = None,
     styles: dict[str, dict] | None = None,
     xlim: tuple[float, float] | None = None,
+    finals: dict[str, np.ndarray] | None = None,
 ) -> Path:
     """Writes a PNG of mean learning curves with 95 % percentile-bootstrap bands.
+
+    Rows holding NaN (experiments that diverged) are left out; the legend gives n, and
+    "n of N" where some were left out.
 
     Args:
       curves: Label -> returns of shape (experiments, episodes).
@@ -29,41 +33,98 @@ def learning_curve(
       title: The figure's title.
       x_scale: Episode index -> x value (e.g. 0.05 for minutes of 3 s episodes).
       x_label: Label of the x axis.
-      yardsticks: Label -> return, drawn as horizontal lines.
+      yardsticks: Label -> return, drawn as horizontal dotted lines and named in the legend
+        (a yardstick outside a zoomed range is named there with "off the scale").
       styles: Label -> matplotlib line keywords (colour, line style).
       xlim: The x range shown; the y range then fits the curves inside it.
+      finals: Label -> per-experiment returns of a greedy final episode, drawn on its own
+        in a narrow panel at the right: a marker at the mean with its 95 % bootstrap
+        interval, in the curve's colour.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    finals = {k: v for k, v in (finals or {}).items() if np.isfinite(v).any()}
+    if finals:
+        fig, (ax, side) = plt.subplots(
+            1,
+            2,
+            figsize=(7.8, 4.2),
+            dpi=120,
+            sharey=True,
+            gridspec_kw={"width_ratios": [7, 1], "wspace": 0.05},
+        )
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
     shown_low, shown_high = np.inf, -np.inf
+    colours = {}
     for label, returns in curves.items():
-        returns = np.atleast_2d(returns)
-        mean, low, high = bootstrap_band(returns)
+        returns = np.atleast_2d(np.asarray(returns, dtype=np.float64))
+        total = returns.shape[0]
+        returns = returns[~np.isnan(returns).any(axis=1)]
         x = (np.arange(returns.shape[1]) + 1) * x_scale
+        inside = (x >= xlim[0]) & (x <= xlim[1]) if xlim else np.ones(x.size, bool)
+        n = f"n={returns.shape[0]}" + (f" of {total}" if returns.shape[0] < total else "")
         style = {"lw": 1.2, **(styles or {}).get(label, {})}
-        (line,) = ax.plot(x, mean, label=f"{label} (n={returns.shape[0]})", **style)
-        ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
-        inside = (x >= xlim[0]) & (x <= xlim[1]) if xlim else slice(None)
-        shown_low = min(shown_low, low[inside].min())
-        shown_high = max(shown_high, high[inside].max())
+        if returns.shape[0] and inside.any():
+            x = x[inside]
+            mean, low, high = bootstrap_band(returns[:, inside])
+            (line,) = ax.plot(x, mean, label=f"{label} ({n})", **style)
+            ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
+            shown_low = min(shown_low, low.min())
+            shown_high = max(shown_high, high.max())
+            colours[label] = line.get_color()
+        else:
+            colours[label] = style.get("color")
+    if finals:
+        for i, (label, final) in enumerate(finals.items()):
+            value, ci = bootstrap_interval(final)
+            low, high = (ci.low, ci.high) if np.isfinite(ci.low) else (value, value)
+            side.errorbar(
+                [i],
+                [value],
+                yerr=[[value - low], [high - value]],
+                fmt="o",
+                ms=4,
+                color=colours.get(label),
+                capsize=2,
+                lw=1,
+            )
+            shown_low, shown_high = min(shown_low, low), max(shown_high, high)
+        side.set_xlim(-0.7, len(finals) - 0.3)
+        side.set_xticks(range(len(finals)), list(finals), rotation=90, fontsize=6)
+        side.set_title("greedy final\n(mean, 95 % CI)", fontsize=7)
+        side.grid(alpha=0.3, axis="y")
+    if not np.isfinite(shown_low):
+        shown_low, shown_high = -1.0, 0.0
+    visible = {
+        label: not xlim or shown_low - 200 <= value <= shown_high + 200
+        for label, value in (yardsticks or {}).items()
+    }
     if xlim:
         ax.set_xlim(*xlim)
-        pad = 0.05 * (shown_high - shown_low)
+        near = [v for k, v in (yardsticks or {}).items() if visible[k]]
+        shown_low, shown_high = min([shown_low, *near]), max([shown_high, *near])
+        pad = 0.05 * max(shown_high - shown_low, 1.0)
         ax.set_ylim(shown_low - pad, shown_high + pad)
     for label, value in (yardsticks or {}).items():
-        if not xlim or shown_low - 200 <= value <= shown_high + 200:
-            ax.axhline(value, color="0.5", lw=0.8, ls=":")
-            ax.annotate(label, (ax.get_xlim()[0], value), ha="left", va="bottom", fontsize=7)
+        if visible[label]:
+            ax.axhline(value, color="0.5", lw=0.8, ls=":", label=label)
+            if finals:
+                side.axhline(value, color="0.5", lw=0.8, ls=":")
+        else:
+            ax.plot([], [], color="0.5", lw=0.8, ls=":", label=f"{label}, off the scale")
     ax.set_xlabel(x_label)
     ax.set_ylabel("return per episode")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
+    ax.legend(loc="best", fontsize=7)
+    if not finals:
+        fig.tight_layout()
+    else:
+        fig.subplots_adjust(left=0.1, right=0.97, bottom=0.2, top=0.9)
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp.png")
     fig.savefig(tmp)
