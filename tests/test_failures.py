@@ -87,7 +87,7 @@ def test_a_diverged_seed_is_counted_and_its_configuration_still_reported(tmp_pat
 def test_a_configuration_error_stops_the_study_at_once(tmp_path, monkeypatch):
     failing_in(monkeypatch, seed=0, episode=0, error=ConfigError("agent.x must be 'y'"))
     out = tmp_path / "study"
-    with pytest.raises(ConfigError, match="agent.x must be 'y'"):
+    with pytest.raises(ConfigError, match=r"agent\.x must be 'y'"):
         reproduce.run_study(out, ["quick"], 2, 2, workers=1, progress=False)
     assert not list(out.glob("*/seed-*.npz"))  # the first job failed: nothing else ran
 

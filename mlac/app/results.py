@@ -60,9 +60,7 @@ def write_experiment(
     tmp.replace(path)
 
 
-def read_experiment(
-    path: Path, episodes: int, digest: str
-) -> tuple[np.ndarray, float, str | None]:
+def read_experiment(path: Path, episodes: int, digest: str) -> tuple[np.ndarray, float, str | None]:
     """Reads and checks one experiment file: (returns, wall time, why it diverged or None).
 
     A finished experiment holds ``episodes`` finite returns; a diverged one the finite
