@@ -207,6 +207,7 @@ def test_rmac_uses_every_corner_of_a_two_input_box():
 def test_save_load_gives_the_same_greedy_actions(tmp_path, algo, approx):
     result = trained_agent(algo, approx, episodes=3)
     agent = result.agent
+    agent.load_state_dict(result.final_state)  # the file holds the agent before its final episode
     path = result.save_agent(tmp_path / "agent.npz")
     loaded, config = load_agent(path)
     assert not loaded.exploring and config == result.config
@@ -274,7 +275,7 @@ def test_divergence_stops_with_a_clear_message():
     config = cfg.set_field(cfg.preset("sac", "rbf"), "critic.learning_rate", 1e300)
     config.episodes = 5
     result = run_experiment(config, 0)
-    assert result.error is not None and "seed 0 stopped in episode" in result.error
+    assert result.error is not None and "seed 0 diverged in episode" in result.error
     assert len(result.returns) < 5
 
 

@@ -262,6 +262,41 @@ def write_report(
     return path
 
 
+_GREEDY_LEARNING = {
+    "code": "what the authors' code learns (SAC: critic and actor; MLAC: all but the actor; "
+    "RMAC: nothing)",
+    "all": "everything, as in a learning episode",
+    "models": "the critic and the process model, not the actor or the reference model",
+    "none": "nothing",
+}
+
+
+def _schedule_text(manifest: dict) -> list[str]:
+    """The exploration schedule and the greedy episode's learning rule the study ran under."""
+    agents = [c.get("config", {}).get("agent", {}) for c in manifest.get("configs", {}).values()]
+    if not agents or not all("exploration" in a for a in agents):
+        return []
+
+    def one(values: set, what: str) -> str:
+        return str(next(iter(values))) if len(values) == 1 else f"(differs by {what})"
+
+    interval = one({a["exploration"]["interval"] for a in agents}, "configuration")
+    sigma = one({a["exploration"]["sigma"] for a in agents}, "configuration")
+    rmac = {a["exploration_steps"] for a in agents if "exploration_steps" in a}
+    rmac_text = {
+        "code": "the authors' RMAC schedule, the step after each (1, 4, ... at interval 3), and "
+        "u_0 only in the first episode",
+        "aligned": "the same steps as SAC and MLAC",
+    }.get(one(rmac, "configuration"), "differs by configuration")
+    learning = {a.get("greedy_learning", "models") for a in agents}
+    greedy = _GREEDY_LEARNING.get(one(learning, "configuration"), "differs by configuration")
+    return [
+        f"Schedule: a fresh exploration draw N(0, {sigma}²) every {interval} step(s) of a "
+        f"learning episode, zero in between (SAC and MLAC: from step 0; RMAC: {rmac_text}); "
+        f"in the greedy final episode learns {greedy}."
+    ]
+
+
 def _what_was_run(returns, table, manifest, env) -> list[str]:
     tunings = [t for t in ("quick", "best") if any(n.startswith(f"{t}_") for n in returns)]
     experiments = _counts(m["experiments"] for m in table.values())
@@ -304,6 +339,7 @@ def _what_was_run(returns, table, manifest, env) -> list[str]:
                 else "the first and the last 50 overlap."
             )
         )
+    lines += ["", *_schedule_text(manifest)]
     last = manifest.get("last_run")
     if last:
         lines += [
