@@ -358,6 +358,11 @@ def test_the_report_of_a_small_study_says_what_it_holds(tmp_path, monkeypatch):
     assert (tmp_path / "fig1a.png").is_file() and (tmp_path / "fig1b.png").is_file()
     assert "fig2a" not in report and "![fig1a](fig1a.png)" in report
     assert "../" not in report and "shared" not in report
+    assert "Notes (written by hand" not in report
+    (tmp_path / "NOTES.md").write_text("## Why seed 1 diverged\n\nIts critic blew up.\n")
+    report = write_report(tmp_path, small_study(), errors=errors).read_text()
+    assert "## Notes (written by hand in `NOTES.md`, not generated)" in report
+    assert "Its critic blew up." in report
 
 
 def test_metrics_csv_has_the_median_failure_and_gap_columns():

@@ -189,6 +189,10 @@ def _counts(values) -> str:
     return f"{values[0]}" if len(values) == 1 else f"{values[0]}-{values[-1]}"
 
 
+#: A hand-written file of a study folder that ``write_report`` includes in REPORT.md.
+NOTES = "NOTES.md"
+
+
 def write_report(
     out: Path,
     returns: dict[str, np.ndarray],
@@ -201,7 +205,9 @@ def write_report(
     ``returns``: name -> (experiments, episodes) returns, a diverged experiment's row ending
     in NaN; ``errors``: name -> seed -> why it diverged; ``reference``: from
     ``load_reference_runs``; ``greedy_final``: None reads it from ``out/study.json``
-    (``configs[name]["config"]["agent"]["greedy_final_episode"]``, default true).
+    (``configs[name]["config"]["agent"]["greedy_final_episode"]``, default true).  A
+    hand-written ``out/NOTES.md`` (e.g. the analysis of a failure mode) is included verbatim,
+    under a heading that says so.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -256,6 +262,10 @@ def write_report(
         ]
     if reference:
         lines += _reference_markdown(reference)
+    notes = out / NOTES
+    if notes.is_file():  # the analysis a person wrote about these results, kept verbatim
+        lines += [f"## Notes (written by hand in `{NOTES}`, not generated)", ""]
+        lines += [notes.read_text().strip(), ""]
     lines += _figures_markdown(out, returns, greedy_final, optimum)
     path = out / "REPORT.md"
     atomic_write_text(path, "\n".join(lines))

@@ -67,9 +67,10 @@ def train(
 
     Writes ``returns.csv`` (seed, episode, return), ``config.json`` (the resolved
     configuration, seeds, versions, wall time, errors), ``curve.png`` (mean and 95 %
-    bootstrap band over seeds, with the task's measured zero-action return) and
-    ``agent-seed<S>.npz`` per seed.  Seeds run in parallel processes; each experiment is a
-    pure function of (config, seed), so the results do not depend on ``workers``.
+    bootstrap band over seeds, with the task's measured zero-action return and, where known,
+    its optimum) and ``agent-seed<S>.npz`` per seed (the agent as it was at the start of its
+    final episode, which ``mlac render`` replays).  Seeds run in parallel processes; each
+    experiment is a pure function of (config, seed), so the results do not depend on ``workers``.
 
     Args:
       config: The configuration; the fields its task implies are filled first
@@ -136,12 +137,22 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
         name = f"{config.algo.upper()}-{config.critic.kind.upper()}"
         title = f"{name} on {config.env}"
         nothing = float(baseline_returns(config, "zero", sorted(returns)).mean())
+        yardsticks = {f"doing nothing ({nothing:.1f})": nothing}
+        optimum = _optimum(config)
+        if optimum is not None:
+            yardsticks[f"optimum ({optimum:.1f})"] = optimum
         learning_curve(
-            {title: np.stack(complete)},
-            out / "curve.png",
-            title=title,
-            yardsticks={f"doing nothing ({nothing:.1f})": nothing},
+            {title: np.stack(complete)}, out / "curve.png", title=title, yardsticks=yardsticks
         )
+
+
+def _optimum(config: ExperimentConfig) -> float | None:
+    """The task's best achievable return (``mlac optimum``) where it applies: the task as
+    its optimum was computed, keywords and action repeat at their defaults."""
+    from mlac.app.analysis import task_optimum
+
+    plain = not config.task_kwargs and not config.environment_kwargs
+    return task_optimum(config.env) if plain and config.action_repeat == 1 else None
 
 
 def versions() -> dict[str, str]:
