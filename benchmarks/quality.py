@@ -89,8 +89,8 @@ def main() -> None:
     configs = cfg.set_where_present(configs, overrides)
     optimum = {}
     for name, config in configs.items():
-        result = train(
-            config, range(args.seeds), Path(args.out) / name, args.workers, progress=False
+        result = train(  # a rerun replaces the earlier run's files
+            config, range(args.seeds), Path(args.out) / name, args.workers, False, force=True
         )
         if config.env not in optimum:
             optimum[config.env] = analysis.task_optimum(config.env)
