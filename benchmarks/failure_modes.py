@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import argparse
 import copy
+from pathlib import Path
 
 import numpy as np
 
 from mlac import config as cfg
 from mlac.agents import make_agent
 from mlac.angles import wrap_angle
+from mlac.app.plots import DO_NOTHING_RETURN
 from mlac.app.tasks import make_environment, resolve_config, task_info
 from mlac.loop import EnvironmentLoop
 from mlac.spec import flatten_observation
@@ -91,7 +93,26 @@ def true_input_gradient(config: cfg.ExperimentConfig) -> np.ndarray:
     return change / (2 * h)
 
 
+def mlac_trap(study: Path = Path("runs/paper")) -> None:
+    """From the committed returns: which best MLAC-RBF runs have a 10-episode stretch worse
+    than doing nothing (the trap), and when each first reaches a 10-episode mean of -2000."""
+    with np.load(study / "returns.npz") as data:
+        learning = data["best_mlac_rbf"][:, :-1]
+    means = np.array([np.convolve(r, np.ones(10) / 10, "valid") for r in learning])
+    trapped = np.flatnonzero((means < DO_NOTHING_RETURN).any(axis=1))
+    escape = [int(np.argmax(m > -2000)) + 1 if (m > -2000).any() else None for m in means]
+    print(f"\nMLAC-RBF (best), {study}: {len(trapped)} of {len(means)} runs have 10 episodes in")
+    print(f"a row worse than doing nothing ({DO_NOTHING_RETURN}); their worst 10-episode means:")
+    print(f"{means[trapped].min(axis=1).max():.0f} to {means[trapped].min(axis=1).min():.0f}.")
+    left = [e for e in escape if e is not None]
+    never = [seed for seed, e in enumerate(escape) if e is None]
+    print(f"First 10-episode mean above -2000: episodes {min(left)} to {max(left)}; never:")
+    print(f"seeds {never} (last-50 means {learning[never, -50:].mean(axis=1).max():.0f} to ")
+    print(f"{learning[never, -50:].mean(axis=1).min():.0f}).")
+
+
 def mlac_part() -> None:
+    mlac_trap()
     config = resolve_config(cfg.preset("mlac", "rbf", "best"))
     truth = true_input_gradient(config)
     print(f"\nMLAC-RBF (best): the plant's df/du at the bottom = {np.round(truth, 4).tolist()}")
