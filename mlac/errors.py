@@ -7,3 +7,8 @@ class ConfigError(ValueError):
 
 class DivergenceError(RuntimeError):
     """A learning experiment produced a non-finite state, value or TD error."""
+
+
+class NonFiniteError(DivergenceError, ValueError):
+    """An approximator was given a non-finite input, error or target: within a learning
+    experiment a divergence (the experiment's result), for a direct caller a bad value."""

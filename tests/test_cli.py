@@ -97,6 +97,7 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
     assert [e for s, e in returns if s == 0] == [0, 1, 2, 3]
     meta = json.loads((out / "config.json").read_text())
     assert "1" in meta["errors"]
+    assert (out / "agent-seed0.npz").is_file() and not (out / "agent-seed1.npz").exists()
 
 
 def test_bench_names(capsys):

@@ -43,7 +43,7 @@ def test_run_experiment_keeps_a_divergence_as_its_result(monkeypatch):
     monkeypatch.setattr(EnvironmentLoop, "run_episode", run_episode)
     result = run_experiment(config, 0)
     assert result.returns.shape == (2,) and result.final_state is None
-    assert "diverged in episode 2: DivergenceError: the critic diverged" in result.error
+    assert "diverged in episode 3: DivergenceError: the critic diverged" in result.error
 
 
 @pytest.mark.parametrize("error", [ValueError("a programming error"), KeyError("x")])
@@ -70,7 +70,7 @@ def test_a_diverged_seed_is_counted_and_its_configuration_still_reported(tmp_pat
         assert np.isfinite(returns[0]).all()
         assert np.isfinite(returns[1, :2]).all() and np.isnan(returns[1, 2])
         assert list(result.errors[name]) == [1]
-        assert "diverged in episode 2" in result.errors[name][1]
+        assert "diverged in episode 3" in result.errors[name][1]
     digest = reproduce.config_hash(reproduce.study_configs(["quick"], 3)["quick_sac_rbf"])
     values, _, error = read_experiment(out / "quick_sac_rbf" / "seed-01.npz", 3, digest)
     assert values.size == 2 and "the TD error became nan" in error
@@ -97,3 +97,39 @@ def test_an_error_in_a_worker_process_stops_the_study(tmp_path, monkeypatch):
     out = tmp_path / "study"
     with pytest.raises(ConfigError, match="bad value"):
         reproduce.run_study(out, ["quick"], 2, 2, workers=2, progress=False)
+
+
+def test_a_non_finite_approximator_input_is_a_divergence(monkeypatch):
+    """Approximators refuse non-finite values with ``NonFiniteError``: a divergence inside an
+    experiment (e.g. an MLAC prediction that blew up), a ``ValueError`` for a direct caller."""
+    from mlac import config as cfg
+    from mlac.approximators import RBF
+    from mlac.errors import NonFiniteError
+
+    critic = RBF((3, 3), (-1, -1), (1, 1), learning_rate=0.1)
+    with pytest.raises(ValueError, match="must be finite"):
+        critic.value(np.array([np.nan, 0.0]))
+
+    def run_episode(self, greedy=False, learn=True):
+        critic.value(np.array([np.inf, 0.0]))
+
+    monkeypatch.setattr(EnvironmentLoop, "run_episode", run_episode)
+    result = run_experiment(cfg.set_field(cfg.preset("mlac", "rbf"), "episodes", 2), 0)
+    assert f"diverged in episode 1: {NonFiniteError.__name__}" in result.error
+
+
+def test_train_keeps_the_finished_seeds_when_one_fails(tmp_path, monkeypatch):
+    import mlac.app.train as train_module
+    from mlac import config as cfg
+
+    def experiment(config, seed, on_episode=None):
+        if seed == 1:
+            raise KeyError("a programming error")
+        return run_experiment(config, seed, on_episode)
+
+    monkeypatch.setattr(train_module, "run_experiment", experiment)
+    config = cfg.set_field(cfg.preset("sac", "rbf"), "episodes", 2)
+    with pytest.raises(KeyError):
+        train_module.train(config, [0, 1], tmp_path, workers=1, progress=False)
+    rows = (tmp_path / "returns.csv").read_text().splitlines()
+    assert rows[0] == "seed,episode,return" and [r.split(",")[0] for r in rows[1:]] == ["0", "0"]

@@ -198,6 +198,19 @@ def task_optimum(env: str = "pendulum/swingup") -> float | None:
     return None if value is None else float(value)
 
 
+def optimum_of(
+    env: str,
+    task_kwargs: dict | None = None,
+    environment_kwargs: dict | None = None,
+    action_repeat: int = 1,
+) -> float | None:
+    """``task_optimum`` where it applies: the task as its optimum was computed, its keywords
+    and action repeat at their defaults (else None)."""
+    if task_kwargs or environment_kwargs or action_repeat != 1:
+        return None
+    return task_optimum(env)
+
+
 def gap_percent(value: float, optimum: float | None) -> float | None:
     """(J* - J) / |J*| x 100: how far a return J lies below the optimum J*, in percent."""
     if optimum is None or optimum == 0 or not np.isfinite(value):

@@ -87,7 +87,7 @@ def run_experiment(
                 final_state = agent.state_dict()  # copies: what the final episode starts from
             loop.run_episode(greedy=config.agent.greedy_final_episode and episode == last)
     except DIVERGENCE as e:  # only a divergence; any other error stops the run with its message
-        error = f"seed {seed} diverged in episode {len(returns)}: {type(e).__name__}: {e}"
+        error = f"seed {seed} diverged in episode {len(returns) + 1}: {type(e).__name__}: {e}"
         final_state = None
     wall = time.perf_counter() - start
     return ExperimentResult(config, seed, np.array(returns), wall, agent, error, final_state)
@@ -196,7 +196,7 @@ def load_agent(
         raise ValueError(
             f"{path}: the agent's arrays do not match its configuration ({e})"
         ) from None
-    agent.episode = saved.episode - 1 if saved.episode else agent.episode
+    agent.episode = (saved.episode or 0) - 1  # observe_first counts the next one
     agent.exploring = False
     return agent, saved.config
 

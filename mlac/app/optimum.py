@@ -2,7 +2,8 @@
 
 The return is the undiscounted sum of the 100 rewards r_k = -(5 theta_k^2 + 0.1 omega_k^2 +
 u_k^2), k = 0..99, of the pre-step wrapped state and the applied input, from x_0 = (pi, 0)
-(``envs.pendulum``; libacrl.md §5-§6).  It is found in two stages:
+(``envs.pendulum``; the paper's eq. (8) and the authors' code's plant).  It is found in two
+stages:
 
 1. **Dynamic programming** on a state grid: a time-indexed value function V_k, k = 100..0,
    with V_100 = 0 (x_100 is not scored), backed up as V_k(x) = max_u r(x, u) + V_{k+1}(f(x, u))
@@ -670,7 +671,9 @@ def write_cache(optimum: Optimum, path: Path | str = CACHE_PATH) -> Path:
     entry["inputs"] = list(optimum.inputs)
     del entry["env"]
     cache[optimum.env] = entry
-    path.write_text(json.dumps(cache, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    tmp = path.with_name(f".{path.name}.tmp")  # readers see the old cache or the new one
+    tmp.write_text(json.dumps(cache, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    tmp.replace(path)
     return path
 
 

@@ -184,6 +184,16 @@ def _env_from_manifest(data: dict, returns: dict) -> str:
     return "pendulum/swingup"
 
 
+def _plain_task(data: dict, returns: dict) -> bool:
+    """Whether the study's configurations run the task as its optimum was computed."""
+    for n in returns:
+        config = data.get("configs", {}).get(n, {}).get("config", {})
+        keywords = config.get("task_kwargs"), config.get("environment_kwargs")
+        if any(keywords) or config.get("action_repeat", 1) != 1:
+            return False
+    return True
+
+
 def _counts(values) -> str:
     values = sorted(set(values))
     return f"{values[0]}" if len(values) == 1 else f"{values[0]}-{values[-1]}"
@@ -215,7 +225,7 @@ def write_report(
     if greedy_final is None:
         greedy_final = _greedy_from_manifest(manifest, returns)
     env = _env_from_manifest(manifest, returns)
-    optimum = _optimum(env)
+    optimum = _optimum(env) if _plain_task(manifest, returns) else None
     sticks = yardsticks(optimum)
     figures(returns, out, sticks, greedy_final)
     text, table = metrics_table(returns, errors, greedy_final, env, optimum)
@@ -283,7 +293,8 @@ _GREEDY_LEARNING = {
 
 def _schedule_text(manifest: dict) -> list[str]:
     """The exploration schedule and the greedy episode's learning rule the study ran under."""
-    agents = [c.get("config", {}).get("agent", {}) for c in manifest.get("configs", {}).values()]
+    configs = [c.get("config", {}) for c in manifest.get("configs", {}).values()]
+    agents = [c.get("agent", {}) for c in configs]
     if not agents or not all("exploration" in a for a in agents):
         return []
 
@@ -292,7 +303,9 @@ def _schedule_text(manifest: dict) -> list[str]:
 
     interval = one({a["exploration"]["interval"] for a in agents}, "configuration")
     sigma = one({a["exploration"]["sigma"] for a in agents}, "configuration")
-    rmac = {a["exploration_steps"] for a in agents if "exploration_steps" in a}
+    rmac = {  # a study saved before the option explored RMAC on SAC's steps
+        c["agent"].get("exploration_steps", "aligned") for c in configs if c.get("algo") == "rmac"
+    }
     rmac_text = {
         "code": "the authors' RMAC schedule, the step after each (1, 4, ... at interval 3), and "
         "u_0 only in the first episode",

@@ -117,7 +117,7 @@ def _bootstrap(
         low, high = float(ci.low), float(ci.high)
         if np.isfinite(low) and np.isfinite(high):
             return Interval(low, high, m)
-    return Interval(point, point, "no spread")
+    return Interval(float("nan"), float("nan"), "undefined")  # no verdict from a point
 
 
 def bootstrap_interval(

@@ -43,7 +43,8 @@ class TrainResult:
 def _run_seed(config_data: dict, seed: int, out: str, report: Callable) -> tuple:
     config = from_dict(config_data)
     result = run_experiment(config, seed, lambda r: report(r.episode_return))
-    result.save_agent(Path(out) / f"agent-seed{seed}.npz")
+    if result.error is None:  # a diverged agent is no agent to replay
+        result.save_agent(Path(out) / f"agent-seed{seed}.npz")
     return seed, result.returns, result.wall_time, result.error
 
 
@@ -107,11 +108,17 @@ def train(
     bar = Progress(config.episodes * len(seeds), enabled=progress)
     start = time.perf_counter()
     jobs = [(data, seed, str(out)) for seed in seeds]
-    outcomes = sorted(run_jobs(_run_seed, jobs, workers, bar), key=lambda o: o[0])
-    wall = time.perf_counter() - start
-    returns = {seed: r for seed, r, _, _ in outcomes}
-    errors = {seed: e for seed, _, _, e in outcomes if e}
-    _write_outputs(out, config, returns, errors, wall, {s: t for s, _, t, _ in outcomes})
+    outcomes: list[tuple] = []
+    try:
+        outcomes.extend(run_jobs(_run_seed, jobs, workers, bar))
+    finally:  # an error stops the run; the seeds finished before it keep their results
+        outcomes.sort(key=lambda o: o[0])
+        wall = time.perf_counter() - start
+        returns = {seed: r for seed, r, _, _ in outcomes}
+        errors = {seed: e for seed, _, _, e in outcomes if e}
+        if outcomes:
+            seed_times = {s: t for s, _, t, _ in outcomes}
+            _write_outputs(out, config, returns, errors, wall, seed_times)
     return TrainResult(returns, errors, wall, out)
 
 
@@ -147,12 +154,12 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
 
 
 def _optimum(config: ExperimentConfig) -> float | None:
-    """The task's best achievable return (``mlac optimum``) where it applies: the task as
-    its optimum was computed, keywords and action repeat at their defaults."""
-    from mlac.app.analysis import task_optimum
+    """The task's best achievable return (``mlac optimum``) where it applies."""
+    from mlac.app.analysis import optimum_of
 
-    plain = not config.task_kwargs and not config.environment_kwargs
-    return task_optimum(config.env) if plain and config.action_repeat == 1 else None
+    return optimum_of(
+        config.env, config.task_kwargs, config.environment_kwargs, config.action_repeat
+    )
 
 
 def versions() -> dict[str, str]:

@@ -8,6 +8,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from mlac.errors import NonFiniteError
+
 
 def as_bool_mask(angle_dims: Sequence[bool] | np.ndarray | None, in_dim: int) -> np.ndarray:
     """Validates an angle mask: one bool per input dimension (None: no angles)."""
@@ -103,7 +105,7 @@ class Approximator(ABC):
                 f"got shape {x.shape}"
             )
         if not np.isfinite(x).all():
-            raise ValueError(f"{type(self).__name__} input must be finite, got {x}")
+            raise NonFiniteError(f"{type(self).__name__} input must be finite, got {x}")
         return x
 
     def _check_batch(self, xs: np.ndarray) -> np.ndarray:
@@ -114,13 +116,13 @@ class Approximator(ABC):
                 f"got shape {xs.shape}"
             )
         if not np.isfinite(xs).all():
-            raise ValueError(f"{type(self).__name__} inputs must be finite")
+            raise NonFiniteError(f"{type(self).__name__} inputs must be finite")
         return xs
 
     def _check_error(self, error: np.ndarray | float) -> np.ndarray:
         e = np.ascontiguousarray(np.broadcast_to(np.asarray(error, np.float64), (self.out_dim,)))
         if not np.isfinite(e).all():
-            raise ValueError(f"{type(self).__name__} update error must be finite, got {e}")
+            raise NonFiniteError(f"{type(self).__name__} update error must be finite, got {e}")
         return e
 
     @abstractmethod

@@ -9,6 +9,7 @@ import numpy as np
 
 from mlac.approximators import _llr_kernels as _k
 from mlac.approximators.base import Approximator
+from mlac.errors import NonFiniteError
 
 _F64 = np.dtype(np.float64)
 _NDARRAY = np.ndarray
@@ -299,12 +300,14 @@ class LLR(Approximator):
         """Raises the ValueError that belongs to a kernel's non-zero status."""
         if status == _k.BAD_INPUT:
             self._check_input(x)
-            raise ValueError(f"{type(self).__name__} input must be finite, got {x}")
+            raise NonFiniteError(f"{type(self).__name__} input must be finite, got {x}")
         if status == _k.BAD_ERROR:
             self._check_error(error)
-            raise ValueError(f"{type(self).__name__} update error must be finite, got {error}")
+            raise NonFiniteError(f"{type(self).__name__} update error must be finite, got {error}")
         if status == _k.BAD_TARGET:
-            raise ValueError(f"{type(self).__name__} update target must be finite, got {target}")
+            raise NonFiniteError(
+                f"{type(self).__name__} update target must be finite, got {target}"
+            )
         raise RuntimeError(f"LLR kernel failed with status {status}")  # pragma: no cover
 
     # ----------------------------------------------------------------- queries
@@ -347,7 +350,7 @@ class LLR(Approximator):
         if status:
             self._queried = None
             self._check_batch(xs)
-            raise ValueError(f"{type(self).__name__} inputs must be finite")
+            raise NonFiniteError(f"{type(self).__name__} inputs must be finite")
         self._queried = xs[-1].tolist() if xs.shape[0] else self._queried
         return out, jacs
 

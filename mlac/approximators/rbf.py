@@ -9,6 +9,7 @@ import numpy as np
 
 from mlac.approximators import _rbf_kernels as _k
 from mlac.approximators.base import Approximator
+from mlac.errors import NonFiniteError
 
 _F64 = np.dtype(np.float64)
 
@@ -186,7 +187,7 @@ class RBF(Approximator):
         return self._check_input(x)
 
     def _raise_bad_input(self, x: np.ndarray) -> None:
-        raise ValueError(f"{type(self).__name__} input x must be finite, got {x}")
+        raise NonFiniteError(f"{type(self).__name__} input x must be finite, got {x}")
 
     # ---------------------------------------------------------------- properties
     @property
@@ -311,7 +312,7 @@ class RBF(Approximator):
             xs, self._cent, self._prec, self._meta, self._pq, self._iscr, self._theta, ys,
             jacs, with_jacobians,
         ):  # fmt: skip
-            raise ValueError(f"{type(self).__name__} inputs must be finite")
+            raise NonFiniteError(f"{type(self).__name__} inputs must be finite")
         return ys, jacs
 
     # -------------------------------------------------------------------- learning
@@ -361,7 +362,7 @@ class RBF(Approximator):
         if code == _k.BAD_INPUT:
             self._raise_bad_input(x)
         if code == _k.BAD_ERROR:
-            raise ValueError(f"{type(self).__name__} update error must be finite, got {err}")
+            raise NonFiniteError(f"{type(self).__name__} update error must be finite, got {err}")
 
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces z (start of an episode)."""
