@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.agents import make_agent
 from mlac.angles import wrap_angle
+from mlac.app.experiment import build_experiment
 from mlac.app.plots import DO_NOTHING_RETURN
 from mlac.app.tasks import make_environment, resolve_config, task_info
 from mlac.loop import EnvironmentLoop
@@ -41,14 +41,6 @@ MLAC_SEEDS = [4, 12]
 STRETCHES = [(0, 50), (50, 200), (200, 400), (400, 599)]
 
 
-def agent_and_environment(config: cfg.ExperimentConfig, seed: int):
-    """The experiment's environment and agent, built as ``run_experiment`` builds them."""
-    environment = make_environment(config, seed)
-    stream = np.random.SeedSequence(seed).spawn(2)[0]
-    agent = make_agent(config, task_info(environment), np.random.default_rng(stream))
-    return environment, agent
-
-
 def rmac_part() -> None:
     print("RMAC-LLR, the first schedule: greedy final episode after 599 learning episodes")
     print("tuning seed | process learns: return, steps with df/du = 0 | nothing learns: same")
@@ -56,7 +48,7 @@ def rmac_part() -> None:
         config = cfg.set_field(cfg.preset("rmac", "llr", tuning), "agent.greedy_learning", "models")
         config = resolve_config(cfg.set_field(config, "agent.exploration_steps", "aligned"))
         for seed in seeds:
-            environment, agent = agent_and_environment(config, seed)
+            environment, agent = build_experiment(config, seed)
             loop = EnvironmentLoop(environment, agent)
             for _ in range(config.episodes - 1):
                 loop.run_episode()
@@ -118,7 +110,7 @@ def mlac_part() -> None:
     print(f"\nMLAC-RBF (best): the plant's df/du at the bottom = {np.round(truth, 4).tolist()}")
     print("seed episodes | mean return | zeroed | model term's sign = true term's sign")
     for seed in MLAC_SEEDS:
-        environment, agent = agent_and_environment(config, seed)
+        environment, agent = build_experiment(config, seed)
         n = agent.task.state_dim
         steps: list[tuple[int, bool, bool]] = []  # (episode, zeroed, signs agree)
         chain_rule = agent._chain_rule

@@ -38,14 +38,9 @@ def render_agent(
     Raises:
       ValueError: For a missing or corrupt agent file; RenderError for bad options.
     """
-    from mlac.app.experiment import read_agent_file, replay_final_episode
+    from mlac.app.experiment import agent_file, read_agent_file, replay_final_episode
 
-    agent_path = Path(agent_path)
-    if agent_path.is_dir():
-        found = sorted(agent_path.glob("agent-seed*.npz"))
-        if not found:
-            raise ValueError(f"{agent_path} holds no agent-seed<S>.npz file")
-        agent_path = found[0]
+    agent_path = agent_file(agent_path)
     config = read_agent_file(agent_path).config
     recorders: list[Recorder] = []
 

@@ -203,24 +203,13 @@ def _parse_size(text: str) -> tuple[int, int]:
     return width, height
 
 
-def _agent_path(path: str):
-    """An agent file, or a run folder's first agent file (as ``render_agent`` takes them)."""
-    from pathlib import Path
-
-    folder = Path(path)
-    found = sorted(folder.glob("agent-seed*.npz")) if folder.is_dir() else [folder]
-    if not found:
-        raise UsageError(f"{folder} holds no agent-seed<S>.npz file")
-    return found[0]
-
-
 def _render(args: argparse.Namespace) -> int:
     """Replays a greedy episode of a saved agent offscreen and writes MP4 or GIF."""
-    from mlac.app.experiment import read_agent_file
+    from mlac.app.experiment import agent_file, read_agent_file
     from render import render_agent
 
     try:
-        saved = read_agent_file(_agent_path(args.agent))
+        saved = read_agent_file(agent_file(args.agent))
         final = saved.episode is not None and saved.config.agent.greedy_final_episode
         what = "the final greedy episode" if final else "a greedy episode (not the training's)"
         path, trajectory = render_agent(

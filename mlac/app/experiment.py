@@ -56,6 +56,16 @@ class ExperimentResult:
         )
 
 
+def build_experiment(config: ExperimentConfig, seed: int) -> tuple[object, Agent]:
+    """The environment and the fresh agent of experiment (``config``, resolved, ``seed``):
+    the agent's generator and the task's random state both derive from
+    ``np.random.SeedSequence(seed)``."""
+    environment = make_environment(config, seed)
+    agent_stream = np.random.SeedSequence(seed).spawn(2)[0]
+    agent = make_agent(config, task_info(environment), np.random.default_rng(agent_stream))
+    return environment, agent
+
+
 def run_experiment(
     config: ExperimentConfig,
     seed: int,
@@ -73,9 +83,7 @@ def run_experiment(
     """
     start = time.perf_counter()
     config = resolve_config(config)  # a resolved configuration stays as it is
-    environment = make_environment(config, seed)
-    agent_stream = np.random.SeedSequence(seed).spawn(2)[0]
-    agent = make_agent(config, task_info(environment), np.random.default_rng(agent_stream))
+    environment, agent = build_experiment(config, seed)
     returns: list[float] = []
     hooks = [lambda episode: returns.append(episode.episode_return)]
     loop = EnvironmentLoop(environment, agent, hooks=hooks + ([on_episode] if on_episode else []))
@@ -199,6 +207,21 @@ def load_agent(
     agent.episode = (saved.episode or 0) - 1  # observe_first counts the next one
     agent.exploring = False
     return agent, saved.config
+
+
+def agent_file(path: str | Path) -> Path:
+    """An agent file, or a run folder's first one (``agent-seed<S>.npz``, by name).
+
+    Raises:
+      ValueError: For a folder without agent files.
+    """
+    path = Path(path)
+    if not path.is_dir():
+        return path
+    found = sorted(path.glob("agent-seed*.npz"))
+    if not found:
+        raise ValueError(f"{path} holds no agent-seed<S>.npz file")
+    return found[0]
 
 
 def replay_final_episode(

@@ -184,14 +184,17 @@ def _env_from_manifest(data: dict, returns: dict) -> str:
     return "pendulum/swingup"
 
 
-def _plain_task(data: dict, returns: dict) -> bool:
-    """Whether the study's configurations run the task as its optimum was computed."""
-    for n in returns:
-        config = data.get("configs", {}).get(n, {}).get("config", {})
-        keywords = config.get("task_kwargs"), config.get("environment_kwargs")
-        if any(keywords) or config.get("action_repeat", 1) != 1:
-            return False
-    return True
+def _study_optimum(data: dict, returns: dict, env: str) -> float | None:
+    """The optimum where every configuration of the study runs the task as it was computed
+    for (``analysis.optimum_of``), else None."""
+    configs = [data.get("configs", {}).get(n, {}).get("config", {}) for n in returns] or [{}]
+    found = {
+        analysis.optimum_of(
+            env, c.get("task_kwargs"), c.get("environment_kwargs"), c.get("action_repeat", 1)
+        )
+        for c in configs
+    }
+    return found.pop() if len(found) == 1 else None
 
 
 def _counts(values) -> str:
@@ -225,7 +228,7 @@ def write_report(
     if greedy_final is None:
         greedy_final = _greedy_from_manifest(manifest, returns)
     env = _env_from_manifest(manifest, returns)
-    optimum = _optimum(env) if _plain_task(manifest, returns) else None
+    optimum = _study_optimum(manifest, returns, env)
     sticks = yardsticks(optimum)
     figures(returns, out, sticks, greedy_final)
     text, table = metrics_table(returns, errors, greedy_final, env, optimum)
@@ -298,21 +301,19 @@ def _schedule_text(manifest: dict) -> list[str]:
     if not agents or not all("exploration" in a for a in agents):
         return []
 
-    def one(values: set, what: str) -> str:
-        return str(next(iter(values))) if len(values) == 1 else f"(differs by {what})"
+    def one(values: set) -> str:
+        return str(next(iter(values))) if len(values) == 1 else "(differs by configuration)"
 
-    interval = one({a["exploration"]["interval"] for a in agents}, "configuration")
-    sigma = one({a["exploration"]["sigma"] for a in agents}, "configuration")
-    rmac = {  # a study saved before the option explored RMAC on SAC's steps
-        c["agent"].get("exploration_steps", "aligned") for c in configs if c.get("algo") == "rmac"
-    }
+    interval = one({a["exploration"]["interval"] for a in agents})
+    sigma = one({a["exploration"]["sigma"] for a in agents})
+    rmac = {_schedule_value(c, "exploration_steps") for c in configs if c.get("algo") == "rmac"}
     rmac_text = {
         "code": "the authors' RMAC schedule, the step after each (1, 4, ... at interval 3), and "
         "u_0 only in the first episode",
         "aligned": "the same steps as SAC and MLAC",
-    }.get(one(rmac, "configuration"), "differs by configuration")
-    learning = {a.get("greedy_learning", "models") for a in agents}
-    greedy = _GREEDY_LEARNING.get(one(learning, "configuration"), "differs by configuration")
+    }.get(one(rmac), "differs by configuration")
+    learning = {_schedule_value(c, "greedy_learning") for c in configs}
+    greedy = _GREEDY_LEARNING.get(one(learning), "differs by configuration")
     return [
         f"Schedule: a fresh exploration draw N(0, {sigma}²) every {interval} step(s) of a "
         f"learning episode, zero in between (SAC and MLAC: from step 0; RMAC: {rmac_text}); "
@@ -570,15 +571,21 @@ def _library_default(algo: str, field: str, fallback: str = "code") -> str:
         return fallback
 
 
+def _schedule_value(config: dict, field: str) -> str:
+    """A schedule field of a saved configuration; absent, the rule it ran under before the
+    field was an option (``SCHEDULE_FIELDS``)."""
+    return config.get("agent", {}).get(field, SCHEDULE_FIELDS[field][1])
+
+
 def _schedule(config: dict) -> tuple[str, str | None]:
     """A run's schedule as text, and why it is not comparable (None: it is)."""
     algo = config.get("algo", "sac")
     agent = config.get("agent", {})
     text, why = [], []
-    for field, (algos, old) in SCHEDULE_FIELDS.items():
+    for field, (algos, _) in SCHEDULE_FIELDS.items():
         if algo not in algos:
             continue
-        value = agent.get(field, old)
+        value = _schedule_value(config, field)
         default = _library_default(algo, field)
         text.append(f'{field} "{value}"' + ("" if field in agent else " (saved before the option)"))
         if value != default:

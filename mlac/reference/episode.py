@@ -63,14 +63,7 @@ def run_episode(
     # Line 3: u_0 is chosen as every later action: the policy's plus exploration (RMAC's
     # inverse model starts from u_{-1} = 0).
     u_tm1 = saturate(np.zeros(m), low, high)
-    reference_tm1 = None
-    if algo == "rmac":
-        reference_tm1, policy = rmac_policy(
-            settings, task, approximators["process"], approximators["reference"], x_tm1,
-            x_tm1, u_tm1,
-        )  # fmt: skip
-    else:
-        policy = approximators["actor"].value(x_tm1)
+    reference_tm1, policy = next_policy(algo, settings, task, approximators, x_tm1, x_tm1, u_tm1)
     episode_return = 0.0
     k = 0  # line 4
     while not timestep.last():  # line 5
@@ -86,13 +79,7 @@ def run_episode(
         discount_t = 1.0 if timestep.discount is None else float(timestep.discount)
         # Lines 7-20: learn, and choose u_{k+1}.
         if learning == "none":  # only lines 9 / 12-13: the next action
-            if algo == "rmac":
-                reference_tm1, policy = rmac_policy(
-                    settings, task, approximators["process"], approximators["reference"], x_t,
-                    x_tm1, u,
-                )  # fmt: skip
-            else:
-                policy = approximators["actor"].value(x_t)
+            reference_tm1, policy = next_policy(algo, settings, task, approximators, x_t, x_tm1, u)
         else:
             step = learning_step(
                 algo, settings, task, approximators, x_tm1, u_pol, u, du, reference_tm1, r_t,
@@ -104,6 +91,25 @@ def run_episode(
         x_tm1 = x_t
         k += 1  # line 23
     return episode_return
+
+
+def next_policy(
+    algo: str,
+    settings: AgentConfig,
+    task: TaskInfo,
+    approximators: dict[str, Function],
+    x_t: np.ndarray,
+    x_tm1: np.ndarray,
+    u_tm1: np.ndarray,
+) -> tuple[np.ndarray | None, np.ndarray]:
+    """Without learning, the policy's output at x_{k+1} (Algorithm 1, line 9; RMAC: lines
+    12-13 from x_k and u_k), with RMAC's R(x_{k+1}) (None for SAC and MLAC)."""
+    if algo == "rmac":
+        return rmac_policy(
+            settings, task, approximators["process"], approximators["reference"], x_t, x_tm1,
+            u_tm1,
+        )  # fmt: skip
+    return None, approximators["actor"].value(x_t)
 
 
 def learning_step(
