@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import mlac.app.execute as execute
 import mlac.app.reproduce as reproduce
 from mlac.app.experiment import run_experiment
 from mlac.app.results import read_experiment
@@ -25,7 +26,7 @@ def failing_in(monkeypatch, seed: int, episode: int, error: Exception) -> None:
 
         return run_experiment(config, s, hook)
 
-    monkeypatch.setattr(reproduce, "run_experiment", experiment)
+    monkeypatch.setattr(execute, "run_experiment", experiment)
 
 
 def test_run_experiment_keeps_a_divergence_as_its_result(monkeypatch):
@@ -93,10 +94,19 @@ def test_a_configuration_error_stops_the_study_at_once(tmp_path, monkeypatch):
 
 
 def test_an_error_in_a_worker_process_stops_the_study(tmp_path, monkeypatch):
+    """Through Dask: a cluster of threads here, so that the failure patched in reaches its
+    workers (the error travels as from worker processes)."""
+    from distributed import LocalCluster
+
     failing_in(monkeypatch, seed=1, episode=0, error=ConfigError("bad value"))
     out = tmp_path / "study"
-    with pytest.raises(ConfigError, match="bad value"):
-        reproduce.run_study(out, ["quick"], 2, 2, workers=2, progress=False)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        with pytest.raises(ConfigError, match="bad value"):
+            reproduce.run_study(
+                out, ["quick"], 2, 2, progress=False, scheduler=cluster.scheduler_address
+            )
 
 
 def test_a_non_finite_approximator_input_is_a_divergence(monkeypatch):
@@ -127,7 +137,7 @@ def test_train_keeps_the_finished_seeds_when_one_fails(tmp_path, monkeypatch):
             raise KeyError("a programming error")
         return run_experiment(config, seed, on_episode)
 
-    monkeypatch.setattr(train_module, "run_experiment", experiment)
+    monkeypatch.setattr(execute, "run_experiment", experiment)
     config = cfg.set_field(cfg.preset("sac", "rbf"), "episodes", 2)
     with pytest.raises(KeyError):
         train_module.train(config, [0, 1], tmp_path, workers=1, progress=False)

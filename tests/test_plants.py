@@ -401,18 +401,22 @@ def test_the_yardstick_is_measured_for_the_task_at_hand():
     assert random[0, 0] != random[1, 0]
 
 
-def test_the_progress_line_says_it_compiles_and_estimates_from_the_second_episode():
+def test_the_progress_bar_says_it_compiles_and_counts_a_retried_job_once():
     import io
 
-    from mlac.app.parallel import Progress
+    from mlac.app.execute import Progress
 
     stream = io.StringIO()
     bar = Progress(10, stream=stream)
     assert "compiles" in stream.getvalue()
-    bar.update(-1.0)
-    assert "left --:--" in bar.line()  # one episode (with the compilation) says nothing
-    bar.update(-1.0)
-    assert "left --:--" not in bar.line()
+    bar.update("a", 1, -1.0)
+    bar.update("b", 2, -2.0)
+    bar.update("a", 1, -1.0)  # job a run again after its worker was lost
+    assert bar.done == 3
+    bar.update("a", 2, -3.0)
+    assert bar.done == 4
+    bar.close()
+    assert "latest return -3.0" in stream.getvalue()
 
 
 def test_an_action_repeat_holds_the_action_and_sums_the_rewards():

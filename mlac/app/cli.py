@@ -4,7 +4,9 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 
@@ -50,6 +52,7 @@ class UsageError(Exception):
 def _train(args: argparse.Namespace) -> int:
     """Runs learning experiments and writes the run folder."""
     from mlac import config as cfg
+    from mlac.app.execute import SchedulerUnreachable
     from mlac.app.train import RunFolderError, train
 
     config = _configure(args)
@@ -62,9 +65,15 @@ def _train(args: argparse.Namespace) -> int:
     out = args.out or f"runs/train/{where}{run}"
     try:
         result = train(
-            config, seeds, out, workers=args.workers, progress=not args.quiet, force=args.force
+            config,
+            seeds,
+            out,
+            workers=args.workers,
+            progress=not args.quiet,
+            force=args.force,
+            scheduler=args.scheduler,
         )
-    except RunFolderError as e:
+    except (RunFolderError, SchedulerUnreachable) as e:
         raise UsageError(str(e)) from None
     finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
     for _, error in sorted(result.errors.items()):
@@ -175,6 +184,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             args.force,
             not args.quiet,
             overrides=_assignments(args.set),
+            scheduler=args.scheduler,
         )
     except cfg.ConfigError:  # main prints it
         raise
@@ -253,6 +263,21 @@ def _optimum(args: argparse.Namespace) -> int:
     return 0
 
 
+def _executor_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--scheduler``: where the experiments run (``mlac.app.execute``)."""
+    parser.add_argument(
+        "--workers",
+        type=int,
+        help="worker processes of the local Dask cluster (default: all cores); 1 runs the "
+        "experiments in this process",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster of this scheduler (e.g. tcp://HOST:8786) instead",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mlac`` command."""
     parser = argparse.ArgumentParser(
@@ -280,7 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--model", metavar="FILE.xml", help="an MJCF plant (the generic task)")
     train.add_argument("--out", help="output folder (default runs/train/ENV/ALGO-APPROX-TUNING)")
     train.add_argument("--force", action="store_true", help="replace an earlier run in --out")
-    train.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
+    _executor_options(train)
     train.add_argument("--quiet", action="store_true", help="no progress line")
     train.add_argument(
         "--video", action="store_true", help="render the first seed's final greedy episode"
@@ -298,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="set a field, by its dotted name, in every configuration that has it",
     )
-    rep.add_argument("--workers", type=int, help="parallel processes (default: all cores)")
+    _executor_options(rep)
     rep.add_argument("--force", action="store_true", help="discard results of other configs")
     rep.add_argument(
         "--reference",
@@ -342,11 +367,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame) -> None:
+    """SIGTERM ends the command as Ctrl-C does: the executor's workers are closed and the
+    results written so far stay."""
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mlac`` console script."""
     args = build_parser().parse_args(argv)
     from mlac.config import ConfigError
 
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
         return args.func(args)
     except (UsageError, ConfigError) as e:
@@ -355,6 +388,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("mlac: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import time
 import zipfile
@@ -49,10 +50,14 @@ class ExperimentResult:
         """Writes the agent as it was at the start of the final episode (after the last one
         when the experiment stopped early) with its configuration (``save_agent``), so that
         ``replay_final_episode`` repeats the final episode and its return."""
+        return write_agent_file(path, self.agent_file_bytes())
+
+    def agent_file_bytes(self) -> bytes:
+        """The contents of the agent file ``save_agent`` writes."""
         if self.final_state is None:
-            return save_agent(path, self.agent, self.config, self.seed, len(self.returns))
-        return save_agent(
-            path, self.agent, self.config, self.seed, self.config.episodes - 1, self.final_state
+            return agent_file_bytes(self.agent, self.config, self.seed, len(self.returns))
+        return agent_file_bytes(
+            self.agent, self.config, self.seed, self.config.episodes - 1, self.final_state
         )
 
 
@@ -117,12 +122,22 @@ def save_agent(
     episode: int | None = None,
     state: dict[str, np.ndarray] | None = None,
 ) -> Path:
-    """Writes an agent to one ``.npz`` file: its approximators' arrays and, as JSON, the
-    experiment's resolved configuration, the task's bounds, the experiment's seed and the
-    episode the arrays precede (no pickle).
+    """Writes an agent to one ``.npz`` file (``agent_file_bytes``), atomically."""
+    return write_agent_file(path, agent_file_bytes(agent, config, seed, episode, state))
+
+
+def agent_file_bytes(
+    agent: Agent,
+    config: ExperimentConfig,
+    seed: int = 0,
+    episode: int | None = None,
+    state: dict[str, np.ndarray] | None = None,
+) -> bytes:
+    """An agent file's contents (``.npz``, no pickle): its approximators' arrays and, as JSON,
+    the experiment's resolved configuration, the task's bounds, the experiment's seed and the
+    episode the arrays precede.
 
     Args:
-      path: The file.
       agent: The agent.
       config: Its experiment's resolved configuration.
       seed: The experiment's seed (the environment's random state derives from it).
@@ -130,13 +145,20 @@ def save_agent(
         episodes).
       state: The arrays to write (default: ``agent.state_dict()``).
     """
-    path = Path(path)
     episode = config.episodes if episode is None else episode
     meta = {"config": to_dict(config), "task": agent.task.to_json(), "seed": seed}
     meta["episode"] = episode
-    tmp = path.with_name(path.name + ".tmp.npz")
     arrays = agent.state_dict() if state is None else state
-    np.savez(tmp, __meta__=np.array(json.dumps(meta)), **arrays)
+    buffer = io.BytesIO()
+    np.savez(buffer, __meta__=np.array(json.dumps(meta)), **arrays)
+    return buffer.getvalue()
+
+
+def write_agent_file(path: str | Path, contents: bytes) -> Path:
+    """Writes an agent file's contents so that readers see the whole file or none."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    tmp.write_bytes(contents)
     tmp.replace(path)
     return path
 

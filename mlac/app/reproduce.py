@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -13,17 +12,16 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.app.experiment import run_experiment
-from mlac.app.parallel import Progress, run_jobs
+from mlac.app.execute import Job, JobOutput, run_jobs
 from mlac.app.results import (
     CorruptResult,
     atomic_write_text,
     config_hash,
     read_experiment,
-    write_experiment,
+    write_result,
 )
 from mlac.app.tasks import configure
-from mlac.config import ExperimentConfig, from_dict, to_dict
+from mlac.config import ExperimentConfig, to_dict
 
 COMBINATIONS = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]
 # Relative cost per step, measured with `mlac bench`: the slow ones start first.
@@ -116,14 +114,6 @@ def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool
     atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
 
 
-def _run_one(config_data: dict, seed: int, path: str, digest: str, report) -> tuple:
-    """One experiment into its file; a diverged one is a result too (its episodes and why)."""
-    config = from_dict(config_data)
-    result = run_experiment(config, seed, lambda r: report(r.episode_return))
-    write_experiment(Path(path), result.returns, seed, digest, result.wall_time, result.error)
-    return path, result.error
-
-
 def run_study(
     out: str | Path,
     tunings: Sequence[str] = cfg.TUNINGS,
@@ -134,10 +124,15 @@ def run_study(
     progress: bool = True,
     stream=None,
     overrides: Sequence[tuple[str, object]] = (),
+    scheduler: str | None = None,
 ) -> StudyResult:
     """Runs every experiment of the study that is not already on disk.
 
     ``overrides``: (dotted name, value) pairs set in every configuration (``--set``).
+    The experiments are jobs of the execution layer (``mlac.app.execute``): on a local Dask
+    cluster of ``workers`` processes (default: all cores), in this process (``workers`` 1),
+    or on the Dask scheduler at ``scheduler``; each result file is written here as it
+    arrives, and none depends on where or in what order its experiment ran.
 
     Each finished experiment is one small file ``<out>/<name>/seed-XX.npz`` written
     atomically, so an interrupted study resumes where it stopped; a corrupt or truncated
@@ -160,7 +155,7 @@ def run_study(
     _check_manifest(out, configs, force)
     for stale in out.glob("*/.*.tmp.npz"):  # left by a killed run
         stale.unlink()
-    jobs = []
+    jobs, paths = [], {}
     for name, config in configs.items():
         folder = out / name
         folder.mkdir(exist_ok=True)
@@ -174,18 +169,25 @@ def run_study(
                 except CorruptResult as e:
                     print(f"mlac: recomputing {e}", file=stream)
             cost = _COST[config.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
-            jobs.append((cost, (to_dict(config), seed, str(path), digest)))
-    jobs = [job for _, job in sorted(jobs, key=lambda j: -j[0])]
-    workers = max(1, min(workers or os.cpu_count() or 1, max(len(jobs), 1)))
-    bar = Progress(len(jobs) * episodes, stream=stream, enabled=progress and bool(jobs))
+            key = f"{name}/{path.stem}"
+            jobs.append(Job(key, to_dict(config), seed, cost=cost))
+            paths[key] = path
+
+    def write(job: Job, output: JobOutput) -> None:
+        write_result(paths[job.key], output.result)
+
     start = time.perf_counter()
-    for _ in run_jobs(_run_one, jobs, workers, bar):
-        pass
+    used = run_jobs(jobs, write, workers, scheduler, progress, stream)
     wall = time.perf_counter() - start
     if jobs:
         manifest = out / "study.json"
         data = json.loads(manifest.read_text())
-        data["last_run"] = {"experiments": len(jobs), "workers": workers, "wall_time_s": wall}
+        data["last_run"] = {
+            "experiments": len(jobs),
+            "executor": used.name,
+            "workers": used.workers,
+            "wall_time_s": wall,
+        }
         atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
     returns, errors = collect(out, configs, experiments)
     return StudyResult(returns, errors, wall, len(jobs))

@@ -38,6 +38,32 @@ class CorruptResult(ValueError):
     """A result file that is truncated, unreadable or of another configuration."""
 
 
+def experiment_contents(
+    returns: np.ndarray,
+    seed: int,
+    digest: str,
+    wall_time: float,
+    error: str | None = None,
+) -> dict[str, np.ndarray]:
+    """The arrays of one experiment's result file: its returns, seed, configuration digest,
+    wall time and, for a diverged experiment, why it stopped (else "")."""
+    return {
+        "returns": np.asarray(returns, np.float64),
+        "seed": np.array(seed),
+        "config_hash": np.array(digest),
+        "wall_time": np.array(wall_time),
+        "error": np.array(error or ""),
+    }
+
+
+def write_result(path: Path, contents: dict[str, np.ndarray]) -> None:
+    """Writes a result file's arrays atomically as ``.npz`` (no pickle): readers see the
+    whole file or none."""
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+    np.savez(tmp, **contents)
+    tmp.replace(path)
+
+
 def write_experiment(
     path: Path,
     returns: np.ndarray,
@@ -48,16 +74,7 @@ def write_experiment(
 ) -> None:
     """Writes one experiment's returns atomically as ``.npz`` (no pickle); a diverged
     experiment's file holds the episodes it completed and ``error``, why it stopped."""
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
-    np.savez(
-        tmp,
-        returns=np.asarray(returns, np.float64),
-        seed=np.array(seed),
-        config_hash=np.array(digest),
-        wall_time=np.array(wall_time),
-        error=np.array(error or ""),
-    )
-    tmp.replace(path)
+    write_result(path, experiment_contents(returns, seed, digest, wall_time, error))
 
 
 def read_experiment(path: Path, episodes: int, digest: str) -> tuple[np.ndarray, float, str | None]:

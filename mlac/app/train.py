@@ -5,22 +5,21 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import platform
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from mlac.app.baselines import baseline_returns
-from mlac.app.experiment import run_experiment
-from mlac.app.parallel import Progress, run_jobs
+from mlac.app.execute import Job, JobOutput, run_jobs
+from mlac.app.experiment import write_agent_file
 from mlac.app.plots import learning_curve
 from mlac.app.results import atomic_write_text
 from mlac.app.tasks import resolve_config
-from mlac.config import ExperimentConfig, from_dict, to_dict
+from mlac.config import ExperimentConfig, to_dict
 
 
 @dataclass
@@ -40,14 +39,6 @@ class TrainResult:
     out: Path
 
 
-def _run_seed(config_data: dict, seed: int, out: str, report: Callable) -> tuple:
-    config = from_dict(config_data)
-    result = run_experiment(config, seed, lambda r: report(r.episode_return))
-    if result.error is None:  # a diverged agent is no agent to replay
-        result.save_agent(Path(out) / f"agent-seed{seed}.npz")
-    return seed, result.returns, result.wall_time, result.error
-
-
 #: The files a run folder holds (``train`` writes them; ``force`` removes earlier ones).
 RUN_FILES = ("returns.csv", "config.json", "curve.png")
 
@@ -63,6 +54,7 @@ def train(
     workers: int | None = None,
     progress: bool = True,
     force: bool = False,
+    scheduler: str | None = None,
 ) -> TrainResult:
     """Runs one learning experiment per seed and writes the run folder.
 
@@ -70,21 +62,25 @@ def train(
     configuration, seeds, versions, wall time, errors), ``curve.png`` (mean and 95 %
     bootstrap band over seeds, with the task's measured zero-action return and, where known,
     its optimum) and ``agent-seed<S>.npz`` per seed (the agent as it was at the start of its
-    final episode, which ``mlac render`` replays).  Seeds run in parallel processes; each
-    experiment is a pure function of (config, seed), so the results do not depend on ``workers``.
+    final episode, which ``mlac render`` replays).  The seeds are jobs of the execution layer
+    (``mlac.app.execute``); each experiment is a pure function of (config, seed), so the
+    results do not depend on the executor, ``workers`` or the order in which seeds finish.
 
     Args:
       config: The configuration; the fields its task implies are filled first
         (``mlac.app.tasks.resolve_config``) and recorded in ``config.json``.
       seeds: The experiments' seeds.
       out: The output folder (created).
-      workers: Parallel processes, >= 1 (default: all cores, at most one per seed).
-      progress: Show a progress line on stderr.
+      workers: Worker processes of the local Dask cluster, >= 1 (default: all cores, at
+        most one per seed); 1 runs the seeds in this process.
+      progress: Show a progress bar on stderr.
       force: Replace an earlier run's results in ``out`` (else refused).
+      scheduler: The address of a Dask scheduler to run the seeds on instead.
 
     Raises:
       RunFolderError: When ``out`` holds results and ``force`` is not set.
       ValueError: For ``workers`` < 1 or no seeds.
+      SchedulerUnreachable: When ``scheduler`` does not answer.
     """
     out = Path(out)
     seeds = list(seeds)
@@ -103,21 +99,24 @@ def train(
     for path in earlier:
         path.unlink()
     out.mkdir(parents=True, exist_ok=True)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(seeds)))
     data = to_dict(config)
-    bar = Progress(config.episodes * len(seeds), enabled=progress)
     start = time.perf_counter()
-    jobs = [(data, seed, str(out)) for seed in seeds]
-    outcomes: list[tuple] = []
+    outcomes: dict[int, JobOutput] = {}
+
+    def keep(job: Job, output: JobOutput) -> None:
+        outcomes[job.seed] = output
+        if output.agent is not None:  # a diverged agent is no agent to replay
+            write_agent_file(out / f"agent-seed{job.seed}.npz", output.agent)
+
+    jobs = [Job(f"seed-{seed}", data, seed, agent=True) for seed in seeds]
     try:
-        outcomes.extend(run_jobs(_run_seed, jobs, workers, bar))
+        run_jobs(jobs, keep, workers, scheduler, progress)
     finally:  # an error stops the run; the seeds finished before it keep their results
-        outcomes.sort(key=lambda o: o[0])
         wall = time.perf_counter() - start
-        returns = {seed: r for seed, r, _, _ in outcomes}
-        errors = {seed: e for seed, _, _, e in outcomes if e}
+        returns = {seed: outcomes[seed].returns for seed in sorted(outcomes)}
+        errors = {seed: o.error for seed, o in sorted(outcomes.items()) if o.error}
         if outcomes:
-            seed_times = {s: t for s, _, t, _ in outcomes}
+            seed_times = {seed: o.wall_time for seed, o in sorted(outcomes.items())}
             _write_outputs(out, config, returns, errors, wall, seed_times)
     return TrainResult(returns, errors, wall, out)
 

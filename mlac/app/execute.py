@@ -1,0 +1,345 @@
+"""One execution layer for every runner: learning experiments as jobs, run in this process,
+on a local Dask cluster or on any Dask scheduler, their results streamed back as they finish.
+
+The job entry point is ``run_job``: (resolved configuration as a dict, seed) -> the contents
+of the experiment's result file.  A job is a pure function of its arguments, so the results
+are the same, bit for bit, whatever executor runs them, on how many workers, in what order
+(only the measured wall times differ).  The runners (``mlac train``, ``mlac reproduce``,
+``mlac sweep``, ``mlac sensitivity``) build jobs, pick an executor once (``executor``) and
+write each result on this machine as it arrives, so a client killed mid-run loses only the
+unfinished jobs.
+
+Executors:
+
+- ``InProcess``: the jobs one after another in this process (``--workers 1``, or one job).
+- ``DaskExecutor``: a Dask ``LocalCluster`` of single-threaded worker processes (the
+  default: one per core, at most one per job), or the cluster of a running scheduler
+  (``--scheduler ADDRESS``).  A worker lost mid-job has the job run again elsewhere (the
+  scheduler's ``distributed.scheduler.allowed-failures`` retries, 3 by default); the local
+  cluster's workers end with the process that started them, however it ends.
+
+Workers compile the numba kernels once per machine into ``__pycache__`` folders next to
+the sources; where those are not writable (a shared, read-only installation) point
+``NUMBA_CACHE_DIR`` at a writable folder in the workers' environment.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import threading
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from mlac.app.experiment import run_experiment
+from mlac.app.results import config_hash, experiment_contents
+from mlac.config import from_dict
+
+#: Seconds to wait for a scheduler given by address before saying it cannot be reached.
+CONNECT_TIMEOUT_S = 5.0
+#: The event topic on which workers report finished episodes.
+_TOPIC = "mlac-episodes"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One learning experiment to run.
+
+    Attributes:
+      key: A name unique among the jobs of one run (e.g. ``best_mlac_llr/seed-03``).
+      config: The resolved configuration (``mlac.config.to_dict``).
+      seed: The experiment's seed.
+      agent: Also return the agent file's contents (``mlac train``).
+      cost: Relative expected run time: costlier jobs start first.
+    """
+
+    key: str
+    config: dict = field(repr=False)
+    seed: int
+    agent: bool = False
+    cost: float = 1.0
+
+
+@dataclass
+class JobOutput:
+    """What a job returns.
+
+    Attributes:
+      result: The arrays of its result file (``mlac.app.results.experiment_contents``:
+        returns, seed, config_hash, wall_time, error).
+      agent: The agent file's contents (``Job.agent``), else None; None for a diverged
+        experiment, which leaves no agent to replay.
+    """
+
+    result: dict[str, np.ndarray]
+    agent: bytes | None = None
+
+    @property
+    def returns(self) -> np.ndarray:
+        return self.result["returns"]
+
+    @property
+    def error(self) -> str | None:
+        return str(self.result["error"]) or None
+
+    @property
+    def wall_time(self) -> float:
+        return float(self.result["wall_time"])
+
+
+def run_job(
+    config: dict,
+    seed: int,
+    agent: bool = False,
+    report: Callable[[int, float], None] | None = None,
+) -> JobOutput:
+    """Runs one learning experiment: the public job entry point of every executor.
+
+    Args:
+      config: The resolved configuration as a dict (``to_dict``; as in ``config.json``).
+      seed: The experiment's seed.
+      agent: Also return the agent file's contents (the agent at the start of its final
+        episode), unless the experiment diverged.
+      report: Called with (episodes done, latest return) after every episode.
+
+    Returns:
+      The result file's contents, and the agent file's when asked for.  A diverged
+      experiment is a result too: its episodes so far and why it stopped.
+    """
+    experiment = from_dict(config)
+    count = [0]
+
+    def on_episode(episode) -> None:
+        count[0] += 1
+        if report is not None:
+            report(count[0], float(episode.episode_return))
+
+    outcome = run_experiment(experiment, seed, on_episode)
+    contents = experiment_contents(
+        outcome.returns, seed, config_hash(experiment), outcome.wall_time, outcome.error
+    )
+    saved = outcome.agent_file_bytes() if agent and outcome.error is None else None
+    return JobOutput(contents, saved)
+
+
+class Progress:
+    """One progress bar (``tqdm``, on stderr) over the episodes of all jobs, with the latest
+    return.  Until the first episode finishes it says that it is starting (the first run on
+    a machine compiles the numba kernels, about a minute).  A job run again after its
+    worker was lost counts only the episodes beyond those it had reported."""
+
+    STARTING = "starting (the first run on a machine compiles the kernels: about a minute)"
+
+    def __init__(self, total: int, stream=None, enabled: bool = True) -> None:
+        self.total = total
+        self._done: dict[str, int] = {}
+        self._lock = threading.Lock()
+        self._bar = tqdm(
+            total=total,
+            desc=self.STARTING,
+            unit="episode",
+            file=stream or sys.stderr,
+            disable=not enabled,
+            smoothing=0.05,
+            dynamic_ncols=True,
+        )
+
+    @property
+    def done(self) -> int:
+        """Episodes reported so far."""
+        return sum(self._done.values())
+
+    def update(self, key: str, episodes: int, latest: float) -> None:
+        """Job ``key`` has finished ``episodes`` episodes, the last one scoring ``latest``."""
+        with self._lock:
+            new = episodes - self._done.get(key, 0)
+            if new <= 0:  # a job run again repeats its episodes
+                return
+            if not self._done:
+                self._bar.set_description("episodes", refresh=False)
+            self._done[key] = episodes
+            self._bar.set_postfix_str(f"latest return {latest:.1f}", refresh=False)
+            self._bar.update(new)
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+class Executor:
+    """Runs jobs; ``map`` yields (job, output) as each finishes, in any order."""
+
+    workers: int = 1
+    name: str = ""
+
+    def map(self, jobs: Sequence[Job], progress: Progress) -> Iterator[tuple[Job, JobOutput]]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Releases the executor's processes."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class InProcess(Executor):
+    """The jobs one after another in this process, in order."""
+
+    name = "in-process"
+
+    def map(self, jobs: Sequence[Job], progress: Progress) -> Iterator[tuple[Job, JobOutput]]:
+        for job in jobs:
+
+            def report(done: int, latest: float, key: str = job.key) -> None:
+                progress.update(key, done, latest)
+
+            yield job, run_job(job.config, job.seed, job.agent, report)
+
+
+class SchedulerUnreachable(ValueError):
+    """The Dask scheduler at the given address did not answer."""
+
+
+class DaskExecutor(Executor):
+    """The jobs as Dask tasks: on a ``LocalCluster`` of ``workers`` single-threaded worker
+    processes started here (``scheduler`` None), or on the cluster of the scheduler at
+    ``scheduler``, whose workers must have ``mlac`` installed.
+
+    Raises:
+      SchedulerUnreachable: When the scheduler does not answer within
+        ``CONNECT_TIMEOUT_S`` seconds.
+    """
+
+    def __init__(
+        self,
+        scheduler: str | None = None,
+        workers: int | None = None,
+        connect_timeout: float = CONNECT_TIMEOUT_S,
+    ) -> None:
+        quiet()
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        if scheduler is None:
+            self.workers = workers or os.cpu_count() or 1
+            self.cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            self.client = Client(self.cluster)
+            self.name = f"a local Dask cluster of {self.workers} worker processes"
+        else:
+            try:
+                self.client = Client(scheduler, timeout=f"{connect_timeout}s")
+            except (OSError, TimeoutError) as e:
+                raise SchedulerUnreachable(
+                    f"cannot reach a Dask scheduler at {scheduler!r} within "
+                    f"{connect_timeout:g} s ({type(e).__name__}: {e}); start one with "
+                    f"'dask scheduler' and give its address, e.g. tcp://HOST:8786"
+                ) from None
+            self.workers = len(self.client.scheduler_info().get("workers", {}))
+            self.name = f"the Dask scheduler at {scheduler} ({self.workers} workers now)"
+
+    def map(self, jobs: Sequence[Job], progress: Progress) -> Iterator[tuple[Job, JobOutput]]:
+        from distributed import as_completed
+
+        topic = f"{_TOPIC}-{uuid.uuid4().hex}"
+        self.client.subscribe_topic(topic, lambda event: progress.update(*event[1]))
+        by_key = {}
+        for job in jobs:
+            future = self.client.submit(
+                _dask_job,
+                job.config,
+                job.seed,
+                job.agent,
+                job.key,
+                topic,
+                key=f"mlac-{job.key}-{uuid.uuid4().hex[:8]}",
+                pure=False,
+                priority=job.cost,
+            )
+            by_key[future.key] = (job, future)
+        futures = [f for _, f in by_key.values()]
+        try:
+            for future in as_completed(futures):
+                job, _ = by_key[future.key]
+                yield job, future.result()
+                future.release()
+        finally:  # an error or an interruption: nothing else starts
+            self.client.cancel([f for f in futures if not f.done()])
+            self.client.unsubscribe_topic(topic)
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def quiet() -> None:
+    """Dask logs errors only, here and in the worker processes started from here (they
+    inherit the environment); the runners report what matters."""
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+
+
+def _dask_job(config: dict, seed: int, agent: bool, key: str, topic: str) -> JobOutput:
+    """``run_job`` on a Dask worker, its episodes reported to the client as events."""
+    from distributed import get_worker
+
+    worker = get_worker()
+
+    def report(done: int, latest: float) -> None:
+        worker.log_event(topic, (key, done, latest))
+
+    return run_job(config, seed, agent, report)
+
+
+def executor(jobs: int, workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor of a run of ``jobs`` jobs: the scheduler at ``scheduler`` if given; else
+    a local Dask cluster of ``workers`` processes (default: one per core), at most one per
+    job; in this process when that is one.
+
+    Raises:
+      ValueError: For ``workers`` < 1.
+      SchedulerUnreachable: When the scheduler does not answer.
+    """
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if scheduler is not None:
+        return DaskExecutor(scheduler)
+    workers = max(1, min(workers or os.cpu_count() or 1, jobs))
+    return InProcess() if workers == 1 else DaskExecutor(workers=workers)
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    on_result: Callable[[Job, JobOutput], None],
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    stream=None,
+) -> Executor:
+    """Runs ``jobs`` (costlier first) on the executor ``executor`` picks and hands each
+    output to ``on_result`` (in this process) as it arrives; returns the executor used
+    (closed).  An error in a job stops the run with that error; the outputs handed over
+    before it stay handed over."""
+    jobs = sorted(jobs, key=lambda job: -job.cost)
+    total = sum(job.config["episodes"] for job in jobs)
+    bar = Progress(total, stream, enabled=progress and bool(jobs))
+    try:
+        with executor(len(jobs), workers, scheduler) as chosen:
+            for job, output in chosen.map(jobs, bar):
+                on_result(job, output)
+    finally:
+        bar.close()
+    return chosen
