@@ -101,7 +101,7 @@ def test_an_error_in_a_worker_process_stops_the_study(tmp_path, monkeypatch):
     failing_in(monkeypatch, seed=1, episode=0, error=ConfigError("bad value"))
     out = tmp_path / "study"
     with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0"
     ) as cluster:
         with pytest.raises(ConfigError, match="bad value"):
             reproduce.run_study(

@@ -1,5 +1,5 @@
-"""The ``mlac`` command line: ``train``, ``reproduce``, ``render``, ``bench``, ``optimum`` and
-``demo``."""
+"""The ``mlac`` command line: ``train``, ``reproduce``, ``sweep``, ``sensitivity``, ``render``,
+``bench``, ``optimum`` and ``demo``."""
 
 from __future__ import annotations
 
@@ -205,6 +205,102 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    """Runs (or resumes) a grid sweep, then ranks its points; ``--plot A B``: a heat-map."""
+    from pathlib import Path
+
+    from mlac.app import ranking
+    from mlac.app import sweep as sw
+
+    if args.grid is None and args.out is None:
+        raise UsageError("give --grid FILE.toml (a sweep to run) or --out DIR (one to plot)")
+    try:
+        if args.grid is not None:
+            grid = sw.load_grid(args.grid)
+            out = Path(args.out or f"runs/sweeps/{Path(args.grid).stem}")
+            experiments, episodes = args.experiments, args.episodes
+        else:
+            out = Path(args.out)
+            grid, episodes = sw.load_sweep(out)
+            experiments = sw.experiments_on_disk(out)
+            if experiments == 0:
+                raise UsageError(f"{out} holds no finished experiments at every point")
+        if grid.kind != "grid":
+            raise UsageError(f"{out} holds a sensitivity study, not a grid sweep")
+        result = _run_points(args, grid, out, experiments, episodes)
+        _report_divergences(result)
+        table = ranking.write_ranking(result, out)
+        print(f"ranking: {table}; best points: {out}/best-first50.toml, {out}/best-last50.toml")
+        if args.plot:
+            print(f"heat-map: {ranking.heatmap(result, *args.plot, out, args.criterion)}")
+    except ValueError as e:  # SweepError, SchedulerUnreachable, a bad --plot
+        raise UsageError(str(e)) from None
+    return 0
+
+
+def _run_points(args, sweep, out, experiments, episodes):
+    from mlac.app.sweep import run_sweep
+
+    _check_workers(args.workers)
+    result = run_sweep(
+        sweep,
+        out,
+        experiments,
+        episodes,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        force=args.force,
+        progress=not args.quiet,
+    )
+    print(
+        f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; "
+        f"{len(result.returns)} of {len(result.points)} point(s) complete"
+    )
+    return result
+
+
+def _report_divergences(result) -> None:
+    for name, seeds in result.errors.items():
+        for error in seeds.values():
+            print(f"mlac: {name}: {error} (counted as a failure)", file=sys.stderr)
+
+
+def _sensitivity(args: argparse.Namespace) -> int:
+    """One-at-a-time deviations around a configuration: table and plot."""
+    from pathlib import Path
+
+    from mlac.app import ranking
+    from mlac.app import sweep as sw
+
+    try:
+        base = sw.Sweep(args.algo, args.approx, args.tuning, dict(_assignments(args.set)))
+        config = sw.base_config(base, args.episodes)
+        parameters = (
+            tuple(p.strip() for p in args.params.split(",") if p.strip())
+            if args.params
+            else sw.default_parameters(config)
+        )
+        factors = tuple(_numbers(args.factors, "--factors"))
+        if not factors or any(f <= 0 or f == 1 for f in factors):
+            raise UsageError(f"--factors must be positive numbers other than 1, got {args.factors}")
+        sweep = sw.Sweep(args.algo, args.approx, args.tuning, base.fixed, {}, parameters, factors)
+        out = Path(args.out or f"runs/sensitivity/{args.algo}-{args.approx}-{args.tuning}")
+        result = _run_points(args, sweep, out, args.experiments, args.episodes)
+        _report_divergences(result)
+        table, plot = ranking.write_sensitivity(result, out)
+        print(f"table: {table}; plot: {plot}")
+    except ValueError as e:  # SweepError, ConfigError, SchedulerUnreachable
+        raise UsageError(str(e)) from None
+    return 0
+
+
+def _numbers(text: str, option: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"{option} must be numbers separated by commas, got {text!r}") from None
+
+
 def _parse_size(text: str) -> tuple[int, int]:
     try:
         width, height = (int(v) for v in text.lower().split("x"))
@@ -332,6 +428,46 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--quiet", action="store_true", help="no progress line")
     rep.set_defaults(func=_reproduce)
+
+    swp = sub.add_parser("sweep", help="learning experiments over a grid of parameters")
+    swp.add_argument("--grid", metavar="FILE.toml", help="the grid file (algo, approx, [grid])")
+    swp.add_argument("--experiments", type=int, default=30, help="per grid point (30)")
+    swp.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
+    swp.add_argument("--out", help="output folder (default runs/sweeps/GRID-FILE-NAME)")
+    swp.add_argument("--force", action="store_true", help="discard another sweep's results")
+    swp.add_argument(
+        "--plot", nargs=2, metavar=("A", "B"), help="a heat-map over two grid parameters"
+    )
+    swp.add_argument(
+        "--criterion",
+        default="last50",
+        choices=["first50", "last50", "final"],
+        help="of the heat-map (last50)",
+    )
+    _executor_options(swp)
+    swp.add_argument("--quiet", action="store_true", help="no progress bar")
+    swp.set_defaults(func=_sweep)
+
+    sen = sub.add_parser("sensitivity", help="one-at-a-time deviations around a configuration")
+    sen.add_argument("--algo", required=True, choices=["sac", "mlac", "rmac"])
+    sen.add_argument("--approx", required=True, choices=["rbf", "llr"])
+    sen.add_argument("--tuning", default="best", choices=["quick", "best"])
+    sen.add_argument(
+        "--params",
+        help="dotted names, comma-separated (default: the learning rates, LLR neighbours and "
+        "critic.lam)",
+    )
+    sen.add_argument("--factors", default="0.5,0.7,1.4,2", help="multiples (0.5,0.7,1.4,2)")
+    sen.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="fix a field at every point"
+    )
+    sen.add_argument("--experiments", type=int, default=30, help="per point (30)")
+    sen.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
+    sen.add_argument("--out", help="output folder (default runs/sensitivity/ALGO-APPROX-TUNING)")
+    sen.add_argument("--force", action="store_true", help="discard another study's results")
+    _executor_options(sen)
+    sen.add_argument("--quiet", action="store_true", help="no progress bar")
+    sen.set_defaults(func=_sensitivity)
 
     ren = sub.add_parser("render", help="video of a greedy episode of a saved agent")
     ren.add_argument("--agent", required=True, help="agent-seed<S>.npz, or a run folder")

@@ -1,0 +1,507 @@
+"""``mlac sweep`` and ``mlac sensitivity``: learning experiments at many points around a
+configuration, as the paper tuned every algorithm x approximator ("by iterating over a grid
+of parameters", 30 experiments per point), with a results store that survives faults.
+
+A sweep is a base (``algo``, ``approx``, ``tuning`` and fixed ``[set]`` overrides of Table I's
+preset) and its points: the product of a ``[grid]`` table's values (``mlac sweep``), or the
+base and one-at-a-time deviations of chosen parameters by factors (``mlac sensitivity``).
+Every (point, seed) is one job of the execution layer (``mlac.app.execute``) and one result
+file ``<out>/point-NNN/seed-SS.npz``, written atomically as it arrives: a rerun skips the
+files on disk, and a killed run loses only the experiments that had not finished.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import shutil
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mlac import config as cfg
+from mlac.app.execute import Job, JobOutput, run_jobs
+from mlac.app.results import (
+    CorruptResult,
+    atomic_write_text,
+    config_hash,
+    read_experiment,
+    write_result,
+)
+from mlac.app.tasks import configure
+from mlac.config import ConfigError, ExperimentConfig, to_dict
+
+#: The tables and keys of a grid file.
+GRID_KEYS = ("algo", "approx", "tuning", "set", "grid")
+#: The paper's tuning criteria (``mlac.app.analysis.Windows``): the mean return of the first
+#: and of the last 50 learning episodes; and the greedy final episode.
+CRITERIA = ("first50", "last50")
+#: The deviations of ``mlac sensitivity`` (multiples of the base value).
+FACTORS = (0.5, 0.7, 1.4, 2.0)
+
+
+class SweepError(ValueError):
+    """A bad grid file or sensitivity request, or an output folder of another sweep."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a sweep.
+
+    Attributes:
+      name: Its folder, ``point-NNN``.
+      values: Dotted field name -> value, set on top of the base.
+      parameter: The deviated parameter (sensitivity), else None.
+      factor: Its factor (sensitivity; 1 for the base point), else None.
+    """
+
+    name: str
+    values: dict[str, object]
+    parameter: str | None = None
+    factor: float | None = None
+
+    @property
+    def label(self) -> str:
+        if self.parameter is not None:
+            return "base" if self.factor == 1 else f"{self.parameter} x{self.factor:g}"
+        return ", ".join(f"{k}={v}" for k, v in self.values.items()) or "base"
+
+
+@dataclass
+class Sweep:
+    """A sweep's base and the recipe of its points.
+
+    Attributes:
+      algo, approx, tuning: The preset (Table I).
+      fixed: Dotted name -> value, set at every point (a grid file's ``[set]``).
+      grid: Dotted name -> values: the grid's axes (``mlac sweep``).
+      parameters: The parameters deviated one at a time (``mlac sensitivity``).
+      factors: Their factors (``mlac sensitivity``).
+    """
+
+    algo: str
+    approx: str
+    tuning: str = "quick"
+    fixed: dict[str, object] = field(default_factory=dict)
+    grid: dict[str, list] = field(default_factory=dict)
+    parameters: tuple[str, ...] = ()
+    factors: tuple[float, ...] = ()
+
+    @property
+    def kind(self) -> str:
+        return "sensitivity" if self.parameters else "grid"
+
+    def to_json(self) -> dict:
+        data = {"algo": self.algo, "approx": self.approx, "tuning": self.tuning}
+        data |= {"set": self.fixed, "grid": self.grid}
+        data |= {"parameters": list(self.parameters), "factors": list(self.factors)}
+        return json.loads(json.dumps(data))
+
+    def identity(self, episodes: int) -> str:
+        """What makes two sweeps the same (their experiments may differ in number)."""
+        text = json.dumps({"sweep": self.to_json(), "episodes": episodes}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def load_grid(path: str | Path) -> Sweep:
+    """Reads a grid file (TOML): ``algo``, ``approx``, optional ``tuning`` ("quick"), an
+    optional ``[set]`` table of fixed overrides and a ``[grid]`` table of dotted names ->
+    lists of values.  Only its form is checked here; ``points`` checks every value.
+
+    Raises:
+      SweepError: For an unreadable or malformed file, naming what is wrong.
+    """
+    path = Path(path)
+    try:
+        data = cfg.tomllib.loads(path.read_text())
+    except OSError as e:
+        raise SweepError(f"cannot read grid file {path}: {e.strerror}") from None
+    except cfg.tomllib.TOMLDecodeError as e:
+        raise SweepError(f"grid file {path} is not valid TOML: {e}") from None
+    unknown = [k for k in data if k not in GRID_KEYS]
+    if unknown:
+        raise SweepError(
+            f"grid file {path}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: "
+            f"{', '.join(GRID_KEYS)}"
+        )
+    for key, allowed in (("algo", cfg.ALGORITHMS), ("approx", cfg.APPROXIMATORS)):
+        if data.get(key) not in allowed:
+            raise SweepError(
+                f"grid file {path}: {key} must be one of {', '.join(allowed)}, "
+                f"got {data.get(key)!r}"
+            )
+    tuning = data.get("tuning", "quick")
+    if tuning not in cfg.TUNINGS:
+        raise SweepError(
+            f"grid file {path}: tuning must be one of {', '.join(cfg.TUNINGS)}, got {tuning!r}"
+        )
+    fixed, grid = data.get("set", {}), data.get("grid")
+    if not isinstance(fixed, dict):
+        raise SweepError(f"grid file {path}: [set] must be a table of dotted names = values")
+    if not isinstance(grid, dict) or not grid:
+        raise SweepError(f"grid file {path}: needs a [grid] table of dotted names = [values]")
+    for name, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SweepError(
+                f"grid file {path}: [grid] {name!r} must be a non-empty list of values, "
+                f"got {values!r}"
+            )
+        if len({json.dumps(v) for v in values}) != len(values):
+            raise SweepError(f"grid file {path}: [grid] {name!r} repeats a value: {values}")
+    return Sweep(data["algo"], data["approx"], tuning, _flat(fixed), dict(grid))
+
+
+def _flat(table: dict, prefix: str = "") -> dict[str, object]:
+    """``{"a": {"b": 1}}`` (a nested TOML table) and ``{"a.b": 1}`` alike as ``{"a.b": 1}``."""
+    flat = {}
+    for key, value in table.items():
+        if isinstance(value, dict):
+            flat |= _flat(value, f"{prefix}{key}.")
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def base_config(sweep: Sweep, episodes: int) -> ExperimentConfig:
+    """The resolved configuration of the sweep's base: the preset, ``episodes`` and the
+    fixed overrides."""
+    return point_config(sweep, Point("base", {}), episodes)
+
+
+def point_config(sweep: Sweep, point: Point, episodes: int) -> ExperimentConfig:
+    """The resolved configuration of one point.
+
+    Raises:
+      ConfigError: For a field that does not exist, a value of the wrong type or out of
+        range, naming the field.
+    """
+
+    def apply(config: ExperimentConfig) -> ExperimentConfig:
+        config = cfg.set_field(config, "episodes", episodes)
+        for name, value in {**sweep.fixed, **point.values}.items():
+            config = cfg.set_field(config, name, value)
+        return config
+
+    return configure(sweep.algo, sweep.approx, sweep.tuning, apply)
+
+
+def points(sweep: Sweep, episodes: int) -> list[tuple[Point, ExperimentConfig]]:
+    """Every point of the sweep with its resolved configuration, all checked before anything
+    runs.
+
+    Raises:
+      SweepError: For a field that does not exist, a value of the wrong type or out of
+        range (naming the field and the point), or a sensitivity parameter that is not a
+        number.
+    """
+    try:
+        base = base_config(sweep, episodes)
+    except ConfigError as e:
+        raise SweepError(f"[set]: {e}") from None
+    if sweep.kind == "grid":
+        names = list(sweep.grid)
+        found = []
+        for i, combination in enumerate(itertools.product(*sweep.grid.values())):
+            point = Point(f"point-{i:03d}", dict(zip(names, combination, strict=True)))
+            try:
+                found.append((point, point_config(sweep, point, episodes)))
+            except ConfigError as e:
+                raise SweepError(f"[grid] at {point.label}: {e}") from None
+        return found
+    return _deviations(sweep, base, episodes)
+
+
+def _deviations(
+    sweep: Sweep, base: ExperimentConfig, episodes: int
+) -> list[tuple[Point, ExperimentConfig]]:
+    """The base point, then each parameter times each factor (integers rounded; a value that
+    rounds to the base's, or that the field does not allow, is left out)."""
+    found = [(Point("point-000", {}, None, 1.0), base)]
+    skipped = []
+    names = cfg.field_names(base)
+    for parameter in sweep.parameters:
+        if parameter not in names:
+            raise SweepError(
+                f"unknown parameter {parameter!r} of {sweep.algo.upper()}-"
+                f"{sweep.approx.upper()}; its numeric fields: {', '.join(numeric_fields(base))}"
+            )
+        value = _get(base, parameter)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise SweepError(f"parameter {parameter!r} is not a number (it is {value!r})")
+        for factor in sweep.factors:
+            new = round(value * factor) if isinstance(value, int) else value * factor
+            if new == value:
+                skipped.append(f"{parameter} x{factor:g} (rounds to the base value {value})")
+                continue
+            point = Point(f"point-{len(found):03d}", {parameter: new}, parameter, factor)
+            try:
+                found.append((point, point_config(sweep, point, episodes)))
+            except ConfigError as e:
+                skipped.append(f"{parameter} x{factor:g} ({e})")
+    if skipped:
+        print(f"mlac: sensitivity leaves out {'; '.join(skipped)}", file=sys.stderr)
+    return found
+
+
+def _get(config: object, dotted: str) -> object:
+    for part in dotted.split("."):
+        config = getattr(config, part)
+    return config
+
+
+def numeric_fields(config: ExperimentConfig) -> list[str]:
+    """The dotted names of a configuration's numeric (int or float) fields."""
+    return [
+        n
+        for n in cfg.field_names(config)
+        if isinstance(_get(config, n), int | float) and not isinstance(_get(config, n), bool)
+    ]
+
+
+def default_parameters(config: ExperimentConfig) -> tuple[str, ...]:
+    """The parameters ``mlac sensitivity`` deviates by default: each role's learning rate
+    where it learns by one, each LLR role's number of neighbours, and the critic's trace
+    decay (Table I's tuned quantities)."""
+    found = []
+    for role in config.roles:
+        approximator = getattr(config, role)
+        if approximator.learning_rate > 0:
+            found.append(f"{role}.learning_rate")
+        if approximator.kind == "llr":
+            found.append(f"{role}.neighbours")
+    return (*found, "critic.lam")
+
+
+# ----------------------------------------------------------------------------- running
+
+
+@dataclass
+class SweepResult:
+    """The outcome of ``run_sweep``.
+
+    Attributes:
+      sweep: The sweep.
+      points: Its points with their configurations.
+      returns: Point name -> (experiments, episodes) returns, for the points whose
+        experiments are all on disk (a diverged experiment's row ends in NaN).
+      errors: Point name -> seed -> why that experiment diverged.
+      ran: Experiments this call ran (the others were on disk).
+      wall_time: Seconds this call spent running them.
+    """
+
+    sweep: Sweep
+    points: list[tuple[Point, ExperimentConfig]]
+    returns: dict[str, np.ndarray]
+    errors: dict[str, dict[int, str]]
+    ran: int
+    wall_time: float
+
+
+MANIFEST = "sweep.json"
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: str | Path,
+    experiments: int = 30,
+    episodes: int = 600,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    progress: bool = True,
+    stream=None,
+) -> SweepResult:
+    """Runs every (point, seed) of the sweep that is not on disk, then reads them all.
+
+    Raises:
+      SweepError: For bad points (before anything runs), or when ``out`` holds another
+        sweep's results and ``force`` is not set.
+      SchedulerUnreachable: When ``scheduler`` does not answer.
+    """
+    if experiments < 1 or episodes < 1:
+        raise SweepError(f"experiments and episodes must be >= 1, got {experiments}, {episodes}")
+    stream = stream or sys.stderr
+    out = Path(out)
+    found = points(sweep, episodes)
+    _claim(out, sweep, episodes, found, force)
+    jobs, paths = [], {}
+    for point, config in found:
+        folder = out / point.name
+        folder.mkdir(exist_ok=True)
+        for stale in folder.glob(".*.tmp.npz"):  # left by a killed run
+            stale.unlink()
+        digest = config_hash(config)
+        data = to_dict(config)
+        for seed in range(experiments):
+            path = folder / f"seed-{seed:02d}.npz"
+            if path.exists():
+                try:
+                    read_experiment(path, episodes, digest)
+                    continue
+                except CorruptResult as e:
+                    print(f"mlac: recomputing {e}", file=stream)
+            key = f"{point.name}/{path.stem}"
+            jobs.append(Job(key, data, seed))
+            paths[key] = path
+
+    def write(job: Job, output: JobOutput) -> None:
+        write_result(paths[job.key], output.result)
+
+    start = time.perf_counter()
+    used = run_jobs(jobs, write, workers, scheduler, progress, stream)
+    wall = time.perf_counter() - start
+    if jobs:
+        manifest = json.loads((out / MANIFEST).read_text())
+        manifest["last_run"] = {
+            "experiments": len(jobs),
+            "executor": used.name,
+            "workers": used.workers,
+            "wall_time_s": wall,
+        }
+        atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+    returns, errors = collect(out, found, experiments)
+    return SweepResult(sweep, found, returns, errors, len(jobs), wall)
+
+
+def _claim(
+    out: Path,
+    sweep: Sweep,
+    episodes: int,
+    found: list[tuple[Point, ExperimentConfig]],
+    force: bool,
+) -> None:
+    """Writes the manifest; refuses a folder of another sweep (or of another kind of run)
+    unless ``force``, which discards that sweep's results."""
+    manifest = out / MANIFEST
+    identity = sweep.identity(episodes)
+    if manifest.is_file():
+        earlier = json.loads(manifest.read_text())
+        if earlier.get("identity") != identity:
+            if not force:
+                raise SweepError(
+                    f"{out} holds the results of another sweep ({earlier.get('kind')} of "
+                    f"{earlier.get('sweep', {}).get('algo', '?')}-"
+                    f"{earlier.get('sweep', {}).get('approx', '?')}, "
+                    f"{earlier.get('episodes')} episodes); use another --out, or --force "
+                    f"to discard them"
+                )
+            for folder in out.glob("point-*"):
+                shutil.rmtree(folder)
+    elif out.is_dir() and any(out.iterdir()) and not force:
+        raise SweepError(
+            f"{out} holds files that are not a sweep's ({next(out.iterdir()).name}, ...); "
+            f"use another --out, or --force to write there anyway"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    data = {
+        "kind": sweep.kind,
+        "identity": identity,
+        "sweep": sweep.to_json(),
+        "episodes": episodes,
+        "points": [
+            {
+                "name": p.name,
+                "label": p.label,
+                "values": p.values,
+                "parameter": p.parameter,
+                "factor": p.factor,
+                "hash": config_hash(c),
+            }
+            for p, c in found
+        ],
+    }
+    atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
+
+
+def collect(
+    out: Path, found: Sequence[tuple[Point, ExperimentConfig]], experiments: int
+) -> tuple[dict[str, np.ndarray], dict[str, dict[int, str]]]:
+    """(returns, errors) of the points whose experiments 0..experiments-1 are all on disk."""
+    returns, errors = {}, {}
+    for point, config in found:
+        digest = config_hash(config)
+        rows = np.full((experiments, config.episodes), np.nan)
+        diverged = {}
+        for seed in range(experiments):
+            try:
+                values, _, error = read_experiment(
+                    out / point.name / f"seed-{seed:02d}.npz", config.episodes, digest
+                )
+            except CorruptResult:
+                break
+            rows[seed, : values.size] = values
+            if error:
+                diverged[seed] = error
+        else:
+            returns[point.name], errors[point.name] = rows, diverged
+    return returns, errors
+
+
+def load_sweep(out: str | Path) -> tuple[Sweep, int]:
+    """The sweep a folder holds and its episodes (``sweep.json``).
+
+    Raises:
+      SweepError: When the folder holds no sweep.
+    """
+    manifest = Path(out) / MANIFEST
+    if not manifest.is_file():
+        raise SweepError(f"{out} holds no sweep ({MANIFEST} is missing)")
+    data = json.loads(manifest.read_text())
+    s = data["sweep"]
+    sweep = Sweep(
+        s["algo"],
+        s["approx"],
+        s["tuning"],
+        s["set"],
+        s["grid"],
+        tuple(s["parameters"]),
+        tuple(float(f) for f in s["factors"]),
+    )
+    return sweep, int(data["episodes"])
+
+
+def experiments_on_disk(out: str | Path) -> int:
+    """The number of experiments per point that every point of the folder has (the largest
+    seed count 0..n-1 on disk at all points)."""
+    counts = []
+    for folder in Path(out).glob("point-*"):
+        n = 0
+        while (folder / f"seed-{n:02d}.npz").is_file():
+            n += 1
+        counts.append(n)
+    return min(counts) if counts else 0
+
+
+# ----------------------------------------------------------------------------- TOML
+
+
+def toml_text(values: dict[str, object], header: Sequence[str] = ()) -> str:
+    """Dotted name -> value as a TOML file of nested tables (what ``--config`` reads)."""
+    tables: dict[str, dict[str, object]] = {}
+    for dotted, value in values.items():
+        table, _, key = dotted.rpartition(".")
+        tables.setdefault(table, {})[key] = value
+    lines = [f"# {line}" for line in header]
+    for table in sorted(tables, key=lambda t: (t != "", t)):
+        if table:
+            lines += ["", f"[{table}]"]
+        lines += [f"{key} = {_toml_value(v)}" for key, v in tables[table].items()]
+    return "\n".join(lines) + "\n"
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, int | str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {value!r}")  # pragma: no cover
