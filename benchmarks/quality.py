@@ -1,7 +1,7 @@
 """The learning-quality benchmark: 30 seeds x 600 episodes of each Table I configuration.
 
 Usage: python benchmarks/quality.py [--seeds 30] [--episodes 600] [--out runs/quality]
-       [--only mlac-llr-best ...] [--set NAME=VALUE ...] [--workers N]
+       [--only mlac-llr-best ...] [--set NAME=VALUE ...] [--workers N] [--scheduler ADDRESS]
 
 Prints, per configuration, the study's metrics (``mlac.app.analysis.metrics``, the same
 functions as ``mlac reproduce``'s report): the experiments finished, diverged and failed
@@ -14,7 +14,8 @@ known.  It writes them to ``<out>/summary.json``.  There are no pass/fail bars: 
 10-seed bars were miscalibrated and were retired (issue 13); compare configurations, or a
 ``--set`` change against the defaults, by their intervals.  ``--set`` changes a field of
 every configuration that has it (e.g. ``--set agent.update_order='"code"'``).  All 12
-configurations at 30 seeds take about 30 minutes on 2 cores.
+configurations at 30 seeds take about 30 minutes on 2 cores.  The seeds run on the execution
+layer of ``mlac train`` (``mlac.app.execute``): a local Dask cluster, or ``--scheduler``'s.
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=600)
     parser.add_argument("--out", default="runs/quality")
     parser.add_argument("--workers", type=int)
+    parser.add_argument("--scheduler", help="the address of a Dask scheduler to run on")
     parser.add_argument("--only", nargs="*")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     args = parser.parse_args()
@@ -90,7 +92,13 @@ def main() -> None:
     optimum = {}
     for name, config in configs.items():
         result = train(  # a rerun replaces the earlier run's files
-            config, range(args.seeds), Path(args.out) / name, args.workers, False, force=True
+            config,
+            range(args.seeds),
+            Path(args.out) / name,
+            args.workers,
+            False,
+            force=True,
+            scheduler=args.scheduler,
         )
         if config.env not in optimum:
             optimum[config.env] = analysis.task_optimum(config.env)

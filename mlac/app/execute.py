@@ -29,6 +29,7 @@ import logging
 import os
 import sys
 import threading
+import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -42,6 +43,8 @@ from mlac.config import from_dict
 
 #: Seconds to wait for a scheduler given by address before saying it cannot be reached.
 CONNECT_TIMEOUT_S = 5.0
+#: A Dask worker reports a job's episodes at most this often (and its last one).
+REPORT_INTERVAL_S = 0.5
 #: The event topic on which workers report finished episodes.
 _TOPIC = "mlac-episodes"
 
@@ -293,13 +296,18 @@ def quiet() -> None:
 
 
 def _dask_job(config: dict, seed: int, agent: bool, key: str, topic: str) -> JobOutput:
-    """``run_job`` on a Dask worker, its episodes reported to the client as events."""
+    """``run_job`` on a Dask worker, its episodes reported to the client as events (every
+    ``REPORT_INTERVAL_S`` seconds: the client's process also runs the local scheduler)."""
     from distributed import get_worker
 
-    worker = get_worker()
+    worker, last = get_worker(), [0.0]
+    episodes = config["episodes"]
 
     def report(done: int, latest: float) -> None:
-        worker.log_event(topic, (key, done, latest))
+        now = time.monotonic()
+        if now - last[0] >= REPORT_INTERVAL_S or done == episodes:
+            last[0] = now
+            worker.log_event(topic, (key, done, latest))
 
     return run_job(config, seed, agent, report)
 
