@@ -80,7 +80,7 @@ def test_unknown_algorithm_exits_2():
 
 
 def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch, capsys):
-    import mlac.app.train as train_module
+    import mlac.app.execute as execute
     from mlac.app.experiment import run_experiment
 
     def flaky(config, seed, on_episode=None):
@@ -88,7 +88,7 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
             config.critic.learning_rate = 1e300
         return run_experiment(config, seed, on_episode)
 
-    monkeypatch.setattr(train_module, "run_experiment", flaky)
+    monkeypatch.setattr(execute, "run_experiment", flaky)
     out = tmp_path / "run"
     argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "4", "--seeds", "2"]
     assert main([*argv, "--workers", "1", "--out", str(out), "--quiet"]) == 0  # a result
