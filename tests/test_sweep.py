@@ -226,3 +226,17 @@ def test_collect_leaves_out_a_point_that_is_not_finished(tiny):
     assert returns == {}
     returns, _ = sw.collect(out, found, 3)
     assert len(returns) == 4 and all(np.isfinite(r).all() for r in returns.values())
+
+
+def test_sensitivity_around_a_sweeps_best_point(tiny, tmp_path, capsys):
+    _, out = tiny
+    fixed = sw.toml_overrides(out / "best-last50.toml")
+    assert set(fixed) == {"critic.learning_rate", "actor.learning_rate"}
+    sweep = sw.Sweep("sac", "rbf", "quick", fixed, {}, ("critic.lam",), (0.5,))
+    (_, config), (_, moved) = sw.points(sweep, 4)
+    assert config.critic.learning_rate == fixed["critic.learning_rate"]
+    assert moved.critic.learning_rate == fixed["critic.learning_rate"]  # fixed at every point
+    assert moved.critic.lam == config.critic.lam * 0.5
+    argv = ["sensitivity", "--algo", "sac", "--approx", "rbf", "--config", str(tmp_path / "no")]
+    assert main(argv) == 2
+    assert "cannot read configuration file" in capsys.readouterr().err

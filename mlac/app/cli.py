@@ -273,7 +273,9 @@ def _sensitivity(args: argparse.Namespace) -> int:
     from mlac.app import sweep as sw
 
     try:
-        base = sw.Sweep(args.algo, args.approx, args.tuning, dict(_assignments(args.set)))
+        fixed = sw.toml_overrides(args.config) if args.config else {}
+        fixed |= dict(_assignments(args.set))
+        base = sw.Sweep(args.algo, args.approx, args.tuning, fixed)
         config = sw.base_config(base, args.episodes)
         parameters = (
             tuple(p.strip() for p in args.params.split(",") if p.strip())
@@ -458,6 +460,9 @@ def build_parser() -> argparse.ArgumentParser:
         "critic.lam)",
     )
     sen.add_argument("--factors", default="0.5,0.7,1.4,2", help="multiples (0.5,0.7,1.4,2)")
+    sen.add_argument(
+        "--config", help="a TOML file of fields fixed at every point (e.g. a sweep's best point)"
+    )
     sen.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="fix a field at every point"
     )

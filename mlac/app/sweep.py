@@ -157,6 +157,21 @@ def load_grid(path: str | Path) -> Sweep:
     return Sweep(data["algo"], data["approx"], tuning, _flat(fixed), dict(grid))
 
 
+def toml_overrides(path: str | Path) -> dict[str, object]:
+    """A configuration TOML file (``mlac train --config``'s, e.g. ``best-last50.toml``) as
+    dotted name -> value.
+
+    Raises:
+      SweepError: For an unreadable or malformed file.
+    """
+    try:
+        return _flat(cfg.tomllib.loads(Path(path).read_text()))
+    except OSError as e:
+        raise SweepError(f"cannot read configuration file {path}: {e.strerror}") from None
+    except cfg.tomllib.TOMLDecodeError as e:
+        raise SweepError(f"configuration file {path} is not valid TOML: {e}") from None
+
+
 def _flat(table: dict, prefix: str = "") -> dict[str, object]:
     """``{"a": {"b": 1}}`` (a nested TOML table) and ``{"a.b": 1}`` alike as ``{"a.b": 1}``."""
     flat = {}
