@@ -126,16 +126,24 @@ def test_a_sweep_writes_one_result_file_per_point_and_seed_and_ranks_the_points(
 
 
 def test_the_best_point_is_a_file_mlac_train_config_accepts(tiny):
+    """``mlac train`` with the file (and the command its header gives) runs exactly the
+    configuration the sweep ran at that point: the same results digest."""
+    import shlex
+
+    from mlac.app.cli import _configure, build_parser
+    from mlac.app.results import config_hash
+
     _, out = tiny
     text = (out / "best-last50.toml").read_text()
-    assert "mlac train --algo sac --approx rbf --tuning quick --config" in text
-    config = cfg.load_toml(out / "best-last50.toml", cfg.preset("sac", "rbf", "quick"))
+    command = next(line[2:] for line in text.splitlines() if line.startswith("# mlac train"))
+    assert "--algo sac --approx rbf --tuning quick --episodes 4 --config" in command
+    config = _configure(build_parser().parse_args(shlex.split(command)[1:]))
     sweep, episodes = sw.load_sweep(out)
     result = sw.run_sweep(sweep, out, 3, episodes, workers=1, progress=False)
-    scores = ranking.scores(result)
-    best = max(scores, key=lambda s: s.estimates["last50"].value)
+    best = max(ranking.scores(result), key=lambda s: s.estimates["last50"].value)
+    point = {p.name: c for p, c in result.points}[best.point.name]
+    assert config_hash(config) == config_hash(point)
     assert config.critic.learning_rate == best.point.values["critic.learning_rate"]
-    assert config.actor.learning_rate == best.point.values["actor.learning_rate"]
 
 
 def test_the_heat_map_over_two_grid_parameters(tiny, capsys):
@@ -240,3 +248,26 @@ def test_sensitivity_around_a_sweeps_best_point(tiny, tmp_path, capsys):
     argv = ["sensitivity", "--algo", "sac", "--approx", "rbf", "--config", str(tmp_path / "no")]
     assert main(argv) == 2
     assert "cannot read configuration file" in capsys.readouterr().err
+
+
+def test_grid_names_may_be_bare_dotted_keys_and_toml_round_trips(tmp_path):
+    path = _grid(
+        tmp_path, 'algo = "sac"\napprox = "rbf"\n[grid]\nactor.learning_rate = [0.1, 0.2]\n'
+    )
+    assert sw.load_grid(path).grid == {"actor.learning_rate": [0.1, 0.2]}
+    values = {
+        "critic.centres": (10, 5),
+        "critic.learning_rate": 0.1,
+        "agent.gradient_at": "current",
+        "agent.greedy_final_episode": True,
+        "episodes": np.int64(7),
+    }
+    back = sw._flat(cfg.tomllib.loads(sw.toml_text(values, ["a header"])))
+    assert back == {**values, "critic.centres": [10, 5], "episodes": 7}
+
+
+def test_integer_deviations_that_round_alike_run_once(capsys):
+    sweep = sw.Sweep("sac", "rbf", "quick", {}, {}, ("agent.exploration.interval",), (0.5, 0.7))
+    found = sw.points(sweep, 4)
+    assert [c.agent.exploration.interval for _, c in found] == [3, 2]  # x0.7 is also 2
+    assert "rounds to 2, a value already run" in capsys.readouterr().err

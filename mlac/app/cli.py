@@ -218,16 +218,17 @@ def _sweep(args: argparse.Namespace) -> int:
         if args.grid is not None:
             grid = sw.load_grid(args.grid)
             out = Path(args.out or f"runs/sweeps/{Path(args.grid).stem}")
-            experiments, episodes = args.experiments, args.episodes
-        else:
+        else:  # the results on disk, nothing run
             out = Path(args.out)
-            grid, episodes = sw.load_sweep(out)
-            experiments = sw.experiments_on_disk(out)
-            if experiments == 0:
-                raise UsageError(f"{out} holds no finished experiments at every point")
+            grid, _ = sw.load_sweep(out)
         if grid.kind != "grid":
             raise UsageError(f"{out} holds a sensitivity study, not a grid sweep")
-        result = _run_points(args, grid, out, experiments, episodes)
+        if args.plot:
+            ranking.check_heatmap(grid, *args.plot, args.criterion)
+        if args.grid is not None:
+            result = _run_points(args, grid, out, args.experiments, args.episodes)
+        else:
+            result = sw.read_sweep(out)
         _report_divergences(result)
         table = ranking.write_ranking(result, out)
         print(f"ranking: {table}; best points: {out}/best-first50.toml, {out}/best-last50.toml")
@@ -283,8 +284,10 @@ def _sensitivity(args: argparse.Namespace) -> int:
             else sw.default_parameters(config)
         )
         factors = tuple(_numbers(args.factors, "--factors"))
-        if not factors or any(f <= 0 or f == 1 for f in factors):
-            raise UsageError(f"--factors must be positive numbers other than 1, got {args.factors}")
+        if not factors or any(not (0 < f < float("inf")) or f == 1 for f in factors):
+            raise UsageError(
+                f"--factors must be finite positive numbers other than 1, got {args.factors}"
+            )
         sweep = sw.Sweep(args.algo, args.approx, args.tuning, base.fixed, {}, parameters, factors)
         out = Path(args.out or f"runs/sensitivity/{args.algo}-{args.approx}-{args.tuning}")
         result = _run_points(args, sweep, out, args.experiments, args.episodes)

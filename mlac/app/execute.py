@@ -4,10 +4,11 @@ on a local Dask cluster or on any Dask scheduler, their results streamed back as
 The job entry point is ``run_job``: (resolved configuration as a dict, seed) -> the contents
 of the experiment's result file.  A job is a pure function of its arguments, so the results
 are the same, bit for bit, whatever executor runs them, on how many workers, in what order
-(only the measured wall times differ).  The runners (``mlac train``, ``mlac reproduce``,
-``mlac sweep``, ``mlac sensitivity``) build jobs, pick an executor once (``executor``) and
-write each result on this machine as it arrives, so a client killed mid-run loses only the
-unfinished jobs.
+(only the measured wall times differ), on machines of one CPU type with the same versions of
+numpy, numba and MuJoCo (numba compiles for the CPU it runs on).  The runners (``mlac
+train``, ``mlac reproduce``, ``mlac sweep``, ``mlac sensitivity``) build jobs, pick an
+executor once (``executor``) and write each result on this machine as it arrives, so a
+client killed mid-run loses only the unfinished jobs.
 
 Executors:
 
@@ -155,7 +156,8 @@ class Progress:
     @property
     def done(self) -> int:
         """Episodes reported so far."""
-        return sum(self._done.values())
+        with self._lock:
+            return sum(self._done.values())
 
     def update(self, key: str, episodes: int, latest: float) -> None:
         """Job ``key`` has finished ``episodes`` episodes, the last one scoring ``latest``."""
@@ -170,7 +172,8 @@ class Progress:
             self._bar.update(new)
 
     def close(self) -> None:
-        self._bar.close()
+        with self._lock:
+            self._bar.close()
 
 
 class Executor:
@@ -239,12 +242,16 @@ class DaskExecutor(Executor):
                 dashboard_address=":0",
                 silence_logs=logging.ERROR,
             )
-            self.client = Client(self.cluster)
+            try:
+                self.client = Client(self.cluster)
+            except BaseException:
+                self.cluster.close()
+                raise
             self.name = f"a local Dask cluster of {self.workers} worker processes"
         else:
             try:
                 self.client = Client(scheduler, timeout=f"{connect_timeout}s")
-            except (OSError, TimeoutError) as e:
+            except Exception as e:  # unreachable (OSError, TimeoutError) or malformed
                 raise SchedulerUnreachable(
                     f"cannot reach a Dask scheduler at {scheduler!r} within "
                     f"{connect_timeout:g} s ({type(e).__name__}: {e}); start one with "
@@ -252,6 +259,12 @@ class DaskExecutor(Executor):
                 ) from None
             self.workers = len(self.client.scheduler_info().get("workers", {}))
             self.name = f"the Dask scheduler at {scheduler} ({self.workers} workers now)"
+            if self.workers == 0:
+                print(
+                    f"mlac: the Dask scheduler at {scheduler} has no workers yet; the "
+                    f"experiments wait for them (start some with 'dask worker {scheduler}')",
+                    file=sys.stderr,
+                )
 
     def map(self, jobs: Sequence[Job], progress: Progress) -> Iterator[tuple[Job, JobOutput]]:
         from distributed import as_completed

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,17 +88,30 @@ def base_point(result: SweepResult) -> Point | None:
         return None
     base = base_config(result.sweep, result.points[0][1].episodes)
     for point, _ in result.points:
-        if all(_get(base, k) == v for k, v in point.values.items()):
+        if all(_plain(_get(base, k)) == _plain(v) for k, v in point.values.items()):
             return point
     return None
 
 
+def _plain(value: object) -> object:
+    """A value as JSON has it (a tuple of the configuration and a list of the file alike)."""
+    return json.loads(json.dumps(value))
+
+
 def _ranked(found: list[Scores], criterion: str) -> list[Scores]:
-    def key(s: Scores) -> float:
+    """The points by the criterion's mean, highest first; the points where some experiment
+    diverged after all others (their means are over the survivors only)."""
+
+    def key(s: Scores) -> tuple[bool, float]:
         v = s.estimates[criterion].value
-        return -v if np.isfinite(v) else np.inf
+        return bool(s.failures.diverged), -v if np.isfinite(v) else np.inf
 
     return sorted(found, key=key)
+
+
+def _eligible(s: Scores, criterion: str) -> bool:
+    """Whether a point can be called best: every experiment finished, a finite mean."""
+    return not s.failures.diverged and bool(np.isfinite(s.estimates[criterion].value))
 
 
 def write_ranking(result: SweepResult, out: str | Path) -> Path:
@@ -117,7 +131,8 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
         f"{result.points[0][1].episodes if result.points else 0} episodes per experiment. "
         "Every interval is a 95 % BCa bootstrap interval over experiments "
         f"({an.RESAMPLES} resamples); failures: diverged, or a last-50 mean below "
-        f"{an.FAIL_LEVEL:.0f}.",
+        f"{an.FAIL_LEVEL:.0f}. A point where an experiment diverged has its means over the "
+        "finished experiments only, and ranks after every point without a divergence.",
     ]
     if sweep.fixed:
         fixed = ", ".join(f"{k} = {v}" for k, v in sweep.fixed.items())
@@ -126,23 +141,28 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
         lines += [
             "",
             f"Base (Table I with the fixed values): {base.label}. Δ is the difference of "
-            "the means from the base, with its interval (two independent samples).",
+            "the means from the base, with its interval (an unpaired bootstrap: the points "
+            "share seeds 0..n-1, which it does not use).",
         ]
     if n < 30:
         lines += [
             "",
-            f"With {n} experiments per point the intervals are wide: a ranking whose "
-            "neighbours' intervals overlap decides nothing, and the best point is a "
-            "candidate to confirm with 30 experiments (the paper's protocol).",
+            f"With {n} experiments per point the intervals are wide: read the Δ intervals, "
+            "not the order, and take the best point as a candidate to confirm with 30 "
+            "experiments (the paper's protocol) on fresh seeds.",
         ]
     for criterion in CRITERIA:
         ranked = _ranked(found, criterion)
         lines += ["", f"## By the {CRITERION_TEXT[criterion]}", ""]
         lines += [_verdict(ranked, criterion, base)]
         lines += ["", _table(ranked, criterion, base)]
-        if ranked:
+        best = out / f"best-{criterion}.toml"
+        if ranked and _eligible(ranked[0], criterion):
             _write_best(result, ranked[0], criterion, out)
-            lines += ["", f"Best point written to `best-{criterion}.toml`."]
+            lines += ["", f"Best point written to `{best.name}`."]
+        else:
+            best.unlink(missing_ok=True)
+            lines += ["", "No point finished all its experiments: no best point written."]
     path = out / "ranking.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
     _write_csv(found, out / "ranking.csv")
@@ -156,36 +176,42 @@ def _verdict(ranked: list[Scores], criterion: str, base: Point | None) -> str:
         return "No point is complete yet."
     best = ranked[0]
     text = f"Best: {best.point.label}, {best.estimates[criterion]}."
+    if not _eligible(best, criterion):
+        return text + " An experiment of every point diverged: no point is called best."
     if len(ranked) > 1:
         second = ranked[1]
         d = an.difference(best.samples[criterion], second.samples[criterion])
-        verdict = "better than" if d.has_interval and d.low > 0 else "not distinguishable from"
+        verdict = "above" if d.has_interval and d.low > 0 else "not distinguishable from"
         text += f" It is {verdict} the runner-up ({second.point.label}): Δ {d}."
     if base is not None and best.point.name != base.name and best.versus_base is not None:
         d = best.versus_base[criterion]
         beats = d.has_interval and d.low > 0
         text += f" Against the base: Δ {d}, " + (
-            "an interval that excludes 0: better." if beats else "an interval that holds 0."
+            "an interval above 0." if beats else "an interval that holds 0."
         )
     elif base is not None and best.point.name == base.name:
         text += " The base itself is the best point."
-    return text
+    return text + (
+        f" These intervals are per comparison: the best of {len(ranked)} points is chosen on "
+        "the same experiments, so an interval above 0 is a candidate to confirm on fresh "
+        "seeds, not a finding."
+    )
 
 
 def _table(ranked: list[Scores], criterion: str, base: Point | None) -> str:
     other = "last50" if criterion == "first50" else "first50"
     head = (
         f"| rank | point | {criterion} mean [95 % CI] | median | Δ vs base [95 % CI] | "
-        f"{other} mean | final mean [95 % CI] | failures |"
+        f"{other} mean | final mean [95 % CI] | finished | failures |"
     )
-    rows = [head, "|---:|---|---:|---:|---:|---:|---:|---:|"]
+    rows = [head, "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
     for i, s in enumerate(ranked, 1):
         label = s.point.label + (" (base)" if base is not None and s.point == base else "")
         delta = "" if s.versus_base is None else str(s.versus_base[criterion])
         rows.append(
             f"| {i} | {label} | {s.estimates[criterion]} | {s.medians[criterion]:.0f} | "
             f"{delta} | {s.estimates[other].value:.0f} | {s.estimates['final']} | "
-            f"{s.failures.count}/{s.n} |"
+            f"{s.failures.finished}/{s.n} | {s.failures.count}/{s.n} |"
         )
     return "\n".join(rows)
 
@@ -197,7 +223,7 @@ def _write_best(result: SweepResult, best: Scores, criterion: str, out: Path) ->
         f"The best point of the sweep in {out} by the {CRITERION_TEXT[criterion]}: "
         f"{best.point.label}, {best.estimates[criterion]} (95 % CI, {best.n} experiments).",
         f"mlac train --algo {sweep.algo} --approx {sweep.approx} --tuning {sweep.tuning} "
-        f"--config {out / f'best-{criterion}.toml'}",
+        f"--episodes {result.points[0][1].episodes} --config {out / f'best-{criterion}.toml'}",
     ]
     atomic_write_text(out / f"best-{criterion}.toml", toml_text(values, header))
 
@@ -228,6 +254,21 @@ def _write_csv(found: list[Scores], path: Path) -> None:
 # ----------------------------------------------------------------------------- heat-map
 
 
+def check_heatmap(sweep, a: str, b: str, criterion: str = "last50") -> None:
+    """Refuses a heat-map over parameters that are not two of the grid's, or an unknown
+    criterion (``ValueError``, naming what is allowed)."""
+    for name in (a, b):
+        if name not in sweep.grid:
+            raise ValueError(
+                f"--plot {name!r} is not a parameter of this grid; its parameters: "
+                f"{', '.join(sweep.grid)}"
+            )
+    if a == b:
+        raise ValueError(f"--plot needs two different grid parameters, got {a!r} twice")
+    if criterion not in _WINDOWS:
+        raise ValueError(f"unknown criterion {criterion!r}; allowed: {', '.join(_WINDOWS)}")
+
+
 def heatmap(
     result: SweepResult, a: str, b: str, out: str | Path, criterion: str = "last50"
 ) -> Path:
@@ -244,16 +285,7 @@ def heatmap(
     import matplotlib.pyplot as plt
 
     grid = result.sweep.grid
-    for name in (a, b):
-        if name not in grid:
-            raise ValueError(
-                f"--plot {name!r} is not a parameter of this grid; its parameters: "
-                f"{', '.join(grid)}"
-            )
-    if a == b:
-        raise ValueError(f"--plot needs two different grid parameters, got {a!r} twice")
-    if criterion not in _WINDOWS:
-        raise ValueError(f"unknown criterion {criterion!r}; allowed: {', '.join(_WINDOWS)}")
+    check_heatmap(result.sweep, a, b, criterion)
     found = scores(result)
     rows, cols = grid[a], grid[b]
     cell = np.full((len(rows), len(cols)), np.nan)
@@ -304,9 +336,10 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
         "",
         "One parameter at a time times each factor, the others at the base values; "
         f"{n} experiments per point, 95 % BCa bootstrap intervals. Δ: difference of the "
-        "means from the base (two independent samples); a Δ whose interval excludes 0 is "
-        "a change the data support. Failures: diverged, or a last-50 mean below "
-        f"{an.FAIL_LEVEL:.0f}.",
+        "means from the base, over the finished experiments (an unpaired bootstrap; the "
+        "points share seeds 0..n-1). Each interval is per comparison, uncorrected for the "
+        "number of rows: among 20 rows about one interval excludes 0 by chance. Failures: "
+        f"diverged, or a last-50 mean below {an.FAIL_LEVEL:.0f}.",
     ]
     if n < 30:
         lines += [
@@ -344,6 +377,15 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
     return table, _sensitivity_plot(result, found, out / "sensitivity.png")
 
 
+def _ratio(s: Scores, base) -> float:
+    """A deviation's value over the base's (the factor, after rounding an integer)."""
+    from mlac.app.sweep import _get
+
+    if s.point.parameter is None:
+        return 1.0
+    return float(s.point.values[s.point.parameter]) / float(_get(base, s.point.parameter))
+
+
 def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> Path:
     import matplotlib
 
@@ -352,6 +394,7 @@ def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> P
 
     by_name = {s.point.name: s for s in found}
     base = by_name.get(result.points[0][0].name)
+    base_config = result.points[0][1]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), dpi=120, sharey=False)
     for ax, criterion in zip(axes, CRITERIA, strict=True):
         for k, parameter in enumerate(result.sweep.parameters):
@@ -362,7 +405,7 @@ def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> P
                 mine = sorted([*mine, base], key=lambda s: s.point.factor)
             if not mine:
                 continue
-            x = np.array([s.point.factor for s in mine]) * (1 + 0.015 * (k - 2))  # dodge
+            x = np.array([_ratio(s, base_config) for s in mine]) * (1 + 0.015 * (k - 2))
             e = [s.estimates[criterion] for s in mine]
             y = np.array([v.value for v in e])
             low = np.array([v.low if v.has_interval else v.value for v in e])
@@ -375,7 +418,7 @@ def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> P
         ax.set_xticks(factors, [f"{f:g}" for f in factors])
         ax.minorticks_off()
         ax.axvline(1.0, color="0.7", lw=0.8, ls=":")
-        ax.set_xlabel("factor on the base value")
+        ax.set_xlabel("value / base value (the factor, after rounding an integer)")
         ax.set_ylabel("return")
         ax.set_title(CRITERION_TEXT[criterion], fontsize=9)
     axes[1].legend(fontsize=7, loc="best")

@@ -40,7 +40,7 @@ from mlac.config import ConfigError, ExperimentConfig, to_dict
 #: The tables and keys of a grid file.
 GRID_KEYS = ("algo", "approx", "tuning", "set", "grid")
 #: The paper's tuning criteria (``mlac.app.analysis.Windows``): the mean return of the first
-#: and of the last 50 learning episodes; and the greedy final episode.
+#: and of the last 50 learning episodes.
 CRITERIA = ("first50", "last50")
 #: The deviations of ``mlac sensitivity`` (multiples of the base value).
 FACTORS = (0.5, 0.7, 1.4, 2.0)
@@ -146,15 +146,16 @@ def load_grid(path: str | Path) -> Sweep:
         raise SweepError(f"grid file {path}: [set] must be a table of dotted names = values")
     if not isinstance(grid, dict) or not grid:
         raise SweepError(f"grid file {path}: needs a [grid] table of dotted names = [values]")
+    grid = _flat(grid)  # actor.learning_rate = [...] unquoted is a nested table in TOML
     for name, values in grid.items():
         if not isinstance(values, list) or not values:
             raise SweepError(
                 f"grid file {path}: [grid] {name!r} must be a non-empty list of values, "
                 f"got {values!r}"
             )
-        if len({json.dumps(v) for v in values}) != len(values):
+        if len({json.dumps(v, default=str) for v in values}) != len(values):
             raise SweepError(f"grid file {path}: [grid] {name!r} repeats a value: {values}")
-    return Sweep(data["algo"], data["approx"], tuning, _flat(fixed), dict(grid))
+    return Sweep(data["algo"], data["approx"], tuning, _flat(fixed), grid)
 
 
 def toml_overrides(path: str | Path) -> dict[str, object]:
@@ -197,13 +198,26 @@ def point_config(sweep: Sweep, point: Point, episodes: int) -> ExperimentConfig:
         range, naming the field.
     """
 
-    def apply(config: ExperimentConfig) -> ExperimentConfig:
-        config = cfg.set_field(config, "episodes", episodes)
-        for name, value in {**sweep.fixed, **point.values}.items():
-            config = cfg.set_field(config, name, value)
-        return config
+    overrides = nested({"episodes": episodes, **sweep.fixed, **point.values})
+    return configure(
+        sweep.algo, sweep.approx, sweep.tuning, lambda config: cfg.from_dict(overrides, config)
+    )
 
-    return configure(sweep.algo, sweep.approx, sweep.tuning, apply)
+
+def nested(values: dict[str, object]) -> dict[str, object]:
+    """Dotted name -> value as the nested tables of a TOML file, applied at once as
+    ``mlac train --config`` applies its file (so a ``kind`` and that role's fields go
+    together, whatever their order)."""
+    data: dict[str, object] = {}
+    for dotted, value in values.items():
+        node = data
+        *parents, last = dotted.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"{dotted}: {part} is a value, not a table")
+        node[last] = value
+    return data
 
 
 def points(sweep: Sweep, episodes: int) -> list[tuple[Point, ExperimentConfig]]:
@@ -240,7 +254,7 @@ def _deviations(
     found = [(Point("point-000", {}, None, 1.0), base)]
     skipped = []
     names = cfg.field_names(base)
-    for parameter in sweep.parameters:
+    for parameter in dict.fromkeys(sweep.parameters):
         if parameter not in names:
             raise SweepError(
                 f"unknown parameter {parameter!r} of {sweep.algo.upper()}-"
@@ -249,11 +263,13 @@ def _deviations(
         value = _get(base, parameter)
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise SweepError(f"parameter {parameter!r} is not a number (it is {value!r})")
+        taken = {value}
         for factor in sweep.factors:
             new = round(value * factor) if isinstance(value, int) else value * factor
-            if new == value:
-                skipped.append(f"{parameter} x{factor:g} (rounds to the base value {value})")
+            if new in taken:
+                skipped.append(f"{parameter} x{factor:g} (rounds to {new}, a value already run)")
                 continue
+            taken.add(new)
             point = Point(f"point-{len(found):03d}", {parameter: new}, parameter, factor)
             try:
                 found.append((point, point_config(sweep, point, episodes)))
@@ -319,6 +335,18 @@ class SweepResult:
 
 
 MANIFEST = "sweep.json"
+#: The files a sweep's reports write (``mlac.app.ranking``); ``--force`` removes them too.
+REPORTS = ("ranking.*", "best-*.toml", "heatmap-*.png", "sensitivity.*")
+
+
+def _read_manifest(out: Path) -> dict:
+    try:
+        data = json.loads((out / MANIFEST).read_text())
+        if not isinstance(data.get("sweep"), dict):
+            raise ValueError("no sweep in it")
+        return data
+    except (OSError, ValueError) as e:
+        raise SweepError(f"{out / MANIFEST} is not a readable sweep manifest ({e})") from None
 
 
 def run_sweep(
@@ -395,8 +423,9 @@ def _claim(
     unless ``force``, which discards that sweep's results."""
     manifest = out / MANIFEST
     identity = sweep.identity(episodes)
+    earlier = {}
     if manifest.is_file():
-        earlier = json.loads(manifest.read_text())
+        earlier = _read_manifest(out)
         if earlier.get("identity") != identity:
             if not force:
                 raise SweepError(
@@ -408,12 +437,19 @@ def _claim(
                 )
             for folder in out.glob("point-*"):
                 shutil.rmtree(folder)
+            for report in REPORTS:
+                for path in out.glob(report):
+                    path.unlink()
+            earlier = {}
     elif out.is_dir() and any(out.iterdir()) and not force:
         raise SweepError(
             f"{out} holds files that are not a sweep's ({next(out.iterdir()).name}, ...); "
             f"use another --out, or --force to write there anyway"
         )
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SweepError(f"cannot create the output folder {out}: {e.strerror}") from None
     data = {
         "kind": sweep.kind,
         "identity": identity,
@@ -431,6 +467,8 @@ def _claim(
             for p, c in found
         ],
     }
+    if "last_run" in earlier:
+        data["last_run"] = earlier["last_run"]
     atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
 
 
@@ -464,21 +502,41 @@ def load_sweep(out: str | Path) -> tuple[Sweep, int]:
     Raises:
       SweepError: When the folder holds no sweep.
     """
-    manifest = Path(out) / MANIFEST
-    if not manifest.is_file():
+    out = Path(out)
+    if not (out / MANIFEST).is_file():
         raise SweepError(f"{out} holds no sweep ({MANIFEST} is missing)")
-    data = json.loads(manifest.read_text())
-    s = data["sweep"]
-    sweep = Sweep(
-        s["algo"],
-        s["approx"],
-        s["tuning"],
-        s["set"],
-        s["grid"],
-        tuple(s["parameters"]),
-        tuple(float(f) for f in s["factors"]),
-    )
-    return sweep, int(data["episodes"])
+    data = _read_manifest(out)
+    try:
+        s = data["sweep"]
+        sweep = Sweep(
+            s["algo"],
+            s["approx"],
+            s["tuning"],
+            s["set"],
+            s["grid"],
+            tuple(s["parameters"]),
+            tuple(float(f) for f in s["factors"]),
+        )
+        return sweep, int(data["episodes"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise SweepError(f"{out / MANIFEST} is not a readable sweep manifest ({e})") from None
+
+
+def read_sweep(out: str | Path) -> SweepResult:
+    """A sweep folder's results as they are on disk, nothing run: the points whose
+    experiments 0..n-1 are all there, n the most that every point has.
+
+    Raises:
+      SweepError: When the folder holds no sweep, or no finished experiment at every point.
+    """
+    out = Path(out)
+    sweep, episodes = load_sweep(out)
+    found = points(sweep, episodes)
+    experiments = experiments_on_disk(out)
+    if experiments == 0:
+        raise SweepError(f"{out} holds no finished experiments at every point")
+    returns, errors = collect(out, found, experiments)
+    return SweepResult(sweep, found, returns, errors, 0, 0.0)
 
 
 def experiments_on_disk(out: str | Path) -> int:
@@ -514,9 +572,13 @@ def _toml_value(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
         return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, np.integer | np.floating):
+        return _toml_value(value.item())
     if isinstance(value, int | str):
-        return json.dumps(value)
+        return json.dumps(value, ensure_ascii=False)
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"no TOML form for {value!r}")  # pragma: no cover
