@@ -299,7 +299,8 @@ def heatmap(
     for i in range(len(rows)):
         for j in range(len(cols)):
             text = "n/a" if not np.isfinite(cell[i, j]) else f"{cell[i, j]:.0f}"
-            ax.text(j, i, text, ha="center", va="center", color="w", fontsize=9)
+            light = np.isfinite(cell[i, j]) and image.norm(cell[i, j]) > 0.6
+            ax.text(j, i, text, ha="center", va="center", color="k" if light else "w")
     ax.set_xticks(range(len(cols)), [str(v) for v in cols])
     ax.set_yticks(range(len(rows)), [str(v) for v in rows])
     ax.set_xlabel(b)
