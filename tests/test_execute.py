@@ -204,3 +204,35 @@ def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(tmp_path, 
     assert code == 2 and time.perf_counter() - start < 15
     err = capsys.readouterr().err
     assert "cannot reach a Dask scheduler at 'tcp://127.0.0.1:9'" in err
+
+
+def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):
+    import dask
+
+    from mlac.app.execute import WorkersLost
+
+    sweep = sw.Sweep("sac", "rbf", "quick", {}, {"critic.learning_rate": [0.2]})
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
+        ) as cluster:
+            client = Client(cluster)
+
+            def kill_the_worker() -> None:
+                deadline = time.time() + 120
+                while time.time() < deadline:
+                    if any(client.processing().values()):
+                        time.sleep(0.5)
+                        for pid in client.run(os.getpid).values():
+                            os.kill(pid, signal.SIGKILL)
+                        return
+                    time.sleep(0.05)
+
+            killer = threading.Thread(target=kill_the_worker)
+            killer.start()
+            with pytest.raises(WorkersLost, match="died, time after time"):
+                sw.run_sweep(
+                    sweep, tmp_path, 1, 300, scheduler=cluster.scheduler_address, progress=False
+                )
+            killer.join()
+            client.close()

@@ -520,6 +520,7 @@ def _terminate(signum, frame) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mlac`` console script."""
     args = build_parser().parse_args(argv)
+    from mlac.app.execute import WorkersLost
     from mlac.config import ConfigError
 
     main_thread = threading.current_thread() is threading.main_thread()
@@ -529,6 +530,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ConfigError) as e:
         print(f"mlac: error: {e}", file=sys.stderr)
         return 2
+    except WorkersLost as e:
+        print(f"mlac: error: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("mlac: interrupted", file=sys.stderr)
         return 130

@@ -213,6 +213,10 @@ class SchedulerUnreachable(ValueError):
     """The Dask scheduler at the given address did not answer."""
 
 
+class WorkersLost(RuntimeError):
+    """An experiment's workers died more often than the scheduler retries it."""
+
+
 class DaskExecutor(Executor):
     """The jobs as Dask tasks: on a ``LocalCluster`` of ``workers`` single-threaded worker
     processes started here (``scheduler`` None), or on the cluster of the scheduler at
@@ -267,7 +271,7 @@ class DaskExecutor(Executor):
                 )
 
     def map(self, jobs: Sequence[Job], progress: Progress) -> Iterator[tuple[Job, JobOutput]]:
-        from distributed import as_completed
+        from distributed import KilledWorker, as_completed
 
         topic = f"{_TOPIC}-{uuid.uuid4().hex}"
         self.client.subscribe_topic(topic, lambda event: progress.update(*event[1]))
@@ -289,7 +293,15 @@ class DaskExecutor(Executor):
         try:
             for future in as_completed(futures):
                 job, _ = by_key[future.key]
-                yield job, future.result()
+                try:
+                    output = future.result()
+                except KilledWorker as e:
+                    raise WorkersLost(
+                        f"the workers running experiment {job.key} died, time after time "
+                        f"(out of memory?); the experiments finished before are kept, and a "
+                        f"rerun resumes from them ({e})"
+                    ) from None
+                yield job, output
                 future.release()
         finally:  # an error or an interruption: nothing else starts
             self.client.cancel([f for f in futures if not f.done()])
