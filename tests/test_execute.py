@@ -185,25 +185,26 @@ def test_reproduce_gives_identical_results_through_every_executor(tmp_path, sche
 
 
 def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(tmp_path, capsys):
+    """... and before anything on disk changes: ``--force`` would discard another sweep."""
     from mlac.app.cli import main
 
     grid = tmp_path / "grid.toml"
     grid.write_text(_GRID)
+    other = tmp_path / "other"
+    (other / "point-000").mkdir(parents=True)
+    (other / "sweep.json").write_text('{"identity": "another", "sweep": {}}')
+    (other / "point-000" / "seed-00.npz").write_bytes(b"another sweep's result")
+    argv = ["sweep", "--grid", str(grid), "--scheduler", "tcp://127.0.0.1:9"]
     start = time.perf_counter()
-    code = main(
-        [
-            "sweep",
-            "--grid",
-            str(grid),
-            "--scheduler",
-            "tcp://127.0.0.1:9",
-            "--out",
-            str(tmp_path / "o"),
-        ]
-    )
-    assert code == 2 and time.perf_counter() - start < 15
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    assert time.perf_counter() - start < 15
     err = capsys.readouterr().err
     assert "cannot reach a Dask scheduler at 'tcp://127.0.0.1:9'" in err
+    assert not (tmp_path / "o").exists()
+    assert main([*argv, "--out", str(other), "--force"]) == 2
+    assert (other / "point-000" / "seed-00.npz").read_bytes() == b"another sweep's result"
+    assert main(["train", "--algo", "sac", "--approx", "rbf", *argv[3:], "--out", str(other)]) == 2
+    assert "cannot reach a Dask scheduler" in capsys.readouterr().err
 
 
 def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):

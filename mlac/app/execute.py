@@ -361,16 +361,17 @@ def run_jobs(
     scheduler: str | None = None,
     progress: bool = True,
     stream=None,
+    connected: Executor | None = None,
 ) -> Executor:
-    """Runs ``jobs`` (costlier first) on the executor ``executor`` picks and hands each
-    output to ``on_result`` (in this process) as it arrives; returns the executor used
-    (closed).  An error in a job stops the run with that error; the outputs handed over
-    before it stay handed over."""
+    """Runs ``jobs`` (costlier first) on the executor ``executor`` picks (or ``connected``,
+    one opened before) and hands each output to ``on_result`` (in this process) as it
+    arrives; returns the executor used (closed).  An error in a job stops the run with that
+    error; the outputs handed over before it stay handed over."""
     jobs = sorted(jobs, key=lambda job: -job.cost)
     total = sum(job.config["episodes"] for job in jobs)
     bar = Progress(total, stream, enabled=progress and bool(jobs))
     try:
-        with executor(len(jobs), workers, scheduler) as chosen:
+        with connected or executor(len(jobs), workers, scheduler) as chosen:
             for job, output in chosen.map(jobs, bar):
                 on_result(job, output)
     finally:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.app.execute import Job, JobOutput, run_jobs
+from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.results import (
     CorruptResult,
     atomic_write_text,
@@ -372,7 +372,44 @@ def run_sweep(
     stream = stream or sys.stderr
     out = Path(out)
     found = points(sweep, episodes)
-    _claim(out, sweep, episodes, found, force)
+    # A scheduler is reached before anything on disk changes (--force discards results).
+    connected = DaskExecutor(scheduler) if scheduler is not None else None
+    try:
+        _claim(out, sweep, episodes, found, force)
+        jobs, paths = _missing(out, found, experiments, episodes, stream)
+    except BaseException:
+        if connected is not None:
+            connected.close()
+        raise
+
+    def write(job: Job, output: JobOutput) -> None:
+        write_result(paths[job.key], output.result)
+
+    start = time.perf_counter()
+    used = run_jobs(jobs, write, workers, scheduler, progress, stream, connected)
+    wall = time.perf_counter() - start
+    if jobs:
+        manifest = json.loads((out / MANIFEST).read_text())
+        manifest["last_run"] = {
+            "experiments": len(jobs),
+            "executor": used.name,
+            "workers": used.workers,
+            "wall_time_s": wall,
+        }
+        atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+    returns, errors = collect(out, found, experiments)
+    return SweepResult(sweep, found, returns, errors, len(jobs), wall)
+
+
+def _missing(
+    out: Path,
+    found: list[tuple[Point, ExperimentConfig]],
+    experiments: int,
+    episodes: int,
+    stream,
+) -> tuple[list[Job], dict[str, Path]]:
+    """The jobs of the (point, seed) pairs whose result files are not on disk (a corrupt
+    one is reported and run again), and each job's file."""
     jobs, paths = [], {}
     for point, config in found:
         folder = out / point.name
@@ -392,24 +429,7 @@ def run_sweep(
             key = f"{point.name}/{path.stem}"
             jobs.append(Job(key, data, seed))
             paths[key] = path
-
-    def write(job: Job, output: JobOutput) -> None:
-        write_result(paths[job.key], output.result)
-
-    start = time.perf_counter()
-    used = run_jobs(jobs, write, workers, scheduler, progress, stream)
-    wall = time.perf_counter() - start
-    if jobs:
-        manifest = json.loads((out / MANIFEST).read_text())
-        manifest["last_run"] = {
-            "experiments": len(jobs),
-            "executor": used.name,
-            "workers": used.workers,
-            "wall_time_s": wall,
-        }
-        atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-    returns, errors = collect(out, found, experiments)
-    return SweepResult(sweep, found, returns, errors, len(jobs), wall)
+    return jobs, paths
 
 
 def _claim(
