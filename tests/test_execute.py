@@ -203,8 +203,13 @@ def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(tmp_path, 
     assert not (tmp_path / "o").exists()
     assert main([*argv, "--out", str(other), "--force"]) == 2
     assert (other / "point-000" / "seed-00.npz").read_bytes() == b"another sweep's result"
-    assert main(["train", "--algo", "sac", "--approx", "rbf", *argv[3:], "--out", str(other)]) == 2
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "returns.csv").write_text("an earlier run's returns")
+    train = ["train", "--algo", "sac", "--approx", "rbf", *argv[3:], "--out", str(run)]
+    assert main([*train, "--force"]) == 2
     assert "cannot reach a Dask scheduler" in capsys.readouterr().err
+    assert (run / "returns.csv").read_text() == "an earlier run's returns"
 
 
 def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):

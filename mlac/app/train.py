@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac.app.baselines import baseline_returns
-from mlac.app.execute import Job, JobOutput, run_jobs
+from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.experiment import write_agent_file
 from mlac.app.plots import learning_curve
 from mlac.app.results import atomic_write_text
@@ -96,9 +96,16 @@ def train(
             f"{out} holds the results of an earlier run ({earlier[0].name}, ...); use --force "
             f"to replace them, or another --out"
         )
-    for path in earlier:
-        path.unlink()
-    out.mkdir(parents=True, exist_ok=True)
+    # A scheduler is reached before anything on disk changes (--force discards a run).
+    connected = DaskExecutor(scheduler) if scheduler is not None else None
+    try:
+        for path in earlier:
+            path.unlink()
+        out.mkdir(parents=True, exist_ok=True)
+    except BaseException:
+        if connected is not None:
+            connected.close()
+        raise
     data = to_dict(config)
     start = time.perf_counter()
     outcomes: dict[int, JobOutput] = {}
@@ -110,7 +117,7 @@ def train(
 
     jobs = [Job(f"seed-{seed}", data, seed, agent=True) for seed in seeds]
     try:
-        run_jobs(jobs, keep, workers, scheduler, progress)
+        run_jobs(jobs, keep, workers, scheduler, progress, connected=connected)
     finally:  # an error stops the run; the seeds finished before it keep their results
         wall = time.perf_counter() - start
         returns = {seed: outcomes[seed].returns for seed in sorted(outcomes)}
