@@ -1,4 +1,5 @@
-"""The errors the algorithms raise for a bad configuration and for a diverged experiment."""
+"""The errors the algorithms raise for a bad configuration and for a diverged experiment, and
+the executors' for workers lost."""
 
 
 class ConfigError(ValueError):
@@ -12,3 +13,7 @@ class DivergenceError(RuntimeError):
 class NonFiniteError(DivergenceError, ValueError):
     """An approximator was given a non-finite input, error or target: within a learning
     experiment a divergence (the experiment's result), for a direct caller a bad value."""
+
+
+class WorkersLost(RuntimeError):
+    """An experiment's workers died more often than the scheduler retries it."""

@@ -63,29 +63,36 @@ def test_a_local_cluster_of_two_workers_gives_the_in_process_results(tmp_path, i
     _same(_files(tmp_path), in_process)
 
 
+def _kill_a_busy_worker(client: Client, killed: list[int]) -> threading.Thread:
+    """Starts a thread that SIGKILLs the first worker seen running a job, half a second into
+    it, and notes its pid in ``killed``."""
+
+    def kill() -> None:
+        deadline = time.time() + 120
+        while time.time() < deadline and not killed:
+            busy = [w for w, keys in client.processing().items() if keys]
+            if busy:
+                time.sleep(0.5)  # into its experiment
+                pid = client.run(os.getpid)[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill)
+    killer.start()
+    return killer
+
+
 def test_a_worker_killed_mid_sweep_still_gives_the_complete_identical_results(tmp_path):
     sweep = sw.Sweep("sac", "rbf", "quick", {}, {"critic.learning_rate": [0.2, 0.4]})
     reference = tmp_path / "reference"
     sw.run_sweep(sweep, reference, 2, 60, workers=1, progress=False)
-    killed = []
+    killed: list[int] = []
     with LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         client = Client(cluster)
-
-        def kill_a_busy_worker() -> None:
-            deadline = time.time() + 120
-            while time.time() < deadline and not killed:
-                busy = [w for w, keys in client.processing().items() if keys]
-                if busy:
-                    time.sleep(0.5)  # into its experiment
-                    pids = client.run(os.getpid)
-                    os.kill(pids[busy[0]], signal.SIGKILL)
-                    killed.append(pids[busy[0]])
-                time.sleep(0.05)
-
-        killer = threading.Thread(target=kill_a_busy_worker)
-        killer.start()
+        killer = _kill_a_busy_worker(client, killed)
         result = sw.run_sweep(
             sweep, tmp_path / "out", 2, 60, scheduler=cluster.scheduler_address, progress=False
         )
@@ -223,19 +230,7 @@ def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):
             n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster:
             client = Client(cluster)
-
-            def kill_the_worker() -> None:
-                deadline = time.time() + 120
-                while time.time() < deadline:
-                    if any(client.processing().values()):
-                        time.sleep(0.5)
-                        for pid in client.run(os.getpid).values():
-                            os.kill(pid, signal.SIGKILL)
-                        return
-                    time.sleep(0.05)
-
-            killer = threading.Thread(target=kill_the_worker)
-            killer.start()
+            killer = _kill_a_busy_worker(client, [])
             with pytest.raises(WorkersLost, match="died, time after time"):
                 sw.run_sweep(
                     sweep, tmp_path, 1, 300, scheduler=cluster.scheduler_address, progress=False

@@ -520,8 +520,8 @@ def _terminate(signum, frame) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mlac`` console script."""
     args = build_parser().parse_args(argv)
-    from mlac.app.execute import WorkersLost
     from mlac.config import ConfigError
+    from mlac.errors import WorkersLost
 
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None

@@ -41,6 +41,7 @@ from tqdm import tqdm
 from mlac.app.experiment import run_experiment
 from mlac.app.results import config_hash, experiment_contents
 from mlac.config import from_dict
+from mlac.errors import WorkersLost
 
 #: Seconds to wait for a scheduler given by address before saying it cannot be reached.
 CONNECT_TIMEOUT_S = 5.0
@@ -211,10 +212,6 @@ class InProcess(Executor):
 
 class SchedulerUnreachable(ValueError):
     """The Dask scheduler at the given address did not answer."""
-
-
-class WorkersLost(RuntimeError):
-    """An experiment's workers died more often than the scheduler retries it."""
 
 
 class DaskExecutor(Executor):

@@ -14,7 +14,7 @@ import numpy as np
 
 from mlac.app import analysis as an
 from mlac.app.results import atomic_write_text
-from mlac.app.sweep import CRITERIA, Point, SweepResult, toml_text
+from mlac.app.sweep import CRITERIA, Point, SweepResult, _get, base_config, toml_text
 
 #: What each criterion means, in words.
 CRITERION_TEXT = {
@@ -80,8 +80,6 @@ def scores(result: SweepResult) -> list[Scores]:
 def base_point(result: SweepResult) -> Point | None:
     """The point that is the sweep's base configuration: the sensitivity's base, or the grid
     point whose values all equal the base's (Table I's values, when the grid holds them)."""
-    from mlac.app.sweep import _get, base_config
-
     if result.sweep.kind == "sensitivity":
         return result.points[0][0]
     if not result.points:
@@ -380,8 +378,6 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
 
 def _ratio(s: Scores, base) -> float:
     """A deviation's value over the base's (the factor, after rounding an integer)."""
-    from mlac.app.sweep import _get
-
     if s.point.parameter is None:
         return 1.0
     return float(s.point.values[s.point.parameter]) / float(_get(base, s.point.parameter))
@@ -395,7 +391,7 @@ def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> P
 
     by_name = {s.point.name: s for s in found}
     base = by_name.get(result.points[0][0].name)
-    base_config = result.points[0][1]
+    reference = result.points[0][1]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), dpi=120, sharey=False)
     for ax, criterion in zip(axes, CRITERIA, strict=True):
         for k, parameter in enumerate(result.sweep.parameters):
@@ -406,7 +402,7 @@ def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> P
                 mine = sorted([*mine, base], key=lambda s: s.point.factor)
             if not mine:
                 continue
-            x = np.array([_ratio(s, base_config) for s in mine]) * (1 + 0.015 * (k - 2))
+            x = np.array([_ratio(s, reference) for s in mine]) * (1 + 0.015 * (k - 2))
             e = [s.estimates[criterion] for s in mine]
             y = np.array([v.value for v in e])
             low = np.array([v.low if v.has_interval else v.value for v in e])

@@ -14,18 +14,21 @@ import numpy as np
 from mlac import config as cfg
 from mlac.app.execute import Job, JobOutput, run_jobs
 from mlac.app.results import (
-    CorruptResult,
     atomic_write_text,
     config_hash,
-    read_experiment,
     write_result,
 )
+from mlac.app.store import collect, pending, record_run
 from mlac.app.tasks import configure
 from mlac.config import ExperimentConfig, to_dict
 
 COMBINATIONS = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]
 # Relative cost per step, measured with `mlac bench`: the slow ones start first.
 _COST = {"sac": 1.0, "mlac": 1.3, "rmac": 1.5}
+
+
+def _cost(config: ExperimentConfig) -> float:
+    return _COST[config.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
 
 
 class StudyError(ValueError):
@@ -153,25 +156,7 @@ def run_study(
     out = Path(out)
     configs = study_configs(tunings, episodes, overrides)
     _check_manifest(out, configs, force)
-    for stale in out.glob("*/.*.tmp.npz"):  # left by a killed run
-        stale.unlink()
-    jobs, paths = [], {}
-    for name, config in configs.items():
-        folder = out / name
-        folder.mkdir(exist_ok=True)
-        digest = config_hash(config)
-        for seed in range(experiments):
-            path = folder / f"seed-{seed:02d}.npz"
-            if path.exists():
-                try:
-                    read_experiment(path, episodes, digest)
-                    continue
-                except CorruptResult as e:
-                    print(f"mlac: recomputing {e}", file=stream)
-            cost = _COST[config.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
-            key = f"{name}/{path.stem}"
-            jobs.append(Job(key, to_dict(config), seed, cost=cost))
-            paths[key] = path
+    jobs, paths = pending(out, configs, experiments, stream, _cost)
 
     def write(job: Job, output: JobOutput) -> None:
         write_result(paths[job.key], output.result)
@@ -180,42 +165,9 @@ def run_study(
     used = run_jobs(jobs, write, workers, scheduler, progress, stream)
     wall = time.perf_counter() - start
     if jobs:
-        manifest = out / "study.json"
-        data = json.loads(manifest.read_text())
-        data["last_run"] = {
-            "experiments": len(jobs),
-            "executor": used.name,
-            "workers": used.workers,
-            "wall_time_s": wall,
-        }
-        atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
+        record_run(out / "study.json", len(jobs), used, wall)
     returns, errors = collect(out, configs, experiments)
     return StudyResult(returns, errors, wall, len(jobs))
-
-
-def collect(
-    out: Path, configs: dict[str, ExperimentConfig], experiments: int
-) -> tuple[dict[str, np.ndarray], dict[str, dict[int, str]]]:
-    """(returns, errors) of every configuration whose experiments 0..experiments-1 are all on
-    disk: (experiments, episodes) arrays, a diverged experiment's row padded with NaN after
-    the episodes it completed, and name -> seed -> why it diverged."""
-    returns, errors = {}, {}
-    for name, config in configs.items():
-        digest = config_hash(config)
-        rows = np.full((experiments, config.episodes), np.nan)
-        diverged = {}
-        for seed in range(experiments):
-            path = out / name / f"seed-{seed:02d}.npz"
-            try:
-                values, _, error = read_experiment(path, config.episodes, digest)
-            except CorruptResult:
-                break
-            rows[seed, : values.size] = values
-            if error:
-                diverged[seed] = error
-        else:
-            returns[name], errors[name] = rows, diverged
-    return returns, errors
 
 
 def consolidate(out: Path, returns: dict[str, np.ndarray]) -> Path:

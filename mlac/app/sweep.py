@@ -26,16 +26,15 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
+from mlac.app import store
 from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.results import (
-    CorruptResult,
     atomic_write_text,
     config_hash,
-    read_experiment,
     write_result,
 )
 from mlac.app.tasks import configure
-from mlac.config import ConfigError, ExperimentConfig, to_dict
+from mlac.config import ConfigError, ExperimentConfig
 
 #: The tables and keys of a grid file.
 GRID_KEYS = ("algo", "approx", "tuning", "set", "grid")
@@ -376,7 +375,7 @@ def run_sweep(
     connected = DaskExecutor(scheduler) if scheduler is not None else None
     try:
         _claim(out, sweep, episodes, found, force)
-        jobs, paths = _missing(out, found, experiments, episodes, stream)
+        jobs, paths = store.pending(out, dict(_named(found)), experiments, stream)
     except BaseException:
         if connected is not None:
             connected.close()
@@ -389,47 +388,9 @@ def run_sweep(
     used = run_jobs(jobs, write, workers, scheduler, progress, stream, connected)
     wall = time.perf_counter() - start
     if jobs:
-        manifest = json.loads((out / MANIFEST).read_text())
-        manifest["last_run"] = {
-            "experiments": len(jobs),
-            "executor": used.name,
-            "workers": used.workers,
-            "wall_time_s": wall,
-        }
-        atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        store.record_run(out / MANIFEST, len(jobs), used, wall)
     returns, errors = collect(out, found, experiments)
     return SweepResult(sweep, found, returns, errors, len(jobs), wall)
-
-
-def _missing(
-    out: Path,
-    found: list[tuple[Point, ExperimentConfig]],
-    experiments: int,
-    episodes: int,
-    stream,
-) -> tuple[list[Job], dict[str, Path]]:
-    """The jobs of the (point, seed) pairs whose result files are not on disk (a corrupt
-    one is reported and run again), and each job's file."""
-    jobs, paths = [], {}
-    for point, config in found:
-        folder = out / point.name
-        folder.mkdir(exist_ok=True)
-        for stale in folder.glob(".*.tmp.npz"):  # left by a killed run
-            stale.unlink()
-        digest = config_hash(config)
-        data = to_dict(config)
-        for seed in range(experiments):
-            path = folder / f"seed-{seed:02d}.npz"
-            if path.exists():
-                try:
-                    read_experiment(path, episodes, digest)
-                    continue
-                except CorruptResult as e:
-                    print(f"mlac: recomputing {e}", file=stream)
-            key = f"{point.name}/{path.stem}"
-            jobs.append(Job(key, data, seed))
-            paths[key] = path
-    return jobs, paths
 
 
 def _claim(
@@ -495,25 +456,13 @@ def _claim(
 def collect(
     out: Path, found: Sequence[tuple[Point, ExperimentConfig]], experiments: int
 ) -> tuple[dict[str, np.ndarray], dict[str, dict[int, str]]]:
-    """(returns, errors) of the points whose experiments 0..experiments-1 are all on disk."""
-    returns, errors = {}, {}
-    for point, config in found:
-        digest = config_hash(config)
-        rows = np.full((experiments, config.episodes), np.nan)
-        diverged = {}
-        for seed in range(experiments):
-            try:
-                values, _, error = read_experiment(
-                    out / point.name / f"seed-{seed:02d}.npz", config.episodes, digest
-                )
-            except CorruptResult:
-                break
-            rows[seed, : values.size] = values
-            if error:
-                diverged[seed] = error
-        else:
-            returns[point.name], errors[point.name] = rows, diverged
-    return returns, errors
+    """(returns, errors) of the points whose experiments 0..experiments-1 are all on disk
+    (``store.collect``)."""
+    return store.collect(out, dict(_named(found)), experiments)
+
+
+def _named(found: Sequence[tuple[Point, ExperimentConfig]]):
+    return ((point.name, config) for point, config in found)
 
 
 def load_sweep(out: str | Path) -> tuple[Sweep, int]:
