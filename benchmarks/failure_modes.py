@@ -27,25 +27,28 @@ import numpy as np
 
 from mlac import config as cfg
 from mlac.angles import wrap_angle
+from mlac.app import paper
+from mlac.app import yardsticks as ys
 from mlac.app.experiment import build_experiment
-from mlac.app.plots import DO_NOTHING_RETURN
 from mlac.app.tasks import make_environment, resolve_config, task_info
 from mlac.loop import EnvironmentLoop
 from mlac.spec import flatten_observation
 
 #: The seeds whose greedy final episode failed under the first schedule (runs/paper before
 #: issue 13: final < -1500 or far below its learning episodes 550-599).
-RMAC_SEEDS = {"best": [9, 4], "quick": [17]}
+RMAC_SEEDS = paper.RMAC_GREEDY_SEEDS
 #: best MLAC-RBF: seed 4 never leaves the trap (last 50 about -4300), seed 12 never enters it.
-MLAC_SEEDS = [4, 12]
-STRETCHES = [(0, 50), (50, 200), (200, 400), (400, 599)]
+MLAC_SEEDS = paper.MLAC_TRAP_SEEDS
+STRETCHES = paper.MLAC_TRAP_STRETCHES
 
 
 def rmac_part() -> None:
-    print("RMAC-LLR, the first schedule: greedy final episode after 599 learning episodes")
+    print(f"{paper.label(*paper.RMAC_GREEDY)}, the first schedule: greedy final episode after 599")
+    print("learning episodes")
     print("tuning seed | process learns: return, steps with df/du = 0 | nothing learns: same")
     for tuning, seeds in RMAC_SEEDS.items():
-        config = cfg.set_field(cfg.preset("rmac", "llr", tuning), "agent.greedy_learning", "models")
+        config = cfg.preset(*paper.RMAC_GREEDY, tuning)
+        config = cfg.set_field(config, "agent.greedy_learning", "models")
         config = resolve_config(cfg.set_field(config, "agent.exploration_steps", "aligned"))
         for seed in seeds:
             environment, agent = build_experiment(config, seed)
@@ -88,13 +91,16 @@ def true_input_gradient(config: cfg.ExperimentConfig) -> np.ndarray:
 def mlac_trap(study: Path = Path("runs/paper")) -> None:
     """From the committed returns: which best MLAC-RBF runs have a 10-episode stretch worse
     than doing nothing (the trap), and when each first reaches a 10-episode mean of -2000."""
+    name = paper.name(paper.MLAC_TRAP_TUNING, *paper.MLAC_TRAP)
     with np.load(study / "returns.npz") as data:
-        learning = data["best_mlac_rbf"][:, :-1]
+        learning = data[name][:, :-1]
+    nothing = ys.measure(paper.configurations()[name], range(len(learning))).nothing_mean
     means = np.array([np.convolve(r, np.ones(10) / 10, "valid") for r in learning])
-    trapped = np.flatnonzero((means < DO_NOTHING_RETURN).any(axis=1))
+    trapped = np.flatnonzero((means < nothing).any(axis=1))
     escape = [int(np.argmax(m > -2000)) + 1 if (m > -2000).any() else None for m in means]
-    print(f"\nMLAC-RBF (best), {study}: {len(trapped)} of {len(means)} runs have 10 episodes in")
-    print(f"a row worse than doing nothing ({DO_NOTHING_RETURN}); their worst 10-episode means:")
+    label = f"{paper.label(*paper.MLAC_TRAP)} ({paper.MLAC_TRAP_TUNING})"
+    print(f"\n{label}, {study}: {len(trapped)} of {len(means)} runs have 10 episodes in")
+    print(f"a row worse than doing nothing ({nothing:.1f}); their worst 10-episode means:")
     print(f"{means[trapped].min(axis=1).max():.0f} to {means[trapped].min(axis=1).min():.0f}.")
     left = [e for e in escape if e is not None]
     never = [seed for seed, e in enumerate(escape) if e is None]
@@ -105,9 +111,10 @@ def mlac_trap(study: Path = Path("runs/paper")) -> None:
 
 def mlac_part() -> None:
     mlac_trap()
-    config = resolve_config(cfg.preset("mlac", "rbf", "best"))
+    config = resolve_config(cfg.preset(*paper.MLAC_TRAP, paper.MLAC_TRAP_TUNING))
     truth = true_input_gradient(config)
-    print(f"\nMLAC-RBF (best): the plant's df/du at the bottom = {np.round(truth, 4).tolist()}")
+    label = f"{paper.label(*paper.MLAC_TRAP)} ({paper.MLAC_TRAP_TUNING})"
+    print(f"\n{label}: the plant's df/du at the bottom = {np.round(truth, 4).tolist()}")
     print("seed episodes | mean return | zeroed | model term's sign = true term's sign")
     for seed in MLAC_SEEDS:
         environment, agent = build_experiment(config, seed)
@@ -139,12 +146,13 @@ def mlac_part() -> None:
 
 
 def main() -> None:
+    rmac, mlac = paper.RMAC_GREEDY[0], paper.MLAC_TRAP[0]  # the parts' names: the algorithms'
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--part", default="both", choices=["rmac", "mlac", "both"])
+    parser.add_argument("--part", default="both", choices=[rmac, mlac, "both"])
     args = parser.parse_args()
-    if args.part in ("rmac", "both"):
+    if args.part in (rmac, "both"):
         rmac_part()
-    if args.part in ("mlac", "both"):
+    if args.part in (mlac, "both"):
         mlac_part()
 
 

@@ -5,14 +5,16 @@ Usage: python benchmarks/quality.py [--seeds 30] [--episodes 600] [--out runs/qu
 
 Prints, per configuration, the study's metrics (``mlac.app.analysis.metrics``, the same
 functions as ``mlac reproduce``'s report): the experiments finished, diverged and failed
-(diverged, or a last-50 mean below -1500), and for the first 50 learning episodes, the last
-50 learning episodes before the greedy final one, and the greedy final episode: the mean,
-median and IQM over the finished seeds, each with its 95 % BCa bootstrap interval
-(``scipy.stats.bootstrap``, 10,000 resamples); the first learning episode at which the mean
-curve reaches -1000; and the gap of the final greedy mean to the task's optimum where it is
-known.  It writes them to ``<out>/summary.json``.  There are no pass/fail bars: the earlier
-10-seed bars were miscalibrated and were retired (issue 13); compare configurations, or a
-``--set`` change against the defaults, by their intervals.  ``--set`` changes a field of
+(diverged, or a last-50 mean below the task's failure level), and for the first 50 learning
+episodes, the last 50 learning episodes before the greedy final one, and the greedy final
+episode: the mean, median and IQM over the finished seeds, each with its 95 % BCa bootstrap
+interval (``scipy.stats.bootstrap``, 10,000 resamples); the first learning episode at which
+the mean curve reaches the task's success level; and the gap of the final greedy mean to the
+task's optimum where it is known.  The failure and success levels and the optimum are the
+task's yardsticks (``mlac.app.yardsticks``; the swing-up: -1500, -1000 and J*).  It writes
+them to ``<out>/summary.json``.  There are no pass/fail bars: the earlier 10-seed bars were
+miscalibrated and were retired (issue 13); compare configurations, or a ``--set`` change
+against the defaults, by their intervals.  ``--set`` changes a field of
 every configuration that has it (e.g. ``--set agent.update_order='"code"'``).  All 12
 configurations at 30 seeds take about 30 minutes on 2 cores.  The seeds run on the execution
 layer of ``mlac train`` (``mlac.app.execute``): a local Dask cluster, or ``--scheduler``'s.
@@ -28,9 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
-from mlac.app import analysis
-from mlac.app.cli import toml_value
+from mlac.app import analysis, paper
+from mlac.app import yardsticks as ys
 from mlac.app.train import train
+from mlac.toml import value as toml_value
 
 
 def padded(returns: dict[int, np.ndarray], episodes: int) -> np.ndarray:
@@ -49,7 +52,7 @@ def summary_line(name: str, m: dict) -> str:
     f: analysis.Failures = m["failures"]
     parts = [
         f"{name}: n {m['finished']} of {m['experiments']}, failures {f.count} "
-        f"(diverged {len(f.diverged)}, below {analysis.FAIL_LEVEL:.0f}: {len(f.below)})"
+        f"(diverged {len(f.diverged)}, below {m['failure_level']:.0f}: {len(f.below)})"
     ]
     for which in analysis.METRIC_WINDOWS:
         if m[f"{which}_mean"] is None:
@@ -59,8 +62,12 @@ def summary_line(name: str, m: dict) -> str:
             f"median {m[f'{which}_median']}, IQM {m[f'{which}_iqm']}"
         )
     gap = m["final_gap_percent"]
+    reach = m["reach_level"]
+    reached = (
+        "" if reach is None else f"mean curve at {reach:.0f}: {m['episode_at_level'] or 'never'}; "
+    )
     parts.append(
-        f"  mean curve at {analysis.SWUNG_UP:.0f}: {m['episode_at_-1000'] or 'never'}; "
+        f"  {reached}"
         + ("gap to the optimum unknown" if gap is None else f"gap to the optimum {gap.value:.1f} %")
     )
     return "\n".join(parts)
@@ -82,14 +89,12 @@ def main() -> None:
         f"{algo}-{approx}-{tuning}": cfg.set_field(
             cfg.preset(algo, approx, tuning), "episodes", args.episodes
         )
-        for tuning in cfg.TUNINGS
-        for algo in cfg.ALGORITHMS
-        for approx in cfg.APPROXIMATORS
+        for tuning in paper.TUNINGS
+        for algo, approx in paper.COMBINATIONS
         if not args.only or f"{algo}-{approx}-{tuning}" in args.only
     }
     overrides = [(f, toml_value(v)) for f, _, v in (item.partition("=") for item in args.set)]
     configs = cfg.set_where_present(configs, overrides)
-    optimum = {}
     for name, config in configs.items():
         result = train(  # a rerun replaces the earlier run's files
             config,
@@ -100,12 +105,13 @@ def main() -> None:
             force=True,
             scheduler=args.scheduler,
         )
-        if config.env not in optimum:
-            optimum[config.env] = analysis.task_optimum(config.env)
+        sticks = ys.measure(config, sorted(result.returns))
         m = analysis.metrics(
             padded(result.returns, config.episodes),
             config.agent.greedy_final_episode,
-            optimum[config.env],
+            sticks.optimum,
+            sticks.failure,
+            sticks.success,
         )
         record = analysis.metrics_record(m)
         record["diverged_seeds"] = {str(s): e for s, e in sorted(result.errors.items())}

@@ -17,6 +17,7 @@ import argparse
 import numpy as np
 
 from mlac.app import analysis as an
+from mlac.app import yardsticks as ys
 from mlac.app.sweep import read_sweep
 
 
@@ -30,7 +31,7 @@ def main() -> None:
     result = read_sweep(args.sweep)
     with np.load(f"{args.study}/returns.npz") as data:
         study = data[args.name]
-    optimum = an.task_optimum()
+    optimum = ys.optimum_of(result.points[0][1])  # the task's J* (the sweep's task)
     labels = {p.name: p.label for p, _ in result.points}
     n = next(iter(result.returns.values())).shape[0]
     print(

@@ -22,6 +22,12 @@ INPUT_WEIGHT = 1.0  # P of eq. (8)
 SWINGUP_STATE = (math.pi, 0.0)  # hanging down, at rest
 BALANCE_OFFSET = 0.1  # rad: the largest initial angle of the balance task
 VELOCITY_BOUND = 8 * math.pi  # rad/s: the paper's outer RBF centres (the motor reaches ~±20)
+#: Return levels a task states for its yardsticks (``mlac.app.yardsticks``), at its default
+#: keywords: an experiment whose mean return over its last 50 learning episodes lies below
+#: the failure level failed (the paper's study: it never learnt to swing up and balance);
+#: a return at the success level is swung up and balancing.
+FAILURE_LEVELS = {"swingup": -1500.0}
+SUCCESS_LEVELS = {"swingup": -1000.0}
 
 SUITE = containers.TaggedTasks()
 
@@ -215,3 +221,44 @@ class Balance(SwingUp):
 
     def _initial_episode_state(self) -> tuple[float, float]:
         return self.random.uniform(-self._max_offset, self._max_offset), 0.0
+
+
+def energy_pumping_policy(physics: Physics, gains: Sequence[float] = (10.0, 0.5)):
+    """A hand-made swing-up controller (``mlac demo``): full voltage along the velocity while
+    the pendulum has less energy than at rest upright, nothing once it has that much, and a
+    PD law u = -(k_p phi + k_d phidot) within 0.5 rad of upright.
+
+    Its constants are the model's: the inertia about the hinge (the joint's armature, the
+    body's own inertia and m l^2), m g l and the voltage limit (``ctrlrange``).
+
+    Args:
+      physics: The pendulum's ``Physics``.
+      gains: (k_p, k_d) of the balancing law.
+
+    Returns:
+      observation -> action, for this domain's observations (``angle``, ``velocity``).
+    """
+    model = physics.model
+    joint, body = model.name2id("hinge", "joint"), model.name2id("pendulum", "body")
+    mass, arm = float(model.body_mass[body]), float(np.linalg.norm(model.body_ipos[body]))
+    axis = int(np.argmax(np.abs(model.jnt_axis[joint])))
+    inertia = (
+        float(model.dof_armature[model.jnt_dofadr[joint]])
+        + float(model.body_inertia[body][axis])
+        + mass * arm * arm
+    )
+    weight = mass * float(np.linalg.norm(model.opt.gravity)) * arm  # m g l
+    u_max = float(model.actuator_ctrlrange[0, 1])
+    k_p, k_d = gains
+
+    def policy(observation) -> np.ndarray:
+        angle, velocity = float(observation["angle"][0]), float(observation["velocity"][0])
+        # Energy relative to resting upright: J w^2 / 2 + m g l (cos(phi) - 1).
+        energy = 0.5 * inertia * velocity**2 + weight * (math.cos(angle) - 1.0)
+        if abs(angle) < 0.5:  # near upright: balance
+            return np.array([-(k_p * angle + k_d * velocity)])
+        if energy < 0:  # pump energy: push along the velocity
+            return np.array([u_max if velocity >= 0 else -u_max])
+        return np.zeros(1)
+
+    return policy

@@ -68,4 +68,9 @@
     <motor name="motor" joint="hinge" gear="0.00564210526315789" ctrllimited="true"
            ctrlrange="-3 3" forcelimited="true" forcerange="-3 3"/>
   </actuator>
+
+  <!-- Units the model states, for labels (render's overlay): the control is a voltage. -->
+  <custom>
+    <text name="unit:motor" data="V"/>
+  </custom>
 </mujoco>

@@ -151,8 +151,9 @@ def record_episode(
     environment, agent, env: str, task_kwargs=None, environment_kwargs=None
 ) -> Trajectory:
     """Runs one greedy episode without learning (``EnvironmentLoop.run_episode(greedy=True,
-    learn=False)``) and records its states; ``render_agent`` replays a trained agent's final
-    episode with its learning instead (``mlac.app.experiment.replay_final_episode``).
+    learn=False)``) and records its states; ``mlac.app.render.render_agent`` replays a
+    trained agent's final episode with its learning instead
+    (``mlac.app.experiment.replay_final_episode``).
 
     Args:
       environment: A dm-control environment (``envs.make``).

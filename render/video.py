@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,90 @@ GL_PACKAGES = (
 )
 
 
+#: A model states the unit of a joint's position or of an actuator's control in a custom
+#: text element named ``unit:NAME``: ``<custom><text name="unit:motor" data="V"/></custom>``.
+UNIT_TEXT = "unit:"
+#: The overlay shows the positions of at most this many joints, and this many controls.
+OVERLAY_JOINTS = OVERLAY_ACTUATORS = 2
+
+
 class RenderError(ValueError):
     """Bad rendering options, or no way to render on this machine."""
+
+
+@dataclass(frozen=True)
+class Label:
+    """A value the overlay shows.
+
+    Attributes:
+      name: The joint's or actuator's name in the model.
+      unit: Its unit, "" where the model states none.
+      index: Its joint's address in ``qpos``, or its actuator's index.
+      wrapped: Shown wrapped to [-pi, pi) (an unlimited hinge, as its observation is).
+    """
+
+    name: str
+    unit: str
+    index: int
+    wrapped: bool = False
+
+
+def overlay_labels(model) -> tuple[tuple[Label, ...], tuple[Label, ...]]:
+    """The joints (hinges and slides, in the model's order) and actuators the overlay shows,
+    by their names in the model (``joint 1``, ``actuator 0`` where unnamed).  A unit is
+    shown only where the model states it (``UNIT_TEXT``), and for a hinge, whose position
+    MuJoCo measures in radians.
+
+    Args:
+      model: A ``mujoco.MjModel``.
+    """
+    import mujoco
+
+    def unit(name: str, default: str = "") -> str:
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, UNIT_TEXT + name) if name else -1
+        if i < 0:
+            return default
+        start, size = int(model.text_adr[i]), int(model.text_size[i])
+        return bytes(model.text_data[start : start + size]).rstrip(b"\0").decode()
+
+    hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
+    joints = []
+    for j in range(model.njnt):
+        kind = int(model.jnt_type[j])
+        if kind in (hinge, slide):
+            name = model.joint(j).name or f"joint {j}"
+            wrapped = kind == hinge and not bool(model.jnt_limited[j])
+            default = "rad" if kind == hinge else ""
+            joints.append(
+                Label(name, unit(model.joint(j).name, default), int(model.jnt_qposadr[j]), wrapped)
+            )
+    actuators = [
+        Label(model.actuator(a).name or f"actuator {a}", unit(model.actuator(a).name), a)
+        for a in range(model.nu)
+    ]
+    return tuple(joints[:OVERLAY_JOINTS]), tuple(actuators[:OVERLAY_ACTUATORS])
+
+
+def overlay_text(
+    t: float,
+    joints: Sequence[Label],
+    actuators: Sequence[Label],
+    qpos: np.ndarray,
+    control: np.ndarray,
+    episode_return: float,
+) -> str:
+    """The overlay's line: the time, the joints' positions, the applied controls and the
+    return so far, e.g. ``t = 0.30 s   hinge -2.95 rad   motor +3.00 V   return -442.1``."""
+
+    def shown(label: Label, value: float) -> str:
+        if label.wrapped:
+            value = (value + math.pi) % (2 * math.pi) - math.pi
+        return f"{label.name} {value:+6.2f}" + (f" {label.unit}" if label.unit else "")
+
+    parts = [f"t = {t:4.2f} s"]
+    parts += [shown(label, float(qpos[label.index])) for label in joints]
+    parts += [shown(label, float(control[label.index])) for label in actuators]
+    return "   ".join([*parts, f"return {episode_return:8.1f}"])
 
 
 def frame_times(duration: float, fps: float, slow_motion: float = 1.0) -> np.ndarray:
@@ -80,7 +163,7 @@ def render_frames(
         raise RenderError(GL_PACKAGES.format(gl=os.environ.get("MUJOCO_GL"), error=e)) from None
     scene_flags = renderer.scene.flags
     scene_flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-    labels = envs.model_info(env).observation_names
+    joints, actuators = overlay_labels(model)
     returns = np.concatenate(([0.0], np.cumsum(trajectory.rewards)))
     dt = trajectory.control_timestep
     last = len(trajectory.actions)
@@ -96,12 +179,8 @@ def render_frames(
             renderer.update_scene(data, camera=camera_id)
             frame = renderer.render()
             if overlay:
-                obs = trajectory.observations[k]
                 u = trajectory.actions[min(k, last - 1)]
-                text = f"t = {t:4.2f} s   " + "   ".join(
-                    f"{labels[i]} {obs[i]:+6.2f}" for i in range(min(2, obs.size))
-                )
-                text += f"   u {u[0]:+5.2f} V   return {returns[k]:8.1f}"
+                text = overlay_text(t, joints, actuators, data.qpos, u, returns[k])
                 frame = _draw_text(frame, text)
             yield frame
     finally:

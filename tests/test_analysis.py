@@ -1,4 +1,5 @@
-"""The study's statistics, the findings' verdicts and the report, on constructed data."""
+"""The study's statistics, the findings' verdicts (``mlac.app.paper``) and the report, on
+constructed data."""
 
 import csv
 import io
@@ -9,8 +10,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from mlac.app import analysis
-from mlac.app.analysis import CONTRADICTED, HOLDS, MUCH, NOT_CONFIRMED, Estimate
+from mlac.app import analysis, paper
+from mlac.app import yardsticks as ys
+from mlac.app.analysis import Estimate
+from mlac.app.paper import CONTRADICTED, HOLDS, MUCH, NOT_CONFIRMED
 from mlac.app.report import load_reference_runs, metrics_table, write_report
 from mlac.app.stats import bootstrap_ci, bootstrap_interval, iqm, mean_ci
 
@@ -78,7 +81,7 @@ def test_degenerate_samples_fall_back():
     e = analysis.estimate(np.r_[np.ones(29), 2.0], "median")
     assert e.has_interval and e.method == "percentile"
     # No interval: no verdict.
-    assert analysis.verdict("better", analysis.difference([5.0], [1.0, 2.0])) == NOT_CONFIRMED
+    assert paper.verdict("better", analysis.difference([5.0], [1.0, 2.0])) == NOT_CONFIRMED
 
 
 # ------------------------------------------------------------------ windows
@@ -114,9 +117,9 @@ def test_short_studies_shrink_the_windows():
     r = np.array([[-3000.0], [-2000.0]])
     assert np.isnan(analysis.window(r, "first50")).all()
     np.testing.assert_array_equal(analysis.window(r, "final"), [-3000, -2000])
-    m = analysis.metrics(r)
+    m = analysis.metrics(r, reach=-1000.0)
     assert np.isnan(m["first50_mean"].value) and m["final_mean"].value == -2500
-    assert m["episode_at_-1000"] is None
+    assert m["episode_at_level"] is None
 
 
 # ------------------------------------------------------------------ diverged experiments
@@ -127,7 +130,7 @@ def test_a_diverged_experiment_is_counted_and_left_out_of_the_means():
     r = rng.normal(-900, 10, (5, 60))
     r[3, :] -= 1000  # finished, but below the failure level in the last 50
     r[2, 30:] = np.nan  # diverged after 30 episodes
-    m = analysis.metrics(r)
+    m = analysis.metrics(r, failure=-1500.0)
     assert (m["experiments"], m["finished"], m["diverged"]) == (5, 4, 1)
     f = m["failures"]
     assert f.diverged == (2,) and f.below == (3,) and f.count == 2
@@ -136,8 +139,10 @@ def test_a_diverged_experiment_is_counted_and_left_out_of_the_means():
     assert m["last50_median"].value == pytest.approx(np.median(done[:, -51:-1].mean(axis=1)))
     assert m["final_iqm"].value == pytest.approx(iqm(done[:, -1]))
     assert np.isfinite(m["last50_mean"].low)
-    assert analysis.first_episode_reaching(r) is None  # the mean is below -1000 (row 3)
-    assert analysis.first_episode_reaching(np.delete(r, 3, axis=0)) == 1
+    assert analysis.first_episode_reaching(r, -1000.0) is None  # the mean: below (row 3)
+    assert analysis.first_episode_reaching(np.delete(r, 3, axis=0), -1000.0) == 1
+    assert analysis.failures(r, None).below == ()  # no level: only the diverged fail
+    assert analysis.failures(r, -500.0).below == (0, 1, 3, 4)
 
 
 def test_the_gap_to_the_optimum(monkeypatch):
@@ -147,8 +152,10 @@ def test_the_gap_to_the_optimum(monkeypatch):
     assert m["final_gap_percent"].value == pytest.approx(50 / 750 * 100)
     assert m["final_gap_percent"].low <= m["final_gap_percent"].value
     assert analysis.metrics(r)["final_gap_percent"] is None
+    assert ys.optimum_of(ys.Task("pendulum/swingup")) < -700
+    assert ys.optimum_of(ys.Task("pendulum/swingup", {"time_limit": 6.0})) is None
     monkeypatch.setitem(sys.modules, "mlac.app.optimum", None)  # the module is missing
-    assert analysis.task_optimum() is None
+    assert ys.optimum_of(ys.Task("pendulum/swingup")) is None
 
 
 # ------------------------------------------------------------------ verdicts
@@ -180,7 +187,7 @@ E = Estimate
 )
 def test_each_rule_gives_each_verdict(rule, interval, expected):
     low, high = interval
-    assert analysis.verdict(rule, E((low + high) / 2, low, high)) == expected
+    assert paper.verdict(rule, E((low + high) / 2, low, high)) == expected
 
 
 @pytest.mark.parametrize(
@@ -204,17 +211,17 @@ def test_verdicts_come_from_the_interval_of_measured_data(shift, noise, rule, ex
     b = rng.normal(-1500, noise, 30)
     a = rng.normal(-1500 + shift, noise, 30)
     d = analysis.difference(a, b)
-    assert analysis.verdict(rule, d) == expected, d
+    assert paper.verdict(rule, d) == expected, d
 
 
 def test_a_point_estimate_alone_decides_nothing():
     # A mean difference of 250 (> MUCH) whose interval reaches below MUCH: not confirmed.
     d = E(250, 150, 350)
-    assert analysis.verdict("much better", d) == NOT_CONFIRMED
+    assert paper.verdict("much better", d) == NOT_CONFIRMED
     parts = [HOLDS, NOT_CONFIRMED, HOLDS]
-    assert analysis.combine(parts) == NOT_CONFIRMED
-    assert analysis.combine([*parts, CONTRADICTED]) == CONTRADICTED
-    assert analysis.combine([HOLDS, HOLDS]) == HOLDS
+    assert paper.combine(parts) == NOT_CONFIRMED
+    assert paper.combine([*parts, CONTRADICTED]) == CONTRADICTED
+    assert paper.combine([HOLDS, HOLDS]) == HOLDS
 
 
 # ------------------------------------------------------------------ findings C1-C8
@@ -257,15 +264,13 @@ def paper_like():
 
 
 def test_every_finding_holds_on_a_paper_like_study():
-    findings = analysis.check_findings(paper_like())
+    findings = paper.check_findings(paper_like())
     assert [f.key for f in findings] == [f"C{i}" for i in range(1, 9)]
     assert all(f.verdict == HOLDS for f in findings), [
         (f.key, f.evidence) for f in findings if not f.holds
     ]
     assert all(p.verdict == HOLDS for f in findings for p in f.parts)
-    assert analysis.tally_line(findings) == (
-        "8 of 8 findings hold, 0 contradicted, 0 not confirmed"
-    )
+    assert paper.tally_line(findings) == ("8 of 8 findings hold, 0 contradicted, 0 not confirmed")
     c8 = findings[-1]
     assert [p.rule for p in c8.parts] == ["much better"] * 3 + ["not much better"] * 3
 
@@ -289,7 +294,7 @@ def test_each_finding_can_be_contradicted(change, broken):
     name, which, shift = change
     block = slice(0, 50) if which == 0 else slice(-51, -1)
     data[name][:, block] += shift
-    findings = {f.key: f for f in analysis.check_findings(data)}
+    findings = {f.key: f for f in paper.check_findings(data)}
     assert findings[broken].verdict == CONTRADICTED, findings[broken].evidence
     assert sum(f.verdict == CONTRADICTED for f in findings.values()) == 1
 
@@ -297,13 +302,13 @@ def test_each_finding_can_be_contradicted(change, broken):
 def test_c8_llr_half_measures_the_degradation():
     data = paper_like()
     data["best_sac_llr"][:, :50] -= 180  # quick - best: 100 + 180, clearly above MUCH
-    c8 = analysis.check_findings(data)[-1]
+    c8 = paper.check_findings(data)[-1]
     sac_llr = next(p for p in c8.parts if p.label.startswith("SAC-LLR"))
     assert sac_llr.estimate.value == pytest.approx(280, abs=5)
     assert sac_llr.verdict == CONTRADICTED and c8.verdict == CONTRADICTED
     data["best_sac_llr"][:, :50] += 180
     data["best_sac_llr"][:20, :50] -= 150  # quick - best: about 200, spread out
-    c8 = analysis.check_findings(data)[-1]
+    c8 = paper.check_findings(data)[-1]
     sac_llr = next(p for p in c8.parts if p.label.startswith("SAC-LLR"))
     assert sac_llr.estimate.low < MUCH < sac_llr.estimate.high
     assert sac_llr.verdict == NOT_CONFIRMED and c8.verdict == NOT_CONFIRMED
@@ -313,7 +318,7 @@ def test_findings_are_measured_over_the_finished_experiments():
     data = paper_like()
     data["quick_sac_llr"][5, 40:] = np.nan  # diverged: left out
     data["quick_sac_llr"][6, 300:] = np.nan
-    findings = analysis.check_findings(data)
+    findings = paper.check_findings(data)
     assert all(f.verdict == HOLDS for f in findings)
     c2 = findings[1].parts[0]
     a = analysis.window(data["quick_mlac_llr"], "first50")
@@ -333,7 +338,7 @@ def small_study(experiments=3, episodes=20):
 
 
 def test_the_report_of_a_small_study_says_what_it_holds(tmp_path, monkeypatch):
-    monkeypatch.setattr(analysis, "task_optimum", lambda env="pendulum/swingup": -750.0)
+    monkeypatch.setattr(ys, "optimum_of", lambda task: -750.0)
     (tmp_path / "fig2a.png").write_bytes(b"stale: a tuning that was not run")
     (tmp_path / "fig2b.png").write_bytes(b"stale")
     manifest = {
@@ -351,6 +356,9 @@ def test_the_report_of_a_small_study_says_what_it_holds(tmp_path, monkeypatch):
     assert "first 50 = learning episodes 1-19" in report and "episode 20" in report
     assert "BCa" in report and "10,000 resamples" in report and "MUCH = 200" in report
     assert "-4934.8" in report and "J* = -750.0" in report
+    random = ys.measure(ys.Task(), range(3)).random_mean  # the task's, on the study's seeds
+    assert f"random actions (uniform in the action box at every step) score {random:.1f}" in report
+    assert "below -1500" in report and "swung up: -1000" in report
     assert "seed 1 (simulation diverged at episode 8)" in report
     assert "| quick_sac_rbf | 2 of 3 |" in report
     assert "need both tunings" in report and "quick_sac_rbf" in report
@@ -367,8 +375,9 @@ def test_the_report_of_a_small_study_says_what_it_holds(tmp_path, monkeypatch):
 
 def test_metrics_csv_has_the_median_failure_and_gap_columns():
     returns = small_study()
+    sticks = ys.measure(ys.Task(), range(3))  # the pendulum swing-up's
     text, table = metrics_table(
-        returns, {"quick_sac_rbf": {1: "simulation diverged"}}, optimum=-750.0
+        returns, {"quick_sac_rbf": {1: "simulation diverged"}}, True, sticks
     )
     rows = {r["configuration"]: r for r in csv.DictReader(io.StringIO(text))}
     for column in (
@@ -380,6 +389,8 @@ def test_metrics_csv_has_the_median_failure_and_gap_columns():
         "final_iqm_ci_high",
         "final_gap_percent",
         "episode_at_-1000",
+        "below_-1500",
+        "below_-1500_seeds",
         "diverged_seeds",
     ):
         assert column in rows["quick_sac_rbf"], column

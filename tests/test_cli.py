@@ -114,6 +114,263 @@ def test_bench_names(capsys):
     cartpole = step_costs(warmup_episodes=1, rounds=1, env="cartpole/swingup")
     assert set(cartpole) == {
         "step/cartpole/swingup/env",
-        "step/cartpole/swingup/mlac-llr",
         "step/cartpole/swingup/sac-llr",
+        "step/cartpole/swingup/mlac-llr",
+        "step/cartpole/swingup/rmac-llr",
     }
+
+
+# ----------------------------------------------------------------------------- run folders
+
+
+def test_the_default_run_folder_is_one_rule_of_the_resolved_configuration(
+    tmp_path, monkeypatch, capsys
+):
+    """``runs/train/ENV/ALGO-APPROX-TUNING`` for every environment, the default one too,
+    APPROX from the configuration as resolved (a ``--set critic.kind`` counts), and the
+    help says so."""
+    from mlac.app.cli import _configure, build_parser
+    from mlac.app.train import RUN_FOLDER, run_folder
+
+    def folder(*argv):
+        args = build_parser().parse_args(["train", *argv])
+        return str(run_folder(_configure(args), args.tuning))
+
+    assert (
+        folder("--algo", "mlac", "--approx", "llr") == "runs/train/pendulum-swingup/mlac-llr-quick"
+    )
+    assert (
+        folder("--algo", "mlac", "--approx", "llr", "--set", "critic.kind=rbf")
+        == "runs/train/pendulum-swingup/mlac-rbf+llr-quick"
+    )
+    assert (
+        folder("--algo", "sac", "--approx", "llr", "--env", "dm_control:cartpole/balance")
+        == "runs/train/dm_control-cartpole-balance/sac-llr-quick"
+    )
+    monkeypatch.chdir(tmp_path)
+    argv = ["train", "--algo", "sac", "--approx", "rbf", "--set", "critic.kind=llr"]
+    assert main([*argv, "--episodes", "1", "--seed", "0", "--quiet"]) == 0
+    assert (tmp_path / "runs/train/pendulum-swingup/sac-llr+rbf-quick/returns.csv").is_file()
+    monkeypatch.setenv("COLUMNS", "300")  # argparse's help on long lines
+    capsys.readouterr()
+    assert main(["train", "--help"]) == 0
+    assert f"output folder (default {RUN_FOLDER}, from the resolved configuration" in (
+        capsys.readouterr().out
+    )
+
+
+# ----------------------------------------------------------------------------- resuming
+
+
+def _interrupt_seed(monkeypatch, interrupted_seed, ran):
+    """Experiments record their seed in ``ran``; the one of ``interrupted_seed`` is
+    interrupted as SIGTERM interrupts (``main`` turns it into KeyboardInterrupt)."""
+    import mlac.app.execute as execute
+    from mlac.app.experiment import run_experiment
+
+    def run(config, seed, on_episode=None):
+        ran.append(seed)
+        if seed == interrupted_seed:
+            raise KeyboardInterrupt
+        return run_experiment(config, seed, on_episode)
+
+    monkeypatch.setattr(execute, "run_experiment", run)
+
+
+def test_an_interrupted_train_says_it_is_unfinished_and_a_rerun_runs_only_the_rest(
+    tmp_path, monkeypatch, capsys
+):
+    out = tmp_path / "run"
+    argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "3", "--seeds", "3"]
+    argv += ["--workers", "1", "--out", str(out), "--quiet"]
+    ran = []
+    _interrupt_seed(monkeypatch, 1, ran)
+    assert main(argv) == 130
+    err = capsys.readouterr().err
+    assert "is unfinished (1 of 3 seed(s) done" in err and "interrupted" in err
+    meta = json.loads((out / "config.json").read_text())
+    assert meta["finished"] is False and meta["seeds"] == [0] and meta["missing_seeds"] == [1, 2]
+    assert sorted(read_returns(out)) == [(0, e) for e in range(3)]
+    first = (out / "seeds" / "seed-00.npz").stat().st_mtime_ns
+    ran.clear()
+    _interrupt_seed(monkeypatch, None, ran)
+    assert main(argv) == 0  # the same command: no --force needed, seed 0 is not run again
+    assert sorted(ran) == [1, 2]
+    assert "resuming" in capsys.readouterr().err
+    assert (out / "seeds" / "seed-00.npz").stat().st_mtime_ns == first
+    meta = json.loads((out / "config.json").read_text())
+    assert meta["finished"] is True and meta["seeds"] == [0, 1, 2] and meta["missing_seeds"] == []
+    assert all((out / f"agent-seed{s}.npz").is_file() for s in range(3))
+    ran.clear()
+    assert main(argv) == 0 and ran == []  # finished: nothing to run
+    fresh = tmp_path / "fresh"
+    assert main([*argv[:-3], "--out", str(fresh), "--quiet"]) == 0
+    assert read_returns(fresh) == read_returns(out)  # resumed, bit for bit the same
+    other = [*argv, "--set", "critic.learning_rate=0.5"]
+    assert main(other) == 2  # another configuration is refused...
+    assert "another configuration); use --force" in capsys.readouterr().err
+    ran.clear()
+    assert main([*other, "--force"]) == 0 and sorted(ran) == [0, 1, 2]  # ...or replaced
+
+
+def test_sigterm_leaves_train_unfinished_and_marked_so(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "mlac.app.cli", "train", "--algo", "sac", "--approx"]
+    command += ["rbf", "--episodes", "150", "--seeds", "3", "--workers", "1", "--out", str(out)]
+    client = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "seeds" / "seed-00.npz").exists():
+        time.sleep(0.05)
+    client.send_signal(signal.SIGTERM)
+    _, err = client.communicate(timeout=60)
+    assert client.returncode == 130, err
+    meta = json.loads((out / "config.json").read_text())
+    assert meta["finished"] is False and 0 in meta["seeds"] and 2 in meta["missing_seeds"]
+    assert "is unfinished" in err and "the same command runs the rest" in err
+
+
+# ----------------------------------------------------------------------------- compiling
+
+
+def test_the_compile_message_only_while_numba_compiles():
+    import io
+
+    import numba
+
+    from mlac.app.execute import Progress, compile_notice
+
+    told = []
+    fresh = numba.njit(lambda x: x + 1)
+    with compile_notice(lambda: told.append(1)):
+        fresh(1)
+        fresh(2)  # compiled already: no second notice
+    assert told == [1]
+    with compile_notice(lambda: told.append(2)):
+        fresh(3)
+    assert told == [1]  # nothing compiled, nothing said
+    stream = io.StringIO()
+    bar = Progress(4, stream)
+    assert "compil" not in stream.getvalue()
+    bar.compiling()
+    assert Progress.COMPILING in stream.getvalue()
+    bar.update("a", 1, -3.0)
+    bar.compiling()  # after the first episode: not said again
+    bar.close()
+    assert stream.getvalue().count(Progress.COMPILING) == 1
+
+
+def test_a_run_with_cached_kernels_says_nothing_of_compiling(tmp_path, capsys):
+    argv = ["train", "--algo", "sac", "--approx", "llr", "--episodes", "2", "--seed", "0"]
+    assert main([*argv, "--out", str(tmp_path / "warm"), "--workers", "1"]) == 0  # compiles
+    capsys.readouterr()  # (if the kernels were not in numba's cache)
+    assert main([*argv, "--out", str(tmp_path / "run"), "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "starting" in err and "compil" not in err
+
+
+# ----------------------------------------------------------------------------- the registry
+
+
+@pytest.fixture
+def toy_algorithm():
+    """A toy algorithm registered beside the paper's (SAC's settings and agent)."""
+    from dataclasses import replace
+
+    from mlac import registry
+
+    spec = registry.register_algorithm(
+        replace(registry.algorithm("sac"), name="toy", label="TOY", cost=0.5)
+    )
+    yield spec
+    registry._ALGORITHMS.pop("toy")
+
+
+def test_a_registered_algorithm_is_a_choice_of_the_cli_and_a_pair_of_the_bench(toy_algorithm):
+    from mlac import registry
+    from mlac.app.bench import registered_combinations
+    from mlac.app.cli import build_parser
+
+    args = build_parser().parse_args(["train", "--algo", "toy", "--approx", "rbf"])
+    assert args.algo == "toy"
+    args = build_parser().parse_args(["sensitivity", "--algo", "toy", "--approx", "llr"])
+    assert args.algo == "toy"
+    pairs = registered_combinations()
+    assert ("toy", "rbf") in pairs and ("toy", "llr") in pairs
+    assert len(pairs) == len(registry.algorithm_names()) * len(registry.approximator_names())
+
+
+def test_the_bench_times_a_registered_algorithm_with_its_cost_hint(toy_algorithm, capsys):
+    from mlac import config as cfg
+    from mlac.app import bench
+
+    try:
+        cfg.preset("toy", "rbf")
+    except cfg.ConfigError:
+        pytest.skip("mlac.config does not take its algorithms from the registry yet")
+    costs = bench.step_costs(warmup_episodes=1, rounds=1)
+    assert costs["step/toy-rbf"] > 0 and costs["step/toy-llr"] > 0
+    line = bench._hint("step/toy-rbf", costs)
+    assert "x step/sac-rbf, cost hint 0.5" in line
+
+
+# ----------------------------------------------------------------------------- errors
+
+
+def test_errors_are_translated_once_one_line_each(tmp_path, capsys, monkeypatch):
+    base = ["train", "--algo", "sac", "--approx", "rbf", "--out", str(tmp_path / "x")]
+    assert main([*base, "--seeds", "0"]) == 2  # argparse's: a usage line and the message
+    assert "argument --seeds: must be an integer >= 1, got '0'" in capsys.readouterr().err
+    assert main([*base, "--set", "episodes"]) == 2
+    assert "argument --set: expects NAME=VALUE, got 'episodes'" in capsys.readouterr().err
+    assert main([*base, "--config", str(tmp_path / "missing.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("mlac: error: cannot read configuration")
+    (tmp_path / "bad.toml").write_text("episodes = [1,\n")
+    assert main([*base, "--config", str(tmp_path / "bad.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml is not valid TOML" in err and err.count("\n") == 1
+    monkeypatch.setenv("MLAC_TRACEBACK", "1")
+    with pytest.raises(ValueError, match="is not valid TOML"):
+        main([*base, "--config", str(tmp_path / "bad.toml")])
+    assert main(["--help"]) == 0
+
+
+def test_the_toml_module_reads_parses_and_writes_without_numba(tmp_path):
+    code = (
+        "import sys\n"
+        "from mlac import toml\n"
+        "assert toml.value('0.3') == 0.3 and toml.value('[10, 5]') == [10, 5]\n"
+        "assert toml.value('current') == 'current' and toml.value('1\\nw = 2') == '1\\nw = 2'\n"
+        "text = toml.dumps({'episodes': 4, 'critic.lam': 0.5, 'agent.exploration.sigma': 1.0})\n"
+        "assert toml.flat(toml.loads(text)) == {'episodes': 4, 'critic.lam': 0.5,\n"
+        "                                       'agent.exploration.sigma': 1.0}\n"
+        "assert toml.nested({'a.b': 1, 'a.c': 2}) == {'a': {'b': 1, 'c': 2}}\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('numba', 'mlac.agents'))))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0 and result.stdout.strip() == "[]", result.stderr
+    from mlac import toml
+    from mlac.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"cannot read grid file .*nothing\.toml"):
+        toml.read(tmp_path / "nothing.toml", "grid file")
+    (tmp_path / "bad.toml").write_text("a = \n")
+    with pytest.raises(ConfigError, match=r"bad\.toml is not valid TOML: .*line 1"):
+        toml.read(tmp_path / "bad.toml")
+    with pytest.raises(ConfigError, match="a is a value, not a table"):
+        toml.nested({"a": 1, "a.b": 2})
+
+
+def test_the_demo_controller_lives_with_its_task(capsys):
+    import inspect
+
+    import mlac.app.cli as cli
+
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "pendulum/swingup: 100 steps of 0.030 s, return -1028.0" in out
+    assert "(doing nothing scores -4934.8)" in out
+    assert "1.91e-4" not in inspect.getsource(cli) and "9.81" not in inspect.getsource(cli)

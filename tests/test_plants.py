@@ -335,8 +335,8 @@ def test_a_bad_model_file_is_one_message_exit_2_and_nothing_written(tmp_path, ca
             "multiple values for keyword argument 'control_timestep'",
         ),
         (["--set", "task_kwargs.time_limit='x'"], "a task or environment keyword is bad"),
-        (["--workers", "0"], "--workers must be >= 1, got 0"),
-        (["--workers", "-1"], "--workers must be >= 1, got -1"),
+        (["--workers", "0"], "argument --workers: must be an integer >= 1, got '0'"),
+        (["--workers", "-1"], "argument --workers: must be an integer >= 1, got '-1'"),
         (
             ["--env", "dm_control:cartpole/balance", "--set", "agent.reward_gradient='task'"],
             "gives no reward derivative dr/du",
@@ -360,9 +360,11 @@ def test_train_on_an_unseen_mjcf_plant_refuses_to_mix_runs_and_renders(tmp_path,
     recorded = json.loads((run / "config.json").read_text())["config"]
     assert recorded["env"] == f"mjcf:{tmp_path / 'double.xml'}"
     assert recorded["agent"]["reward_gradient"] == "task"  # the generic task gives dr/du
-    assert main(argv) == 2  # an earlier run's results: refused
+    assert main(argv) == 0  # the same run again: resumed, nothing left to run
+    other = [*argv, "--set", "critic.learning_rate=0.5"]
+    assert main(other) == 2  # another configuration's results: refused
     assert "--force" in capsys.readouterr().err
-    assert main([*argv, "--force"]) == 0
+    assert main([*other, "--force"]) == 0
     video = tmp_path / "new" / "folder" / "plant.gif"  # a folder that does not exist yet
     assert main(["render", "--agent", str(run), "--out", str(video), "--size", "64x48"]) == 0
     assert video.stat().st_size > 1000
@@ -401,14 +403,14 @@ def test_the_yardstick_is_measured_for_the_task_at_hand():
     assert random[0, 0] != random[1, 0]
 
 
-def test_the_progress_bar_says_it_compiles_and_counts_a_retried_job_once():
+def test_the_progress_bar_counts_a_retried_job_once():
     import io
 
     from mlac.app.execute import Progress
 
     stream = io.StringIO()
     bar = Progress(10, stream=stream)
-    assert "compiles" in stream.getvalue()
+    assert "starting" in stream.getvalue()  # "compiling" only when a job compiles (test_cli)
     bar.update("a", 1, -1.0)
     bar.update("b", 2, -2.0)
     bar.update("a", 1, -1.0)  # job a run again after its worker was lost

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import envs
-from render import RenderError, Trajectory, frame_times, render_agent, render_frames, write_video
+from mlac.app.render import render_agent
+from render import RenderError, Trajectory, frame_times, render_frames, write_video
 
 
 class Bang:
@@ -102,7 +103,7 @@ def test_render_cli_from_a_trained_agent(tmp_path, capsys):
     run = tmp_path / "run"
     argv = ["train", "--algo", "sac", "--approx", "llr", "--episodes", "3", "--seed", "4"]
     assert main([*argv, "--out", str(run), "--quiet", "--video"]) == 0
-    assert (run / "swingup.mp4").stat().st_size > 1000
+    assert (run / "agent-seed4.mp4").stat().st_size > 1000
     out = tmp_path / "s.mp4"
     capsys.readouterr()
     assert main(["render", "--agent", str(run), "--out", str(out), "--size", "160x120"]) == 0
@@ -146,3 +147,44 @@ def test_no_gl_backend_names_the_packages_to_install():
     env = {**os.environ, "MUJOCO_GL": "disable"}
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert "no OpenGL context" in result.stdout and "apt-get install libegl1" in result.stdout
+
+
+def test_the_render_package_imports_nothing_of_the_application():
+    import subprocess
+    import sys
+
+    code = "import sys, render; print(sorted(m for m in sys.modules if m.startswith('mlac.app')))"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0 and result.stdout.strip() == "[]", result.stderr
+
+
+def test_the_overlay_names_joints_and_actuators_as_the_model_does(tmp_path):
+    """Each plant's own joint and actuator names; a unit only where the model states it (a
+    custom text ``unit:NAME``) and for a hinge (MuJoCo's radians): the pendulum's motor
+    takes volts, the cart-pole's motor a plain command, a suite task's none."""
+    from render.video import overlay_labels, overlay_text
+
+    def line(env):
+        joints, actuators = overlay_labels(env.physics.model.ptr)
+        qpos = np.full(env.physics.model.nq, 4.0)  # an unlimited hinge shows 4 - 2 pi
+        u = np.full(env.action_spec().shape, 0.5)
+        return overlay_text(0.3, joints, actuators, qpos, u, -12.0)
+
+    pendulum = line(envs.make("pendulum/swingup"))
+    assert pendulum == "t = 0.30 s   hinge  -2.28 rad   motor  +0.50 V   return    -12.0"
+    cartpole = line(envs.make("cartpole/swingup"))
+    assert "slider  +4.00   hinge  -2.28 rad   motor  +0.50   return" in cartpole
+    suite = line(envs.make("dm_control:cartpole/balance"))
+    assert "slider  +4.00   hinge_1  -2.28 rad   slide  +0.50   return" in suite
+    model = tmp_path / "arm.xml"
+    model.write_text(
+        """<mujoco><custom><text name="unit:lift" data="mm"/><text name="unit:push" data="N"/>
+        </custom><worldbody><body><joint type="slide" name="lift" axis="0 0 1"/>
+        <joint type="hinge" range="-1 1" limited="true"/><geom size="0.1" mass="1"/></body>
+        </worldbody><actuator><motor name="push" joint="lift" ctrlrange="-1 1"/>
+        <motor joint="lift" ctrlrange="-1 1"/></actuator></mujoco>"""
+    )
+    text = line(envs.make(f"mjcf:{model}"))
+    # a limited hinge is not wrapped; an unnamed joint or actuator is named by its index
+    assert "lift  +4.00 mm   joint 1  +4.00 rad   push  +0.50 N   actuator 1  +0.50   ret" in text
+    assert " V " not in cartpole + suite + text and "position" not in text

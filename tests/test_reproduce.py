@@ -1,6 +1,7 @@
 """``mlac reproduce``: a tiny study end to end, resumption, the manifest (the statistics and
 the findings' verdicts: ``test_analysis.py``)."""
 
+import io
 import json
 
 import numpy as np
@@ -27,10 +28,10 @@ def test_tiny_study_through_the_cli(tmp_path, monkeypatch):
     with np.load(out / "returns.npz") as data:
         assert sorted(data.files) == ["quick_mlac_llr", "quick_sac_rbf"]
         assert data["quick_mlac_llr"].shape == (2, 5)
-    assert sorted(p.name for p in (out / "quick_sac_rbf").iterdir()) == [
-        "seed-00.npz",
-        "seed-01.npz",
-    ]
+    # one results file: the per-seed files were a working format, consolidated and removed
+    assert not (out / "quick_sac_rbf").exists() and not list(out.glob("*/seed-*.npz"))
+    results = json.loads((out / "study.json").read_text())["results"]
+    assert results["quick_sac_rbf"]["experiments"] == 2 and results["quick_sac_rbf"]["hash"]
     report = (out / "REPORT.md").read_text()
     assert "quick_mlac_llr" in report and "need both tunings" in report
     assert "2 experiments × 5 episodes" in report and "600 episodes on" not in report
@@ -65,6 +66,39 @@ def test_resume_gives_the_same_results_as_one_run(tmp_path, monkeypatch):
     for name in whole:
         np.testing.assert_array_equal(result.returns[name], whole[name])
     assert tiny(part).ran == 0  # nothing left to do
+
+
+def test_a_consolidated_study_resumes_and_grows_without_losing_experiments(tmp_path, monkeypatch):
+    import mlac.app.reproduce as reproduce
+
+    monkeypatch.setattr(reproduce, "COMBINATIONS", [("sac", "rbf")])
+    whole = run_study(tmp_path / "whole", ["quick"], 3, 4, workers=1, progress=False).returns
+    out = tmp_path / "grown"
+    run_study(out, ["quick"], 2, 4, workers=1, progress=False)
+    reproduce.consolidate(out)
+    assert not list(out.glob("*/seed-*.npz"))
+    again = run_study(out, ["quick"], 2, 4, workers=1, progress=False)
+    assert again.ran == 0  # read from returns.npz
+    np.testing.assert_array_equal(again.returns["quick_sac_rbf"], whole["quick_sac_rbf"][:2])
+    grown = run_study(out, ["quick"], 3, 4, workers=1, progress=False)
+    assert grown.ran == 1  # only seed 2
+    np.testing.assert_array_equal(grown.returns["quick_sac_rbf"], whole["quick_sac_rbf"])
+    reproduce.consolidate(out, grown.returns)
+    fewer = run_study(out, ["quick"], 1, 4, workers=1, progress=False)
+    reproduce.consolidate(out, fewer.returns)  # asks for 1, keeps the 3 on disk
+    with np.load(out / "returns.npz") as data:
+        np.testing.assert_array_equal(data["quick_sac_rbf"], whole["quick_sac_rbf"])
+    assert not list(out.glob("*/seed-*.npz"))
+    # a configuration that changes (--force) does not read the old one's consolidated rows
+    changed = run_study(out, ["quick"], 1, 5, workers=1, progress=False, force=True)
+    assert changed.ran == 1 and changed.returns["quick_sac_rbf"].shape == (1, 5)
+    reproduce.consolidate(out)
+    # a corrupt results file is reported and its experiments run again
+    (out / "returns.npz").write_bytes(b"not a zip file")
+    stream = io.StringIO()
+    rerun = run_study(out, ["quick"], 1, 5, workers=1, progress=False, stream=stream)
+    assert rerun.ran == 1 and "returns.npz is unreadable" in stream.getvalue()
+    np.testing.assert_array_equal(rerun.returns["quick_sac_rbf"], changed.returns["quick_sac_rbf"])
 
 
 def test_a_folder_of_another_configuration_is_refused(tmp_path, monkeypatch):
@@ -128,11 +162,18 @@ def test_the_committed_study_belongs_to_the_current_configurations():
     """``mlac reproduce`` resumes the committed study instead of refusing or recomputing it."""
     from pathlib import Path
 
+    from mlac.app import store
     from mlac.app.results import config_hash
 
-    manifest = Path(__file__).parent.parent / "runs" / "paper" / "study.json"
-    saved = json.loads(manifest.read_text())["configs"]
+    study = Path(__file__).parent.parent / "runs" / "paper"
+    saved = json.loads((study / "study.json").read_text())["configs"]
     configs = study_configs(["quick", "best"], 600)
     assert sorted(saved) == sorted(configs)
     for name, config in configs.items():
         assert saved[name]["hash"] == config_hash(config), name
+    # its one results file holds every experiment: nothing to run, no per-seed files
+    stored = store.read_consolidated(study)
+    assert all(stored[name].holds(config) == 30 for name, config in configs.items())
+    assert not list(study.glob("*/seed-*.npz"))
+    jobs, _ = store.pending(study, configs, 30, stored=stored)
+    assert jobs == []

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from mlac import config as cfg
+from mlac import toml
 from mlac.app import ranking
 from mlac.app import sweep as sw
 from mlac.app.cli import main
@@ -114,6 +115,9 @@ def test_a_sweep_writes_one_result_file_per_point_and_seed_and_ranks_the_points(
     text = (out / "ranking.md").read_text()
     assert "## By the mean return of the first 50" in text and "[95 % CI]" in text
     assert "With 3 experiments per point the intervals are wide" in text
+    assert "**Warning: 3 experiments per point, fewer than 5: the intervals below" in text
+    assert "(from 3 experiments per point: an interval that means little)" in text
+    assert "below -1500 (the task's failure level: the level the task states)" in text
     rows = (out / "ranking.csv").read_text().splitlines()
     assert len(rows) == 5 and "last50_low" in rows[0]
     # the ranking is by the mean: rank 1 has the highest mean of the criterion
@@ -223,7 +227,7 @@ def test_the_sensitivity_table_and_plot(tmp_path, capsys):
     assert (out / "sensitivity.png").stat().st_size > 0
     bad = ["sensitivity", "--algo", "sac", "--approx", "rbf", "--factors", "0.5,x"]
     assert main([*bad, "--out", str(tmp_path / "b")]) == 2
-    assert "--factors must be numbers" in capsys.readouterr().err
+    assert "argument --factors: must be numbers" in capsys.readouterr().err
 
 
 def test_collect_leaves_out_a_point_that_is_not_finished(tiny):
@@ -262,8 +266,9 @@ def test_grid_names_may_be_bare_dotted_keys_and_toml_round_trips(tmp_path):
         "agent.greedy_final_episode": True,
         "episodes": np.int64(7),
     }
-    back = sw._flat(cfg.tomllib.loads(sw.toml_text(values, ["a header"])))
+    back = toml.flat(toml.loads(toml.dumps(values, ["a header"])))
     assert back == {**values, "critic.centres": [10, 5], "episodes": 7}
+    assert toml.format_value(np.float64(0.1)) == "0.1"  # not numpy 2's "np.float64(0.1)"
 
 
 def test_integer_deviations_that_round_alike_run_once(capsys):

@@ -1,4 +1,5 @@
-"""The study's metrics and the paper's findings C1-C8, with bootstrap intervals.
+"""The statistics of learning experiments: windows, estimates with bootstrap intervals,
+failures and metrics (the paper's findings C1-C8 over them: ``mlac.app.paper``).
 
 One definition of the windows serves the study, the quality benchmark and the figures
 (``windows``): "first 50" = learning episodes 1-50; "last 50" = the 50 learning episodes
@@ -9,33 +10,23 @@ learning episodes that exist.
 A returns array is (experiments, episodes); a diverged experiment's row holds the episodes
 it completed, then NaN.  Every statistic is over the finished experiments (rows without
 NaN); a diverged one counts as a failure, as does a finished one whose last-50 mean is
-below ``FAIL_LEVEL``.
-
-Each part of a finding gets a verdict from the 95 % interval of a difference of means
-(``RULES``), never from the point estimate: "holds", "contradicted" or "not confirmed".
+below the task's failure level (``mlac.app.yardsticks``), which the caller gives.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from mlac.app import stats as st
 
-MUCH = 200.0  # a difference of returns called "much" (and the bound of "slightly")
-FAIL_LEVEL = -1500.0  # a finished experiment whose last-50 mean is below this failed
-SWUNG_UP = -1000.0  # a return of -1000: swung up and balancing
 LEVEL = st.LEVEL
 RESAMPLES = st.RESAMPLES
 METHOD = st.METHOD
-EPISODE_MINUTES = 0.05  # one 3 s episode
 WINDOW = 50  # the paper's windows: the first and the last 50 episodes
-START = 10  # C5's steepest start: the first 10 episodes
-
-HOLDS, CONTRADICTED, NOT_CONFIRMED = "holds", "contradicted", "not confirmed"
-VERDICTS = (HOLDS, CONTRADICTED, NOT_CONFIRMED)
+START = 10  # the paper's steepest start (its finding C5): the first 10 episodes
 
 
 # ----------------------------------------------------------------------------- windows
@@ -173,7 +164,7 @@ def difference(a: np.ndarray, b: np.ndarray, seed: int = 0) -> Estimate:
 
 
 def first_episode_reaching(
-    returns: np.ndarray, level: float = SWUNG_UP, greedy_final: bool = True
+    returns: np.ndarray, level: float, greedy_final: bool = True
 ) -> int | None:
     """The first learning episode (1-based) at which the mean curve of the finished
     experiments reaches ``level``; None if it never does."""
@@ -182,33 +173,6 @@ def first_episode_reaching(
         return None
     hits = np.flatnonzero(curves.mean(axis=0) >= level)
     return int(hits[0]) + 1 if hits.size else None
-
-
-def task_optimum(env: str = "pendulum/swingup") -> float | None:
-    """The task's best achievable return J* (``mlac.app.optimum``), None where unknown (no
-    such module, no cached optimum, an environment it does not cover)."""
-    try:
-        from mlac.app.optimum import optimum_return
-    except ImportError:
-        return None
-    try:
-        value = optimum_return(env)
-    except ValueError:
-        return None
-    return None if value is None else float(value)
-
-
-def optimum_of(
-    env: str,
-    task_kwargs: dict | None = None,
-    environment_kwargs: dict | None = None,
-    action_repeat: int = 1,
-) -> float | None:
-    """``task_optimum`` where it applies: the task as its optimum was computed, its keywords
-    and action repeat at their defaults (else None)."""
-    if task_kwargs or environment_kwargs or action_repeat != 1:
-        return None
-    return task_optimum(env)
 
 
 def gap_percent(value: float, optimum: float | None) -> float | None:
@@ -225,7 +189,7 @@ class Failures:
     Attributes:
       experiments: Rows in all.
       diverged: Rows that stopped early (their returns end in NaN).
-      below: Finished rows whose last-50 mean is below ``FAIL_LEVEL``.
+      below: Finished rows whose last-50 mean is below the failure level.
     """
 
     experiments: int
@@ -241,12 +205,13 @@ class Failures:
         return len(self.diverged) + len(self.below)
 
 
-def failures(returns: np.ndarray, greedy_final: bool = True) -> Failures:
-    """The diverged experiments and the finished ones below ``FAIL_LEVEL`` in the last 50."""
+def failures(returns: np.ndarray, level: float | None, greedy_final: bool = True) -> Failures:
+    """The diverged experiments and the finished ones whose last-50 mean is below ``level``
+    (the task's failure level, ``mlac.app.yardsticks``; None: only the diverged ones)."""
     returns = np.atleast_2d(returns)
     done = finished(returns)
     last = window(returns, "last50", greedy_final)
-    below = np.flatnonzero(done & (last < FAIL_LEVEL))
+    below = np.flatnonzero(done & (last < level)) if level is not None else np.zeros(0, int)
     return Failures(
         returns.shape[0],
         tuple(int(i) for i in np.flatnonzero(~done)),
@@ -259,35 +224,52 @@ METRIC_WINDOWS = ("first50", "last50", "final")
 
 
 def metrics(
-    returns: np.ndarray, greedy_final: bool = True, optimum: float | None = None
+    returns: np.ndarray,
+    greedy_final: bool = True,
+    optimum: float | None = None,
+    failure: float | None = None,
+    reach: float | None = None,
 ) -> dict[str, object]:
     """A configuration's metrics over its finished experiments.
 
+    Args:
+      returns: (experiments, episodes), a diverged experiment's row ending in NaN.
+      greedy_final: Whether the last episode is greedy.
+      optimum: The task's optimum (None: unknown).
+      failure: The task's failure level (None: only divergences are failures).
+      reach: A level whose first episode the mean curve reaches is reported (the
+        pendulum: swung up, -1000); None: none.
+
     Returns:
       "windows" (``Windows``), "experiments", "finished", "diverged", "failures"
-      (``Failures``); "<window>_<stat>" ``Estimate`` for window first50, last50, final and
-      stat mean, median, iqm (final: None without a greedy final episode);
-      "episode_at_-1000"; "optimum" and "final_gap_percent" (an ``Estimate`` of the gap of
+      (``Failures``), "failure_level"; "<window>_<stat>" ``Estimate`` for window first50,
+      last50, final and stat mean, median, iqm (final: None without a greedy final
+      episode); "reach_level" and "episode_at_level" (None where it is never reached, or
+      there is no level); "optimum" and "final_gap_percent" (an ``Estimate`` of the gap of
       the final greedy mean to the optimum, its interval mapped from the mean's; None where
       the optimum is unknown).
     """
     returns = np.atleast_2d(np.asarray(returns, dtype=np.float64))
     w = windows(returns.shape[1], greedy_final)
     done = finished(returns)
-    fails = failures(returns, greedy_final)
+    fails = failures(returns, failure, greedy_final)
     out: dict[str, object] = {
         "windows": w,
         "experiments": returns.shape[0],
         "finished": int(done.sum()),
         "diverged": len(fails.diverged),
         "failures": fails,
+        "failure_level": failure,
     }
     for which in METRIC_WINDOWS:
         values = window(returns[done], which, greedy_final)
         for stat in STATS:
             empty = which == "final" and w.final is None
             out[f"{which}_{stat}"] = None if empty else estimate(values, stat)
-    out["episode_at_-1000"] = first_episode_reaching(returns, SWUNG_UP, greedy_final)
+    out["reach_level"] = reach
+    out["episode_at_level"] = (
+        None if reach is None else first_episode_reaching(returns, reach, greedy_final)
+    )
     out["optimum"] = optimum
     final = out["final_mean"]
     gap = None
@@ -311,7 +293,7 @@ def metrics_record(m: dict[str, object]) -> dict[str, object]:
         "finished": m["finished"],
         "diverged": m["diverged"],
         "failures": fails.count,
-        f"below_{FAIL_LEVEL:.0f}": len(fails.below),
+        below_column(m["failure_level"]): len(fails.below),
         "episodes": w.episodes,
         "greedy_final": w.greedy_final,
         "first50_episodes": _span_text(w, "first50"),
@@ -325,10 +307,17 @@ def metrics_record(m: dict[str, object]) -> dict[str, object]:
     row["ci_method"] = "/".join(
         sorted({m[f"{x}_{s}"].method for x in METRIC_WINDOWS for s in STATS if m[f"{x}_{s}"]})
     )
-    row["episode_at_-1000"] = m["episode_at_-1000"]
+    if m["reach_level"] is not None:
+        row[f"episode_at_{m['reach_level']:.0f}"] = m["episode_at_level"]
     row["optimum"] = None if m["optimum"] is None else round(m["optimum"], 2)
     row.update(_estimate_fields("final_gap_percent", m["final_gap_percent"]))
     return row
+
+
+def below_column(level: float | None) -> str:
+    """The name of the column that counts the finished experiments below the failure level
+    ``level``: e.g. "below_-1500" ("below_level" without one)."""
+    return "below_level" if level is None else f"below_{level:.0f}"
 
 
 def _span_text(w: Windows, which: str) -> str:
@@ -345,309 +334,3 @@ def _estimate_fields(name: str, e: Estimate | None) -> dict[str, float | None]:
     if e is None:
         return {name: None, f"{name}_ci_low": None, f"{name}_ci_high": None}
     return {name: r(e.value), f"{name}_ci_low": r(e.low), f"{name}_ci_high": r(e.high)}
-
-
-# ----------------------------------------------------------------------------- findings
-
-
-def _better(e: Estimate) -> str:
-    if e.low > 0:
-        return HOLDS
-    if e.high < 0:
-        return CONTRADICTED
-    return NOT_CONFIRMED
-
-
-def _much_better(e: Estimate) -> str:
-    if e.low > MUCH:
-        return HOLDS
-    if e.high < MUCH:
-        return CONTRADICTED
-    return NOT_CONFIRMED
-
-
-def _not_better(e: Estimate) -> str:
-    if e.high <= 0:
-        return HOLDS
-    if e.low > 0:
-        return CONTRADICTED
-    return NOT_CONFIRMED
-
-
-def _slightly_worse(e: Estimate) -> str:
-    if e.low > -MUCH and e.high <= 0:
-        return HOLDS
-    if e.high < -MUCH or e.low > 0:
-        return CONTRADICTED
-    return NOT_CONFIRMED
-
-
-def _not_much_better(e: Estimate) -> str:
-    if e.high < MUCH:
-        return HOLDS
-    if e.low > MUCH:
-        return CONTRADICTED
-    return NOT_CONFIRMED
-
-
-#: Rule -> (verdict of the 95 % interval of a difference A - B, what it means).
-RULES: dict[str, tuple[Callable[[Estimate], str], str]] = {
-    "better": (_better, "holds if the interval's low end > 0; contradicted if its high end < 0"),
-    "much better": (
-        _much_better,
-        f"holds if the low end > {MUCH:.0f}; contradicted if the high end < {MUCH:.0f}",
-    ),
-    "not better": (_not_better, "holds if the high end <= 0; contradicted if the low end > 0"),
-    "slightly worse": (
-        _slightly_worse,
-        f"holds if the interval lies inside (-{MUCH:.0f}, 0]; contradicted if it lies entirely "
-        f"outside it (high end < -{MUCH:.0f} or low end > 0)",
-    ),
-    "not much better": (
-        _not_much_better,
-        f"holds if the high end < {MUCH:.0f}; contradicted if the low end > {MUCH:.0f}",
-    ),
-}
-
-
-def verdict(rule: str, e: Estimate) -> str:
-    """The verdict of ``rule`` (``RULES``) on the interval of a difference; "not confirmed"
-    where there is no interval."""
-    if not e.has_interval:
-        return NOT_CONFIRMED
-    return RULES[rule][0](e)
-
-
-def combine(verdicts) -> str:
-    """A finding holds if every part holds, is contradicted if any part is, else not
-    confirmed."""
-    verdicts = list(verdicts)
-    if verdicts and all(v == HOLDS for v in verdicts):
-        return HOLDS
-    if any(v == CONTRADICTED for v in verdicts):
-        return CONTRADICTED
-    return NOT_CONFIRMED
-
-
-@dataclass(frozen=True)
-class Part:
-    """One comparison of a finding: "A - B" (its label), the rule, the measured difference
-    of means with its interval, and the verdict."""
-
-    label: str
-    rule: str
-    estimate: Estimate
-    verdict: str
-
-    def __str__(self) -> str:
-        return f"{self.label} ({self.rule}): {self.estimate} → {self.verdict}"
-
-
-@dataclass(frozen=True)
-class Finding:
-    """One of the paper's findings: its parts and the combined verdict."""
-
-    key: str
-    statement: str
-    verdict: str
-    parts: tuple[Part, ...]
-
-    @property
-    def holds(self) -> bool:
-        return self.verdict == HOLDS
-
-    @property
-    def evidence(self) -> str:
-        return "; ".join(str(p) for p in self.parts)
-
-
-def tally(findings: list[Finding]) -> dict[str, int]:
-    """How many findings have each verdict."""
-    return {v: sum(f.verdict == v for f in findings) for v in VERDICTS}
-
-
-def tally_line(findings: list[Finding]) -> str:
-    """E.g. "5 of 8 findings hold, 2 contradicted, 1 not confirmed"."""
-    t = tally(findings)
-    return (
-        f"{t[HOLDS]} of {len(findings)} findings hold, {t[CONTRADICTED]} contradicted, "
-        f"{t[NOT_CONFIRMED]} not confirmed"
-    )
-
-
-ALGOS = ("sac", "mlac", "rmac")
-CONFIGURATIONS = tuple(
-    f"{t}_{a}_{x}" for t in ("quick", "best") for a in ALGOS for x in ("rbf", "llr")
-)
-
-
-def _greedy(greedy_final: bool | Mapping[str, bool], name: str) -> bool:
-    if isinstance(greedy_final, Mapping):
-        return bool(greedy_final.get(name, True))
-    return bool(greedy_final)
-
-
-def _label(algo: str, approx: str) -> str:
-    return f"{algo.upper()}-{approx.upper()}"
-
-
-def check_findings(
-    returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool] = True
-) -> list[Finding]:
-    """Evaluates C1-C8 on the study's returns (``<tuning>_<algo>_<approx>`` arrays, all 12
-    configurations); each part is a difference of means over the finished experiments with
-    its 95 % bootstrap interval and the verdict of its rule (``RULES``).
-
-    ``greedy_final``: whether the last episode is greedy (one flag, or one per name).
-    """
-
-    def w(tuning, algo, approx, which):
-        name = f"{tuning}_{algo}_{approx}"
-        r = np.atleast_2d(returns[name])
-        return window(r[finished(r)], which, _greedy(greedy_final, name))
-
-    def part(label, a, b, rule):
-        e = difference(a, b)
-        return Part(label, rule, e, verdict(rule, e))
-
-    findings = []
-
-    def add(key, statement, parts):
-        findings.append(Finding(key, statement, combine(p.verdict for p in parts), tuple(parts)))
-
-    add(
-        "C1",
-        "Quick tuning, first 50 episodes: LLR better than RBF for each of SAC, MLAC and RMAC.",
-        [
-            part(
-                f"{a.upper()}: LLR - RBF",
-                w("quick", a, "llr", "first50"),
-                w("quick", a, "rbf", "first50"),
-                "better",
-            )
-            for a in ALGOS
-        ],
-    )
-    add(
-        "C2",
-        "Quick tuning, first 50: MLAC-LLR and RMAC-LLR better than SAC-LLR.",
-        [
-            part(
-                f"{_label(a, 'llr')} - SAC-LLR",
-                w("quick", a, "llr", "first50"),
-                w("quick", "sac", "llr", "first50"),
-                "better",
-            )
-            for a in ("mlac", "rmac")
-        ],
-    )
-    add(
-        "C3",
-        "Quick tuning, first 50: with RBF, MLAC and RMAC not better than SAC.",
-        [
-            part(
-                f"{_label(a, 'rbf')} - SAC-RBF",
-                w("quick", a, "rbf", "first50"),
-                w("quick", "sac", "rbf", "first50"),
-                "not better",
-            )
-            for a in ("mlac", "rmac")
-        ],
-    )
-    add(
-        "C4",
-        "Quick tuning, last 50: SAC-LLR and MLAC-LLR much better than their RBF counterparts.",
-        [
-            part(
-                f"{a.upper()}: LLR - RBF",
-                w("quick", a, "llr", "last50"),
-                w("quick", a, "rbf", "last50"),
-                "much better",
-            )
-            for a in ("sac", "mlac")
-        ],
-    )
-    others = [(a, x) for a in ALGOS for x in ("rbf", "llr") if (a, x) != ("rmac", "llr")]
-    start = [
-        part(
-            f"RMAC-LLR - {_label(a, x)}, first 10",
-            w("quick", "rmac", "llr", "first10"),
-            w("quick", a, x, "first10"),
-            "better",
-        )
-        for a, x in others
-    ]
-    last = {k: w("quick", *k, "last50") for k in others}
-    best = max(others, key=lambda k: np.nanmean(last[k]) if np.isfinite(last[k]).any() else -1e300)
-    end = part(
-        f"{_label(*best)} (the best other last-50 mean) - RMAC-LLR, last 50",
-        last[best],
-        w("quick", "rmac", "llr", "last50"),
-        "better",
-    )
-    add(
-        "C5",
-        "Quick tuning: RMAC-LLR has the steepest start (first 10 episodes better than every "
-        "other configuration's) and does not reach the best final return (last 50).",
-        [*start, end],
-    )
-    add(
-        "C6",
-        "Best tuning, last 50: LLR better than RBF for SAC and MLAC; RMAC-RBF better than "
-        "RMAC-LLR.",
-        [
-            part(
-                f"{a.upper()}: LLR - RBF",
-                w("best", a, "llr", "last50"),
-                w("best", a, "rbf", "last50"),
-                "better",
-            )
-            for a in ("sac", "mlac")
-        ]
-        + [
-            part(
-                "RMAC: RBF - LLR",
-                w("best", "rmac", "rbf", "last50"),
-                w("best", "rmac", "llr", "last50"),
-                "better",
-            )
-        ],
-    )
-    add(
-        "C7",
-        "Best tuning, last 50: MLAC-RBF and RMAC-RBF slightly worse than SAC-RBF.",
-        [
-            part(
-                f"{_label(a, 'rbf')} - SAC-RBF",
-                w("best", a, "rbf", "last50"),
-                w("best", "sac", "rbf", "last50"),
-                "slightly worse",
-            )
-            for a in ("mlac", "rmac")
-        ],
-    )
-    add(
-        "C8",
-        "First 50, quick against best tuning: the RBF variants' initial performance degraded "
-        f"significantly (quick - best much better, > {MUCH:.0f}), whereas the LLR variants "
-        f"still learn quickly (quick - best below {MUCH:.0f}).",
-        [
-            part(
-                f"{_label(a, 'rbf')}: quick - best",
-                w("quick", a, "rbf", "first50"),
-                w("best", a, "rbf", "first50"),
-                "much better",
-            )
-            for a in ALGOS
-        ]
-        + [
-            part(
-                f"{_label(a, 'llr')}: quick - best",
-                w("quick", a, "llr", "first50"),
-                w("best", a, "llr", "first50"),
-                "not much better",
-            )
-            for a in ALGOS
-        ],
-    )
-    return findings

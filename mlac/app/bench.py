@@ -191,8 +191,30 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
     return costs
 
 
-#: The combinations ``mlac bench`` times on other environments than the pendulum.
-OTHER_ENV_COMBINATIONS = (("mlac", "llr"), ("sac", "llr"))
+#: The approximator ``mlac bench`` times every algorithm with on other environments than the
+#: pendulum: LLR, whose presets carry over to any task (an RBF grid grows exponentially with
+#: the state's dimension).
+OTHER_ENV_APPROXIMATOR = "llr"
+
+
+def registered_combinations() -> tuple[tuple[str, str], ...]:
+    """Every registered (algorithm, approximator) pair (``mlac.registry``), in registration
+    order: what ``mlac bench`` times on the pendulum."""
+    from mlac import registry
+
+    return tuple(
+        (algo, approx)
+        for algo in registry.algorithm_names()
+        for approx in registry.approximator_names()
+    )
+
+
+def other_env_combinations() -> tuple[tuple[str, str], ...]:
+    """Every registered algorithm with ``OTHER_ENV_APPROXIMATOR``: what ``mlac bench`` times
+    on other environments."""
+    from mlac import registry
+
+    return tuple((algo, OTHER_ENV_APPROXIMATOR) for algo in registry.algorithm_names())
 
 
 def step_costs(
@@ -203,11 +225,13 @@ def step_costs(
 ) -> dict[str, float]:
     """Per-control-step costs (environment included) of agents, and of the bare environment.
 
-    On the paper's pendulum (``env`` None) these are the six Table I combinations, named
-    ``step/<algo>-<approx>``; on another environment (any ``envs.make`` name) MLAC-LLR and
-    SAC-LLR with their carried-over presets, named ``step/<env>/<algo>-<approx>``, and the
-    bare step ``step/<env>/env``.  The agents run ``warmup_episodes`` learning episodes
-    first (their memories fill).
+    On the paper's pendulum (``env`` None) these are every registered combination
+    (``registered_combinations``: the six of Table I, and any algorithm or approximator
+    registered since), named ``step/<algo>-<approx>``; on another environment (any
+    ``envs.make`` name) every algorithm with LLR (``other_env_combinations``), their presets
+    carried over, named ``step/<env>/<algo>-<approx>``, and the bare step
+    ``step/<env>/env``.  The agents run ``warmup_episodes`` learning episodes first (their
+    memories fill).
 
     The measurements are interleaved: each of ``rounds`` rounds times one bare episode and
     one learning episode of every combination, and each cost is the fastest round, so that
@@ -219,17 +243,11 @@ def step_costs(
     from mlac.loop import EnvironmentLoop
 
     if env is None:
-        prefix, combinations = (
-            "step",
-            combinations
-            or tuple(
-                (algo, approx) for algo in ("sac", "mlac", "rmac") for approx in ("rbf", "llr")
-            ),
-        )
-        configs = {c: cfg.preset(*c, "quick") for c in combinations}
+        prefix, pairs = "step", combinations or registered_combinations()
+        configs = {c: cfg.preset(*c, "quick") for c in pairs}
     else:
-        prefix, combinations = f"step/{env}", combinations or OTHER_ENV_COMBINATIONS
-        configs = {c: resolve_config(preset_for(*c, "quick", env)) for c in combinations}
+        prefix, pairs = f"step/{env}", combinations or other_env_combinations()
+        configs = {c: resolve_config(preset_for(*c, "quick", env)) for c in pairs}
     bare = make_environment(next(iter(configs.values())), 0)
     action = task_info(bare).action_high.copy()
 
@@ -261,8 +279,8 @@ def step_costs(
 
 def run(json_output: bool = False, quick: bool = False, env: str | None = None) -> dict[str, float]:
     """Measures and prints all costs (a table, or one JSON object of name -> microseconds):
-    the approximators, the pendulum's six agents, MLAC-LLR and SAC-LLR on the cart-pole,
-    and on ``env`` when given."""
+    the approximators, every registered agent on the pendulum (with its cost hint), every
+    algorithm with LLR on the cart-pole, and on ``env`` when given."""
     import json
 
     warmup, rounds = (3, 3) if quick else (25, 20)
@@ -278,6 +296,20 @@ def run(json_output: bool = False, quick: bool = False, env: str | None = None) 
             extra = ""
             if name.startswith("step/"):
                 base = name.rsplit("/", 1)[0] + "/env" if name.count("/") > 1 else "step/env"
-                extra = f"  ({value / costs[base]:.2f} x {base})"
+                extra = f"  ({value / costs[base]:.2f} x {base}{_hint(name, costs)})"
             print(f"{name:36s} {value:9.2f} us{extra}")
     return costs
+
+
+def _hint(name: str, costs: dict[str, float]) -> str:
+    """For ``step/<algo>-<approx>`` on the pendulum: the algorithm's cost hint in the
+    registry (its per-step cost relative to SAC's, by which a study starts its costliest
+    jobs first) beside the measured ratio to ``step/sac-<approx>``, to check the hint by."""
+    from mlac import registry
+
+    for algo, approx in registered_combinations():
+        sac = costs.get(f"step/sac-{approx}")
+        if name == f"step/{algo}-{approx}" and sac:
+            hint = registry.algorithm(algo).cost
+            return f"; {costs[name] / sac:.2f} x step/sac-{approx}, cost hint {hint:g}"
+    return ""

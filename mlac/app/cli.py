@@ -1,96 +1,63 @@
-"""The ``mlac`` command line: ``train``, ``reproduce``, ``sweep``, ``sensitivity``, ``render``,
-``bench``, ``optimum`` and ``demo``."""
+"""The ``mlac`` command line: arguments -> configuration -> one call into ``mlac.app``.
+
+Commands: ``train``, ``reproduce``, ``sweep``, ``sensitivity``, ``render``, ``bench``,
+``optimum`` and ``demo``.  The algorithm and approximator choices are the registry's
+(``mlac.registry``).  Errors are translated in one place, ``main``: the package raises a
+``ValueError`` for what a user can fix (``ConfigError``, ``SweepError``, ``StudyError``,
+``RunFolderError``, ``RenderError``, ``SchedulerUnreachable``, an environment that cannot be
+built), printed as one line with exit status 2; ``WorkersLost`` exits 1; Ctrl-C and SIGTERM
+exit 130, the runners keeping every result finished before.
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import re
 import signal
 import sys
 import threading
 from collections.abc import Sequence
 
 
-def _demo(args: argparse.Namespace) -> int:
-    """Runs one swing-up episode under a hand-made energy-pumping controller."""
-    import numpy as np
-
-    import envs
-
-    env = envs.load("pendulum", args.task)
-    ts = env.reset()
-    total, steps = 0.0, 0
-    while not ts.last():
-        angle, velocity = ts.observation["angle"][0], ts.observation["velocity"][0]
-        # Energy relative to resting upright: J w^2 / 2 + m g l (cos(phi) - 1).
-        energy = 0.5 * 1.91e-4 * velocity**2 + 0.055 * 9.81 * 0.042 * (np.cos(angle) - 1.0)
-        if abs(angle) < 0.5:  # near upright: a PD balancing law
-            u = -(10.0 * angle + 0.5 * velocity)
-        elif energy < 0:  # pump energy: push along the velocity
-            u = 3.0 if velocity >= 0 else -3.0
-        else:
-            u = 0.0
-        ts = env.step(np.array([u]))
-        total += ts.reward
-        steps += 1
-    still = envs.load("pendulum", args.task)  # the yardstick of this task, measured
-    nothing, step = 0.0, still.reset()
-    while not step.last():
-        step = still.step(np.zeros(1))
-        nothing += step.reward
-    print(
-        f"pendulum/{args.task}: {steps} steps of {env.control_timestep():.3f} s, "
-        f"return {total:.1f} (doing nothing scores {nothing:.1f}), final angle "
-        f"{ts.observation['angle'][0]:+.3f} rad"
-    )
-    return 0
+class UsageError(ValueError):
+    """A user error the CLI itself finds: printed as one line, exit status 2."""
 
 
-class UsageError(Exception):
-    """A user error: printed as one line, exit status 2."""
+# ----------------------------------------------------------------------------- commands
 
 
 def _train(args: argparse.Namespace) -> int:
-    """Runs learning experiments and writes the run folder."""
-    from mlac import config as cfg
-    from mlac.app.execute import SchedulerUnreachable
-    from mlac.app.train import RunFolderError, train
+    """Runs learning experiments (resuming an unfinished run) and writes the run folder."""
+    from mlac.app.train import run_folder, train
 
     config = _configure(args)
-    if args.seeds is not None and args.seeds < 1:
-        raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
-    _check_workers(args.workers)
-    seeds = [args.seed] if args.seed is not None else list(range(args.seeds or 10))
-    run = f"{config.algo}-{args.approx}-{args.tuning}"
-    where = "" if config.env == cfg.DEFAULT_ENV else f"{_slug(config.env)}/"
-    out = args.out or f"runs/train/{where}{run}"
-    try:
-        result = train(
-            config,
-            seeds,
-            out,
-            workers=args.workers,
-            progress=not args.quiet,
-            force=args.force,
-            scheduler=args.scheduler,
-        )
-    except (RunFolderError, SchedulerUnreachable) as e:
-        raise UsageError(str(e)) from None
-    finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
+    seeds = [args.seed] if args.seed is not None else list(range(args.seeds))
+    out = args.out or run_folder(config, args.tuning)
+    result = train(
+        config,
+        seeds,
+        out,
+        workers=args.workers,
+        progress=not args.quiet,
+        force=args.force,
+        scheduler=args.scheduler,
+        video=args.video,
+    )
     for _, error in sorted(result.errors.items()):
         print(f"mlac: {error} (its episodes are in returns.csv)", file=sys.stderr)
+    finals = [r[-1] for r in result.returns.values() if len(r) == config.episodes]
     if finals:
         diverged = f", {len(result.errors)} diverged" if result.errors else ""
+        earlier = f" ({len(result.resumed)} from an earlier call)" if result.resumed else ""
         print(
-            f"{len(finals)} experiment(s) of {config.episodes} episodes in "
+            f"{len(finals)} experiment(s) of {config.episodes} episodes{earlier} in "
             f"{result.wall_time:.1f} s{diverged}; mean final return "
             f"{sum(finals) / len(finals):.1f}; results in {result.out}"
         )
-    if args.video and (result.out / f"agent-seed{seeds[0]}.npz").is_file():
-        from render import render_agent
-
-        agent = result.out / f"agent-seed{seeds[0]}.npz"
-        video, _ = render_agent(agent, result.out / "swingup.mp4")
-        print(f"video: {video}")
+    if result.video is not None:
+        print(f"video: {result.video}")
     return 0
 
 
@@ -102,13 +69,12 @@ def _configure(args: argparse.Namespace):
     from mlac import config as cfg
     from mlac.app.tasks import configure
 
-    assignments = _assignments(args.set)
     env = f"{registry.MJCF_PREFIX}{args.model}" if args.model else args.env
 
     def overrides(config):
         if args.config:
             config = cfg.load_toml(args.config, config)
-        for name, value in assignments:
+        for name, value in args.set or ():
             config = cfg.set_field(config, name, value)
         if env is not None:
             config = cfg.set_field(config, "env", env)
@@ -116,80 +82,29 @@ def _configure(args: argparse.Namespace):
             config = cfg.set_field(config, "episodes", args.episodes)
         return config
 
-    try:
-        return configure(args.algo, args.approx, args.tuning, overrides)
-    except cfg.ConfigError:
-        raise
-    except ValueError as e:  # the environment cannot be built: one line, exit status 2
-        raise UsageError(str(e)) from None
-
-
-def _slug(env: str) -> str:
-    """A folder name for an environment name."""
-    from pathlib import Path
-
-    from envs import registry
-
-    parsed = registry.parse(env)
-    if parsed.source == "mjcf":
-        return Path(parsed.path).stem
-    prefix = "dm_control-" if parsed.source == "dm_control" else ""
-    return f"{prefix}{parsed.domain}-{parsed.task}"
-
-
-def _check_workers(workers: int | None) -> None:
-    if workers is not None and workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {workers}")
-
-
-def _assignments(items: Sequence[str] | None) -> list[tuple[str, object]]:
-    """The (dotted name, value) pairs of ``--set NAME=VALUE`` options (values read as TOML)."""
-    pairs = []
-    for item in items or []:
-        name, equals, value = item.partition("=")
-        if not equals:
-            raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
-        pairs.append((name, toml_value(value)))
-    return pairs
-
-
-def toml_value(text: str) -> object:
-    """The value of ``--set NAME=VALUE``: VALUE read as TOML, or as the plain string."""
-    from mlac.config import tomllib
-
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
+    return configure(args.algo, args.approx, args.tuning, overrides)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     """Runs (or resumes) the paper's studies, then writes figures, metrics and the report."""
     from pathlib import Path
 
-    from mlac import config as cfg
     from mlac.app.report import load_reference_runs, write_report
-    from mlac.app.reproduce import StudyError, consolidate, run_study
+    from mlac.app.reproduce import consolidate, run_study
 
     tunings = ["quick", "best"] if args.tuning == "both" else [args.tuning]
-    _check_workers(args.workers)
     out = Path(args.out)
-    try:
-        result = run_study(
-            out,
-            tunings,
-            args.experiments,
-            args.episodes,
-            args.workers,
-            args.force,
-            not args.quiet,
-            overrides=_assignments(args.set),
-            scheduler=args.scheduler,
-        )
-    except cfg.ConfigError:  # main prints it
-        raise
-    except (StudyError, ValueError) as e:
-        raise UsageError(str(e)) from None
+    result = run_study(
+        out,
+        tunings,
+        args.experiments,
+        args.episodes,
+        args.workers,
+        args.force,
+        not args.quiet,
+        overrides=args.set or (),
+        scheduler=args.scheduler,
+    )
     diverged = [(n, e) for n, seeds in result.errors.items() for e in seeds.values()]
     for name, error in diverged:
         print(f"mlac: {name}: {error} (counted in the report)", file=sys.stderr)
@@ -214,40 +129,58 @@ def _sweep(args: argparse.Namespace) -> int:
 
     if args.grid is None and args.out is None:
         raise UsageError("give --grid FILE.toml (a sweep to run) or --out DIR (one to plot)")
-    try:
-        if args.grid is not None:
-            grid = sw.load_grid(args.grid)
-            out = Path(args.out or f"runs/sweeps/{Path(args.grid).stem}")
-        else:  # the results on disk, nothing run
-            out = Path(args.out)
-            grid, _ = sw.load_sweep(out)
-        if grid.kind != "grid":
-            raise UsageError(f"{out} holds a sensitivity study, not a grid sweep")
-        if args.plot:
-            ranking.check_heatmap(grid, *args.plot, args.criterion)
-        if args.grid is not None:
-            result = _run_points(args, grid, out, args.experiments, args.episodes)
-        else:
-            result = sw.read_sweep(out)
-        _report_divergences(result)
-        table = ranking.write_ranking(result, out)
-        print(f"ranking: {table}; best points: {out}/best-first50.toml, {out}/best-last50.toml")
-        if args.plot:
-            print(f"heat-map: {ranking.heatmap(result, *args.plot, out, args.criterion)}")
-    except ValueError as e:  # SweepError, SchedulerUnreachable, a bad --plot
-        raise UsageError(str(e)) from None
+    if args.grid is not None:
+        grid = sw.load_grid(args.grid)
+        out = Path(args.out or f"runs/sweeps/{Path(args.grid).stem}")
+    else:  # the results on disk, nothing run
+        out = Path(args.out)
+        grid, _ = sw.load_sweep(out)
+    if grid.kind != "grid":
+        raise UsageError(f"{out} holds a sensitivity study, not a grid sweep")
+    if args.plot:
+        ranking.check_heatmap(grid, *args.plot, args.criterion)
+    if args.grid is not None:
+        result = _run_points(args, grid, out)
+    else:
+        result = sw.read_sweep(out)
+    _report_divergences(result)
+    table = ranking.write_ranking(result, out)
+    print(f"ranking: {table}; best points: {out}/best-first50.toml, {out}/best-last50.toml")
+    if args.plot:
+        print(f"heat-map: {ranking.heatmap(result, *args.plot, out, args.criterion)}")
     return 0
 
 
-def _run_points(args, sweep, out, experiments, episodes):
+def _sensitivity(args: argparse.Namespace) -> int:
+    """One-at-a-time deviations around a configuration: table and plot."""
+    from pathlib import Path
+
+    from mlac.app import ranking
+    from mlac.app import sweep as sw
+    from mlac.app.train import run_folder
+
+    fixed = sw.toml_overrides(args.config) if args.config else {}
+    fixed |= dict(args.set or ())
+    base = sw.Sweep(args.algo, args.approx, args.tuning, fixed)
+    config = sw.base_config(base, args.episodes)
+    parameters = args.params or sw.default_parameters(config)
+    sweep = sw.Sweep(args.algo, args.approx, args.tuning, fixed, {}, parameters, args.factors)
+    out = Path(args.out or run_folder(config, args.tuning, "runs/sensitivity"))
+    result = _run_points(args, sweep, out)
+    _report_divergences(result)
+    table, plot = ranking.write_sensitivity(result, out)
+    print(f"table: {table}; plot: {plot}")
+    return 0
+
+
+def _run_points(args: argparse.Namespace, sweep, out):
     from mlac.app.sweep import run_sweep
 
-    _check_workers(args.workers)
     result = run_sweep(
         sweep,
         out,
-        experiments,
-        episodes,
+        args.experiments,
+        args.episodes,
         workers=args.workers,
         scheduler=args.scheduler,
         force=args.force,
@@ -266,70 +199,14 @@ def _report_divergences(result) -> None:
             print(f"mlac: {name}: {error} (counted as a failure)", file=sys.stderr)
 
 
-def _sensitivity(args: argparse.Namespace) -> int:
-    """One-at-a-time deviations around a configuration: table and plot."""
-    from pathlib import Path
-
-    from mlac.app import ranking
-    from mlac.app import sweep as sw
-
-    try:
-        fixed = sw.toml_overrides(args.config) if args.config else {}
-        fixed |= dict(_assignments(args.set))
-        base = sw.Sweep(args.algo, args.approx, args.tuning, fixed)
-        config = sw.base_config(base, args.episodes)
-        parameters = (
-            tuple(p.strip() for p in args.params.split(",") if p.strip())
-            if args.params
-            else sw.default_parameters(config)
-        )
-        factors = tuple(_numbers(args.factors, "--factors"))
-        if not factors or any(not (0 < f < float("inf")) or f == 1 for f in factors):
-            raise UsageError(
-                f"--factors must be finite positive numbers other than 1, got {args.factors}"
-            )
-        sweep = sw.Sweep(args.algo, args.approx, args.tuning, base.fixed, {}, parameters, factors)
-        out = Path(args.out or f"runs/sensitivity/{args.algo}-{args.approx}-{args.tuning}")
-        result = _run_points(args, sweep, out, args.experiments, args.episodes)
-        _report_divergences(result)
-        table, plot = ranking.write_sensitivity(result, out)
-        print(f"table: {table}; plot: {plot}")
-    except ValueError as e:  # SweepError, ConfigError, SchedulerUnreachable
-        raise UsageError(str(e)) from None
-    return 0
-
-
-def _numbers(text: str, option: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise UsageError(f"{option} must be numbers separated by commas, got {text!r}") from None
-
-
-def _parse_size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise UsageError(f"--size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}") from None
-    return width, height
-
-
 def _render(args: argparse.Namespace) -> int:
     """Replays a greedy episode of a saved agent offscreen and writes MP4 or GIF."""
-    from mlac.app.experiment import agent_file, read_agent_file
-    from render import render_agent
+    from mlac.app.render import render_agent
 
-    try:
-        saved = read_agent_file(agent_file(args.agent))
-        final = saved.episode is not None and saved.config.agent.greedy_final_episode
-        what = "the final greedy episode" if final else "a greedy episode (not the training's)"
-        path, trajectory = render_agent(
-            args.agent, args.out, args.camera, _parse_size(args.size), args.fps, args.slow_motion
-        )
-    except ValueError as e:  # RenderError is a ValueError
-        raise UsageError(str(e)) from None
-    duration = trajectory.duration
-    print(f"wrote {path}: {what}, return {trajectory.episode_return!r} over {duration:.2f} s")
+    video = render_agent(args.agent, args.out, args.camera, args.size, args.fps, args.slow_motion)
+    what = "the final greedy episode" if video.final else "a greedy episode (not the training's)"
+    ret, duration = video.trajectory.episode_return, video.trajectory.duration
+    print(f"wrote {video.path}: {what}, return {ret!r} over {duration:.2f} s")
     return 0
 
 
@@ -337,10 +214,7 @@ def _bench(args: argparse.Namespace) -> int:
     """Prints microseconds per approximator call and per control step."""
     from mlac.app.bench import run
 
-    try:
-        run(json_output=args.json, quick=args.quick, env=args.env)
-    except ValueError as e:  # an environment that cannot be built
-        raise UsageError(str(e)) from None
+    run(json_output=args.json, quick=args.quick, env=args.env)
     return 0
 
 
@@ -348,10 +222,7 @@ def _optimum(args: argparse.Namespace) -> int:
     """Prints the task's optimal return (the committed cache, or computed anew)."""
     from mlac.app.optimum import compute_optimum, load_optimum, write_cache
 
-    try:
-        found = compute_optimum(args.env) if args.compute else load_optimum(args.env)
-    except ValueError as e:  # an environment without an optimum
-        raise UsageError(str(e)) from None
+    found = compute_optimum(args.env) if args.compute else load_optimum(args.env)
     if found is None:
         raise UsageError(f"no cached optimum for {args.env}; run mlac optimum --compute")
     if args.compute:
@@ -364,11 +235,87 @@ def _optimum(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demo(args: argparse.Namespace) -> int:
+    """One swing-up episode under the pendulum's hand-made controller."""
+    from mlac.app.demo import run_demo
+
+    r = run_demo(args.task)
+    print(
+        f"{r.env}: {r.steps} steps of {r.control_timestep:.3f} s, return "
+        f"{r.episode_return:.1f} (doing nothing scores {r.nothing_return:.1f}), final angle "
+        f"{r.final_angle:+.3f} rad"
+    )
+    return 0
+
+
+# ----------------------------------------------------------------------------- arguments
+
+
+def _count(text: str) -> int:
+    """An integer >= 1 (``--seeds``, ``--workers``, ``--episodes``, ``--experiments``)."""
+    if not re.fullmatch(r"\s*[+-]?\d+\s*", text) or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return int(text)
+
+
+def _seed(text: str) -> int:
+    if not re.fullmatch(r"\s*\+?\d+\s*", text):
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return int(text)
+
+
+def _assignment(text: str) -> tuple[str, object]:
+    """``--set NAME=VALUE``: (dotted name, VALUE read as TOML, else the plain string)."""
+    from mlac import toml
+
+    name, equals, value = text.partition("=")
+    if not equals or not name.strip():
+        raise argparse.ArgumentTypeError(f"expects NAME=VALUE, got {text!r}")
+    return name.strip(), toml.value(value)
+
+
+def _size(text: str) -> tuple[int, int]:
+    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if match is None:
+        raise argparse.ArgumentTypeError(f"must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}")
+    return int(match[1]), int(match[2])
+
+
+def _factors(text: str) -> tuple[float, ...]:
+    """``--factors``: finite positive numbers other than 1, comma-separated."""
+    number = r"\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*"
+    items = [v for v in text.split(",") if v.strip()]
+    if not items or not all(re.fullmatch(number, v) for v in items):
+        raise argparse.ArgumentTypeError(f"must be numbers separated by commas, got {text!r}")
+    factors = tuple(float(v) for v in items)
+    if any(not (0 < f < math.inf) or f == 1 for f in factors):
+        raise argparse.ArgumentTypeError(
+            f"must be finite positive numbers other than 1, got {text!r}"
+        )
+    return factors
+
+
+def _names(text: str) -> tuple[str, ...]:
+    return tuple(p.strip() for p in text.split(",") if p.strip())
+
+
+def _preset_options(parser: argparse.ArgumentParser, tuning: str) -> None:
+    """``--algo``, ``--approx`` and ``--tuning``: the preset, by the registry's names."""
+    from mlac import registry
+    from mlac.config import TUNINGS
+
+    parser.add_argument("--algo", required=True, choices=registry.algorithm_names())
+    parser.add_argument("--approx", required=True, choices=registry.approximator_names())
+    parser.add_argument(
+        "--tuning", default=tuning, choices=TUNINGS, help=f"the preset's tuning ({tuning})"
+    )
+
+
 def _executor_options(parser: argparse.ArgumentParser) -> None:
     """``--workers`` and ``--scheduler``: where the experiments run (``mlac.app.execute``)."""
     parser.add_argument(
         "--workers",
-        type=int,
+        type=_count,
         help="worker processes of the local Dask cluster (default: all cores); 1 runs the "
         "experiments in this process",
     )
@@ -379,24 +326,26 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _set_option(parser: argparse.ArgumentParser, help: str) -> None:
+    parser.add_argument("--set", action="append", type=_assignment, metavar="NAME=VALUE", help=help)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mlac`` command."""
+    from mlac.app.train import RUN_FOLDER
+
     parser = argparse.ArgumentParser(
         prog="mlac", description="Model-learning actor-critic RL on MuJoCo plants."
     )
     sub = parser.add_subparsers(dest="command", required=True)
     train = sub.add_parser("train", help="run learning experiments (Table I presets)")
-    train.add_argument("--algo", required=True, choices=["sac", "mlac", "rmac"])
-    train.add_argument("--approx", required=True, choices=["rbf", "llr"])
-    train.add_argument("--tuning", default="quick", choices=["quick", "best"])
+    _preset_options(train, "quick")
     train.add_argument("--config", help="TOML file overriding any configuration field")
-    train.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="set a field by its dotted name"
-    )
-    train.add_argument("--episodes", type=int, help="episodes per experiment (default 600)")
+    _set_option(train, "set a field by its dotted name")
+    train.add_argument("--episodes", type=_count, help="episodes per experiment (default 600)")
     seeds = train.add_mutually_exclusive_group()
-    seeds.add_argument("--seeds", type=int, help="run seeds 0 .. N-1 (default 10)")
-    seeds.add_argument("--seed", type=int, help="run this one seed")
+    seeds.add_argument("--seeds", type=_count, default=10, help="run seeds 0 .. N-1 (10)")
+    seeds.add_argument("--seed", type=_seed, help="run this one seed")
     where = train.add_mutually_exclusive_group()
     where.add_argument(
         "--env",
@@ -404,26 +353,31 @@ def build_parser() -> argparse.ArgumentParser:
         "dm_control:DOMAIN/TASK (any dm-control suite task) or mjcf:FILE.xml",
     )
     where.add_argument("--model", metavar="FILE.xml", help="an MJCF plant (the generic task)")
-    train.add_argument("--out", help="output folder (default runs/train/ENV/ALGO-APPROX-TUNING)")
-    train.add_argument("--force", action="store_true", help="replace an earlier run in --out")
+    train.add_argument(
+        "--out",
+        help=f"output folder (default {RUN_FOLDER}, from the resolved configuration: ENV the "
+        "environment, e.g. pendulum-swingup, dm_control-cartpole-balance or the model file's "
+        "name; APPROX the approximator kind of its roles, e.g. llr, or rbf+llr where they "
+        "differ). A rerun of the same configuration resumes it",
+    )
+    train.add_argument(
+        "--force", action="store_true", help="replace an earlier run in --out, not resume it"
+    )
     _executor_options(train)
     train.add_argument("--quiet", action="store_true", help="no progress line")
     train.add_argument(
-        "--video", action="store_true", help="render the first seed's final greedy episode"
+        "--video",
+        action="store_true",
+        help="render the first seed's final greedy episode (agent-seed<S>.mp4)",
     )
     train.set_defaults(func=_train)
 
     rep = sub.add_parser("reproduce", help="the paper's Table I studies, figures and report")
     rep.add_argument("--tuning", default="both", choices=["quick", "best", "both"])
-    rep.add_argument("--experiments", type=int, default=30, help="per configuration (30)")
-    rep.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
+    rep.add_argument("--experiments", type=_count, default=30, help="per configuration (30)")
+    rep.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
     rep.add_argument("--out", default="runs/paper", help="output folder (runs/paper)")
-    rep.add_argument(
-        "--set",
-        action="append",
-        metavar="NAME=VALUE",
-        help="set a field, by its dotted name, in every configuration that has it",
-    )
+    _set_option(rep, "set a field, by its dotted name, in every configuration that has it")
     _executor_options(rep)
     rep.add_argument("--force", action="store_true", help="discard results of other configs")
     rep.add_argument(
@@ -436,8 +390,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     swp = sub.add_parser("sweep", help="learning experiments over a grid of parameters")
     swp.add_argument("--grid", metavar="FILE.toml", help="the grid file (algo, approx, [grid])")
-    swp.add_argument("--experiments", type=int, default=30, help="per grid point (30)")
-    swp.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
+    swp.add_argument("--experiments", type=_count, default=30, help="per grid point (30)")
+    swp.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
     swp.add_argument("--out", help="output folder (default runs/sweeps/GRID-FILE-NAME)")
     swp.add_argument("--force", action="store_true", help="discard another sweep's results")
     swp.add_argument(
@@ -454,24 +408,25 @@ def build_parser() -> argparse.ArgumentParser:
     swp.set_defaults(func=_sweep)
 
     sen = sub.add_parser("sensitivity", help="one-at-a-time deviations around a configuration")
-    sen.add_argument("--algo", required=True, choices=["sac", "mlac", "rmac"])
-    sen.add_argument("--approx", required=True, choices=["rbf", "llr"])
-    sen.add_argument("--tuning", default="best", choices=["quick", "best"])
+    _preset_options(sen, "best")
     sen.add_argument(
         "--params",
+        type=_names,
         help="dotted names, comma-separated (default: the learning rates, LLR neighbours and "
         "critic.lam)",
     )
-    sen.add_argument("--factors", default="0.5,0.7,1.4,2", help="multiples (0.5,0.7,1.4,2)")
+    sen.add_argument(
+        "--factors", type=_factors, default=(0.5, 0.7, 1.4, 2.0), help="multiples (0.5,0.7,1.4,2)"
+    )
     sen.add_argument(
         "--config", help="a TOML file of fields fixed at every point (e.g. a sweep's best point)"
     )
+    _set_option(sen, "fix a field at every point")
+    sen.add_argument("--experiments", type=_count, default=30, help="per point (30)")
+    sen.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
     sen.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="fix a field at every point"
+        "--out", help="output folder (default runs/sensitivity/ENV/ALGO-APPROX-TUNING)"
     )
-    sen.add_argument("--experiments", type=int, default=30, help="per point (30)")
-    sen.add_argument("--episodes", type=int, default=600, help="per experiment (600)")
-    sen.add_argument("--out", help="output folder (default runs/sensitivity/ALGO-APPROX-TUNING)")
     sen.add_argument("--force", action="store_true", help="discard another study's results")
     _executor_options(sen)
     sen.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -483,7 +438,7 @@ def build_parser() -> argparse.ArgumentParser:
     ren.add_argument(
         "--camera", help="camera name (default: 'fixed', else the model's first, else free)"
     )
-    ren.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (640x480)")
+    ren.add_argument("--size", type=_size, default=(640, 480), help="WIDTHxHEIGHT (640x480)")
     ren.add_argument("--fps", type=float, default=30.0, help="frames per second of video (30)")
     ren.add_argument(
         "--slow-motion", type=float, default=1.0, help="simulated time slowed by this factor"
@@ -511,6 +466,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# ----------------------------------------------------------------------------- entry point
+
+
 def _terminate(signum, frame) -> None:
     """SIGTERM ends the command as Ctrl-C does: the executor's workers are closed and the
     results written so far stay."""
@@ -518,24 +476,30 @@ def _terminate(signum, frame) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mlac`` console script."""
-    args = build_parser().parse_args(argv)
-    from mlac.config import ConfigError
+    """Entry point of the ``mlac`` console script; returns the exit status.
+
+    The one place errors become messages: argparse's usage errors (status 2, as argparse
+    prints them), a ``ValueError`` from the package -- a user error -- as one line, status
+    2; ``WorkersLost`` as one line, status 1; an interruption (Ctrl-C, SIGTERM) status 130.
+    ``MLAC_TRACEBACK=1`` in the environment shows the traceback of a user error instead.
+    """
     from mlac.errors import WorkersLost
 
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
-    except (UsageError, ConfigError) as e:
-        print(f"mlac: error: {e}", file=sys.stderr)
-        return 2
-    except WorkersLost as e:
-        print(f"mlac: error: {e}", file=sys.stderr)
-        return 1
+    except SystemExit as e:  # argparse: --help, or a usage error it has printed
+        return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
     except KeyboardInterrupt:
         print("mlac: interrupted", file=sys.stderr)
         return 130
+    except (ValueError, WorkersLost) as e:
+        if os.environ.get("MLAC_TRACEBACK"):
+            raise
+        print(f"mlac: error: {e}", file=sys.stderr)
+        return 1 if isinstance(e, WorkersLost) else 2
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)

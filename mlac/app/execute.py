@@ -21,11 +21,14 @@ Executors:
 
 Workers compile the numba kernels once per machine into ``__pycache__`` folders next to
 the sources; where those are not writable (a shared, read-only installation) point
-``NUMBA_CACHE_DIR`` at a writable folder in the workers' environment.
+``NUMBA_CACHE_DIR`` at a writable folder in the workers' environment.  A job tells the
+progress bar when numba starts compiling (numba's ``numba:compile`` event, which fires on a
+cache miss only), so the bar says "compiling" exactly when a worker compiles.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import sys
@@ -102,6 +105,7 @@ def run_job(
     seed: int,
     agent: bool = False,
     report: Callable[[int, float], None] | None = None,
+    compiling: Callable[[], None] | None = None,
 ) -> JobOutput:
     """Runs one learning experiment: the public job entry point of every executor.
 
@@ -111,6 +115,8 @@ def run_job(
       agent: Also return the agent file's contents (the agent at the start of its final
         episode), unless the experiment diverged.
       report: Called with (episodes done, latest return) after every episode.
+      compiling: Called once when numba starts compiling a kernel (not when it loads one
+        from its cache).
 
     Returns:
       The result file's contents, and the agent file's when asked for.  A diverged
@@ -124,7 +130,8 @@ def run_job(
         if report is not None:
             report(count[0], float(episode.episode_return))
 
-    outcome = run_experiment(experiment, seed, on_episode)
+    with compile_notice(compiling):
+        outcome = run_experiment(experiment, seed, on_episode)
     contents = experiment_contents(
         outcome.returns, seed, config_hash(experiment), outcome.wall_time, outcome.error
     )
@@ -132,13 +139,40 @@ def run_job(
     return JobOutput(contents, saved)
 
 
+@contextlib.contextmanager
+def compile_notice(callback: Callable[[], None] | None) -> Iterator[None]:
+    """Calls ``callback`` once, when numba first starts compiling a function in this block
+    (its ``numba:compile`` event: a cache miss; a kernel loaded from numba's cache is no
+    compilation)."""
+    if callback is None:
+        yield
+        return
+    from numba.core import event
+
+    class Listener(event.Listener):
+        told = False
+
+        def on_start(self, _event) -> None:
+            if not self.told:
+                self.told = True
+                callback()
+
+        def on_end(self, _event) -> None:
+            pass
+
+    with event.install_listener("numba:compile", Listener()):
+        yield
+
+
 class Progress:
     """One progress bar (``tqdm``, on stderr) over the episodes of all jobs, with the latest
-    return.  Until the first episode finishes it says that it is starting (the first run on
-    a machine compiles the numba kernels, about a minute).  A job run again after its
+    return.  Until the first episode finishes it says that it is starting, and that it is
+    compiling the numba kernels when a job says so (``compile_notice``: only where numba's
+    cache does not hold them, e.g. the first run on a machine).  A job run again after its
     worker was lost counts only the episodes beyond those it had reported."""
 
-    STARTING = "starting (the first run on a machine compiles the kernels: about a minute)"
+    STARTING = "starting"
+    COMPILING = "compiling the kernels (once per machine: about a minute)"
 
     def __init__(self, total: int, stream=None, enabled: bool = True) -> None:
         self.total = total
@@ -159,6 +193,12 @@ class Progress:
         """Episodes reported so far."""
         with self._lock:
             return sum(self._done.values())
+
+    def compiling(self) -> None:
+        """A job has started compiling kernels (said until the first episode finishes)."""
+        with self._lock:
+            if not self._done:
+                self._bar.set_description(self.COMPILING)
 
     def update(self, key: str, episodes: int, latest: float) -> None:
         """Job ``key`` has finished ``episodes`` episodes, the last one scoring ``latest``."""
@@ -207,7 +247,7 @@ class InProcess(Executor):
             def report(done: int, latest: float, key: str = job.key) -> None:
                 progress.update(key, done, latest)
 
-            yield job, run_job(job.config, job.seed, job.agent, report)
+            yield job, run_job(job.config, job.seed, job.agent, report, progress.compiling)
 
 
 class SchedulerUnreachable(ValueError):
@@ -271,7 +311,7 @@ class DaskExecutor(Executor):
         from distributed import KilledWorker, as_completed
 
         topic = f"{_TOPIC}-{uuid.uuid4().hex}"
-        self.client.subscribe_topic(topic, lambda event: progress.update(*event[1]))
+        self.client.subscribe_topic(topic, lambda event: _show(progress, event[1]))
         by_key = {}
         for job in jobs:
             future = self.client.submit(
@@ -317,6 +357,14 @@ def quiet() -> None:
     logging.getLogger("distributed").setLevel(logging.ERROR)
 
 
+def _show(progress: Progress, message: tuple) -> None:
+    """A worker's message: ("compiling",) or (key, episodes done, latest return)."""
+    if message[0] == "compiling" and len(message) == 1:
+        progress.compiling()
+    else:
+        progress.update(*message)
+
+
 def _dask_job(config: dict, seed: int, agent: bool, key: str, topic: str) -> JobOutput:
     """``run_job`` on a Dask worker, its episodes reported to the client as events (every
     ``REPORT_INTERVAL_S`` seconds: the client's process also runs the local scheduler)."""
@@ -331,7 +379,7 @@ def _dask_job(config: dict, seed: int, agent: bool, key: str, topic: str) -> Job
             last[0] = now
             worker.log_event(topic, (key, done, latest))
 
-    return run_job(config, seed, agent, report)
+    return run_job(config, seed, agent, report, lambda: worker.log_event(topic, ("compiling",)))
 
 
 def executor(jobs: int, workers: int | None = None, scheduler: str | None = None) -> Executor:

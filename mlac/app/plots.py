@@ -2,13 +2,31 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from mlac.app.stats import bootstrap_band, bootstrap_interval
 
-DO_NOTHING_RETURN = -4934.8  # 100 steps hanging down at rest: 100 * -5 pi^2
+#: The line styles of yardsticks given without one, in turn: each its own.
+YARDSTICK_STYLES = (
+    {"color": "0.4", "ls": ":", "lw": 1.1},
+    {"color": "0.4", "ls": "-.", "lw": 0.9},
+    {"color": "k", "ls": (0, (8, 3)), "lw": 0.9},
+    {"color": "0.55", "ls": (0, (1, 3)), "lw": 1.1},
+)
+#: The 95 % band: its fill's opacity, and the opacity of the thin lines at its edges.
+BAND_ALPHA, BAND_EDGE_ALPHA = 0.3, 0.6
+
+
+def _yardstick(i: int, given: float | tuple[float, Mapping[str, Any]]):
+    """(value, line keywords) of a yardstick given as a value or as (value, style)."""
+    if isinstance(given, tuple):
+        value, style = given
+        return float(value), {"lw": 0.8, **dict(style)}
+    return float(given), dict(YARDSTICK_STYLES[i % len(YARDSTICK_STYLES)])
 
 
 def learning_curve(
@@ -17,7 +35,7 @@ def learning_curve(
     title: str = "",
     x_scale: float = 1.0,
     x_label: str = "episode",
-    yardsticks: dict[str, float] | None = None,
+    yardsticks: Mapping[str, float | tuple[float, Mapping[str, Any]]] | None = None,
     styles: dict[str, dict] | None = None,
     xlim: tuple[float, float] | None = None,
     finals: dict[str, np.ndarray] | None = None,
@@ -33,8 +51,10 @@ def learning_curve(
       title: The figure's title.
       x_scale: Episode index -> x value (e.g. 0.05 for minutes of 3 s episodes).
       x_label: Label of the x axis.
-      yardsticks: Label -> return, drawn as horizontal dotted lines and named in the legend
-        (a yardstick outside a zoomed range is named there with "off the scale").
+      yardsticks: Label -> return, or (return, matplotlib line keywords), drawn as a
+        horizontal line and named in the legend (a yardstick outside a zoomed range is named
+        there with "off the scale"); one given without a style gets the next of
+        ``YARDSTICK_STYLES``, so that each has a style of its own.
       styles: Label -> matplotlib line keywords (colour, line style).
       xlim: The x range shown; the y range then fits the curves inside it.
       finals: Label -> per-experiment returns of a greedy final episode, drawn on its own
@@ -59,7 +79,7 @@ def learning_curve(
     else:
         fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
     shown_low, shown_high = np.inf, -np.inf
-    colours = {}
+    colours, banded = {}, False
     for label, returns in curves.items():
         returns = np.atleast_2d(np.asarray(returns, dtype=np.float64))
         total = returns.shape[0]
@@ -72,12 +92,18 @@ def learning_curve(
             x = x[inside]
             mean, low, high = bootstrap_band(returns[:, inside])
             (line,) = ax.plot(x, mean, label=f"{label} ({n})", **style)
-            ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
+            colour = line.get_color()
+            ax.fill_between(x, low, high, color=colour, alpha=BAND_ALPHA, lw=0)
+            for edge in (low, high):  # the band's edges, visible where the band is thin
+                ax.plot(x, edge, color=colour, alpha=BAND_EDGE_ALPHA, lw=0.5, ls="-")
+            banded = banded or returns.shape[0] > 1
             shown_low = min(shown_low, low.min())
             shown_high = max(shown_high, high.max())
             colours[label] = line.get_color()
         else:
             colours[label] = style.get("color")
+    if banded:  # one legend entry for the bands
+        ax.fill_between([], [], [], color="0.5", alpha=BAND_ALPHA, lw=0, label="95 % band")
     if finals:
         for i, (label, final) in enumerate(finals.items()):
             value, ci = bootstrap_interval(final)
@@ -99,23 +125,24 @@ def learning_curve(
         side.grid(alpha=0.3, axis="y")
     if not np.isfinite(shown_low):
         shown_low, shown_high = -1.0, 0.0
+    sticks = {label: _yardstick(i, v) for i, (label, v) in enumerate((yardsticks or {}).items())}
     visible = {
         label: not xlim or shown_low - 200 <= value <= shown_high + 200
-        for label, value in (yardsticks or {}).items()
+        for label, (value, _) in sticks.items()
     }
     if xlim:
         ax.set_xlim(*xlim)
-        near = [v for k, v in (yardsticks or {}).items() if visible[k]]
+        near = [v for k, (v, _) in sticks.items() if visible[k]]
         shown_low, shown_high = min([shown_low, *near]), max([shown_high, *near])
         pad = 0.05 * max(shown_high - shown_low, 1.0)
         ax.set_ylim(shown_low - pad, shown_high + pad)
-    for label, value in (yardsticks or {}).items():
+    for label, (value, style) in sticks.items():
         if visible[label]:
-            ax.axhline(value, color="0.5", lw=0.8, ls=":", label=label)
+            ax.axhline(value, label=label, **style)
             if finals:
-                side.axhline(value, color="0.5", lw=0.8, ls=":")
+                side.axhline(value, **style)
         else:
-            ax.plot([], [], color="0.5", lw=0.8, ls=":", label=f"{label}, off the scale")
+            ax.plot([], [], label=f"{label}, off the scale", **style)
     ax.set_xlabel(x_label)
     ax.set_ylabel("return per episode")
     ax.set_title(title)

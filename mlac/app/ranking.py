@@ -12,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from mlac import registry
 from mlac.app import analysis as an
+from mlac.app import yardsticks as ys
 from mlac.app.results import atomic_write_text
 from mlac.app.sweep import CRITERIA, Point, SweepResult, _get, base_config, toml_text
 
@@ -23,6 +25,9 @@ CRITERION_TEXT = {
     "final": "return of the greedy final episode",
 }
 _WINDOWS = (*CRITERIA, "final")
+#: Fewer experiments per point than this: the intervals are printed with a warning that they
+#: mean little (a bootstrap interval of so few values covers far less than 95 %).
+FEW = 5
 
 
 @dataclass
@@ -35,9 +40,10 @@ class Scores:
       estimates: Window ("first50", "last50", "final") -> mean with its 95 % interval.
       medians: Window -> median over experiments.
       samples: Window -> per-experiment values (NaN for a diverged experiment).
-      failures: Who failed (diverged, or last-50 mean below ``analysis.FAIL_LEVEL``).
+      failures: Who failed (diverged, or last-50 mean below the task's failure level).
       versus_base: Window -> mean(point) - mean(base) with its interval (None for the base,
         or where the sweep has no base point).
+      yardsticks: The point's task's yardsticks on its seeds (``mlac.app.yardsticks``).
     """
 
     point: Point
@@ -47,6 +53,7 @@ class Scores:
     samples: dict[str, np.ndarray]
     failures: an.Failures
     versus_base: dict[str, an.Estimate] | None = None
+    yardsticks: ys.Yardsticks | None = None
 
 
 def scores(result: SweepResult) -> list[Scores]:
@@ -54,18 +61,21 @@ def scores(result: SweepResult) -> list[Scores]:
     greedy = {p.name: c.agent.greedy_final_episode for p, c in result.points}
     base = base_point(result)
     found = []
-    for point, _ in result.points:
+    for point, config in result.points:
         if point.name not in result.returns:
             continue
         rows = result.returns[point.name]
+        sticks = ys.measure(config, range(rows.shape[0]))  # the seeds 0..n-1 of the point
         samples = {w: an.window(rows, w, greedy[point.name]) for w in _WINDOWS}
         estimates = {w: an.estimate(samples[w]) for w in _WINDOWS}
         medians = {
             w: float(np.median(s[np.isfinite(s)])) if np.isfinite(s).any() else float("nan")
             for w, s in samples.items()
         }
-        failures = an.failures(rows, greedy[point.name])
-        found.append(Scores(point, rows.shape[0], estimates, medians, samples, failures))
+        failures = an.failures(rows, sticks.failure, greedy[point.name])
+        found.append(
+            Scores(point, rows.shape[0], estimates, medians, samples, failures, yardsticks=sticks)
+        )
     by_name = {s.point.name: s for s in found}
     if base is not None and base.name in by_name:
         reference = by_name[base.name]
@@ -107,6 +117,35 @@ def _ranked(found: list[Scores], criterion: str) -> list[Scores]:
     return sorted(found, key=key)
 
 
+def _label(sweep) -> str:
+    """E.g. "MLAC-LLR": the sweep's algorithm and approximator by the registry's labels."""
+    return f"{registry.algorithm(sweep.algo).label}-{registry.approximator(sweep.approx).label}"
+
+
+def failure_text(found: list[Scores]) -> str:
+    """What a failure is in these points: "diverged, or a last-50 mean below L (how the
+    task's level L is set)"."""
+    levels = {(s.yardsticks.failure, s.yardsticks.rule) for s in found if s.yardsticks}
+    if len(levels) == 1:
+        level, rule = levels.pop()
+        return f"diverged, or a last-50 mean below {level:.0f} (the task's failure level: {rule})"
+    return "diverged, or a last-50 mean below the failure level of the point's task"
+
+
+def few_text(n: int) -> list[str]:
+    """The warning for fewer than ``FEW`` experiments per point (else nothing)."""
+    if n >= FEW:
+        return []
+    return [
+        "",
+        f"**Warning: {n} experiment{'s' if n != 1 else ''} per point, fewer than {FEW}: the "
+        "intervals below mean little.** A bootstrap interval from so few values covers the "
+        "true mean far less often than 95 %, and a difference that looks clear (an interval "
+        "above 0) is often chance; rerun with more experiments before reading anything into "
+        "the order.",
+    ]
+
+
 def _eligible(s: Scores, criterion: str) -> bool:
     """Whether a point can be called best: every experiment finished, a finite mean."""
     return not s.failures.diverged and bool(np.isfinite(s.estimates[criterion].value))
@@ -121,17 +160,18 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
     sweep = result.sweep
     base = base_point(result)
     n = max((s.n for s in found), default=0)
-    name = f"{sweep.algo.upper()}-{sweep.approx.upper()}"
+    name = _label(sweep)
     lines = [
         f"# Sweep of {name} around Table I's {sweep.tuning!r} tuning",
         "",
         f"{len(found)} of {len(result.points)} points complete, {n} experiments each, "
         f"{result.points[0][1].episodes if result.points else 0} episodes per experiment. "
         "Every interval is a 95 % BCa bootstrap interval over experiments "
-        f"({an.RESAMPLES} resamples); failures: diverged, or a last-50 mean below "
-        f"{an.FAIL_LEVEL:.0f}. A point where an experiment diverged has its means over the "
-        "finished experiments only, and ranks after every point without a divergence.",
+        f"({an.RESAMPLES} resamples); failures: {failure_text(found)}. A point where an "
+        "experiment diverged has its means over the finished experiments only, and ranks "
+        "after every point without a divergence.",
     ]
+    lines += few_text(n)
     if sweep.fixed:
         fixed = ", ".join(f"{k} = {v}" for k, v in sweep.fixed.items())
         lines += ["", f"Fixed at every point: {fixed}."]
@@ -152,7 +192,7 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
     for criterion in CRITERIA:
         ranked = _ranked(found, criterion)
         lines += ["", f"## By the {CRITERION_TEXT[criterion]}", ""]
-        lines += [_verdict(ranked, criterion, base)]
+        lines += [_verdict(ranked, criterion, base, n)]
         lines += ["", _table(ranked, criterion, base)]
         best = out / f"best-{criterion}.toml"
         if ranked and _eligible(ranked[0], criterion):
@@ -167,9 +207,11 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
     return path
 
 
-def _verdict(ranked: list[Scores], criterion: str, base: Point | None) -> str:
+def _verdict(ranked: list[Scores], criterion: str, base: Point | None, n: int = FEW) -> str:
     """What the ranking supports: is the best point better than the runner-up, and than the
-    base?"""
+    base?  (With fewer than ``FEW`` experiments per point, each interval says that it means
+    little.)"""
+    few = f" (from {n} experiments per point: an interval that means little)" if n < FEW else ""
     if not ranked:
         return "No point is complete yet."
     best = ranked[0]
@@ -180,11 +222,11 @@ def _verdict(ranked: list[Scores], criterion: str, base: Point | None) -> str:
         second = ranked[1]
         d = an.difference(best.samples[criterion], second.samples[criterion])
         verdict = "above" if d.has_interval and d.low > 0 else "not distinguishable from"
-        text += f" It is {verdict} the runner-up ({second.point.label}): Δ {d}."
+        text += f" It is {verdict} the runner-up ({second.point.label}): Δ {d}{few}."
     if base is not None and best.point.name != base.name and best.versus_base is not None:
         d = best.versus_base[criterion]
         beats = d.has_interval and d.low > 0
-        text += f" Against the base: Δ {d}, " + (
+        text += f" Against the base: Δ {d}{few}, " + (
             "an interval above 0." if beats else "an interval that holds 0."
         )
     elif base is not None and best.point.name == base.name:
@@ -329,7 +371,7 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
     by_name = {s.point.name: s for s in found}
     base = result.points[0][0]
     n = max((s.n for s in found), default=0)
-    name = f"{sweep.algo.upper()}-{sweep.approx.upper()}"
+    name = _label(sweep)
     lines = [
         f"# Sensitivity of {name} ({sweep.tuning!r} tuning) to mistuning",
         "",
@@ -338,8 +380,9 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
         "means from the base, over the finished experiments (an unpaired bootstrap; the "
         "points share seeds 0..n-1). Each interval is per comparison, uncorrected for the "
         "number of rows: among 20 rows about one interval excludes 0 by chance. Failures: "
-        f"diverged, or a last-50 mean below {an.FAIL_LEVEL:.0f}.",
+        f"{failure_text(found)}.",
     ]
+    lines += few_text(n)
     if n < 30:
         lines += [
             "",
@@ -422,7 +465,7 @@ def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> P
     sweep = result.sweep
     n = max((s.n for s in found), default=0)
     fig.suptitle(
-        f"{sweep.algo.upper()}-{sweep.approx.upper()} ({sweep.tuning}): one-at-a-time "
+        f"{_label(sweep)} ({sweep.tuning}): one-at-a-time "
         f"deviations, mean and 95 % interval over {n} experiments",
         fontsize=10,
     )

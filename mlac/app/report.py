@@ -5,44 +5,32 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from mlac.app import analysis
-from mlac.app.analysis import EPISODE_MINUTES, FAIL_LEVEL, MUCH, RULES, SWUNG_UP, Windows
-from mlac.app.plots import DO_NOTHING_RETURN, learning_curve
+from mlac import registry
+from mlac.app import analysis, paper
+from mlac.app import yardsticks as ys
+from mlac.app.analysis import Windows
+from mlac.app.paper.reference import load_reference_runs, reference_markdown, schedule_text
+from mlac.app.plots import learning_curve
 from mlac.app.results import atomic_write_text
 
-COLOURS = {"sac": "tab:blue", "mlac": "tab:red", "rmac": "tab:green"}
-LINES = {"llr": "-", "rbf": "--"}
-TUNING_TEXT = {
-    "quick": "tuned for quick initial learning",
-    "best": "tuned for best final performance",
-}
-FIGURES = {
-    # name: (tuning, what it shows: "all", "first50" or "last50")
-    "fig1a": ("quick", "all"),
-    "fig1b": ("quick", "first50"),
-    "fig2a": ("best", "all"),
-    "fig2b": ("best", "last50"),
-}
-PAPER_EXPERIMENTS, PAPER_EPISODES = 30, 600
-#: The schedule fields of a run's configuration that the authors'-code comparison needs to
-#: match the library's defaults: field -> (algorithms it exists for, its value in a
-#: configuration saved before it was an option).
-SCHEDULE_FIELDS = {
-    "greedy_learning": (("sac", "mlac", "rmac"), "models"),
-    "exploration_steps": (("rmac",), "aligned"),
-}
-REFERENCE_EPISODES = (50, 200)  # the authors' per-episode numbers
+__all__ = ["figures", "load_reference_runs", "metrics_table", "study_yardsticks", "write_report"]
+
+FIGURES = paper.FIGURES
+TUNING_TEXT = paper.TUNING_TEXT
 
 
-def _label(name: str) -> str:
-    _, algo, approx = name.split("_")
-    return f"{algo.upper()}-{approx.upper()}"
+def style(algo: str, approx: str) -> dict[str, str]:
+    """A curve's style in the figures: the algorithm's colour and the approximator's line
+    style (``mlac.registry``)."""
+    return {
+        "color": registry.algorithm(algo).colour,
+        "ls": registry.approximator(approx).line_style,
+    }
 
 
 def _greedy(greedy_final: bool | Mapping[str, bool], name: str) -> bool:
@@ -51,23 +39,17 @@ def _greedy(greedy_final: bool | Mapping[str, bool], name: str) -> bool:
     return bool(greedy_final)
 
 
-def yardsticks(optimum: float | None) -> dict[str, float]:
-    """The figures' yardsticks: doing nothing and, where known, the optimum."""
-    found = {f"doing nothing ({DO_NOTHING_RETURN})": DO_NOTHING_RETURN}
-    if optimum is not None:
-        found[f"optimum ({optimum:.1f})"] = optimum
-    return found
-
-
 def figures(
     returns: dict[str, np.ndarray],
     out: Path,
-    yardsticks: dict[str, float],
+    sticks: ys.Yardsticks,
     greedy_final: bool | Mapping[str, bool] = True,
+    minutes: float = paper.EPISODE_MINUTES,
 ) -> list[Path]:
     """Writes the figures of the tunings the study's returns hold; deletes a figure of a
     tuning they do not hold (a stale one of an earlier study).  Curves: the learning
-    episodes of the finished experiments; the greedy final episode as a marker of its own."""
+    episodes of the finished experiments, against simulated time (``minutes`` per episode);
+    the greedy final episode as a marker of its own; the task's yardsticks (``sticks``)."""
     out = Path(out)
     paths = []
     for fig, (tuning, shows) in FIGURES.items():
@@ -76,35 +58,33 @@ def figures(
         if not names:
             target.unlink(missing_ok=True)
             continue
-        curves, finals, spans = {}, {}, []
+        curves, finals, spans, styles = {}, {}, [], {}
         for n in names:
             r = np.atleast_2d(returns[n])
             g = _greedy(greedy_final, n)
-            curves[_label(n)] = analysis.learning_curves(r, g)
+            label = paper.label_of(n)
+            curves[label] = analysis.learning_curves(r, g)
+            styles[label] = style(*paper.parse(n)[1:])
             if g and shows != "first50":
-                finals[_label(n)] = analysis.window(r[analysis.finished(r)], "final", True)
+                finals[label] = analysis.window(r[analysis.finished(r)], "final", True)
             spans.append(analysis.windows(r.shape[1], g))
         w = max(spans, key=lambda s: s.episodes)
         if shows == "all":
             xlim, part = None, "learning curves"
         else:
             span = w.span(shows) or (1, 1)
-            xlim = ((span[0] - 1) * EPISODE_MINUTES, span[1] * EPISODE_MINUTES)
+            xlim = ((span[0] - 1) * minutes, span[1] * minutes)
             first_or_last = "first" if shows == "first50" else "last"
             part = f"{first_or_last} {span[1] - span[0] + 1} learning episodes"
-        styles = {
-            label: {"color": COLOURS[label.split("-")[0].lower()], "ls": LINES[label[-3:].lower()]}
-            for label in curves
-        }
         title = f"{fig[3:]}: {TUNING_TEXT[tuning]}, {part}"
         paths.append(
             learning_curve(
                 curves,
                 target,
                 title=f"Fig. {title}",
-                x_scale=EPISODE_MINUTES,
+                x_scale=minutes,
                 x_label="simulated time (minutes)",
-                yardsticks=yardsticks,
+                yardsticks=sticks.lines(),
                 styles=styles,
                 xlim=xlim,
                 finals=finals,
@@ -113,27 +93,40 @@ def figures(
     return paths
 
 
-def _optimum(env: str | None) -> float | None:
-    return None if env is None else analysis.task_optimum(env)
+def study_yardsticks(
+    returns: Mapping[str, np.ndarray], manifest: dict | None = None
+) -> ys.Yardsticks:
+    """The yardsticks of the study's task (its first configuration's, from the manifest
+    ``study.json``; without one the paper's task) on seeds 0..n-1, n its most experiments."""
+    data = manifest or {}
+    config = {}
+    for n in returns:
+        config = data.get("configs", {}).get(n, {}).get("config", {})
+        if config:
+            break
+    task = ys.Task.of({**config, "env": _env_from_manifest(data, returns)})
+    n = max((np.atleast_2d(r).shape[0] for r in returns.values()), default=0)
+    return ys.measure(task, range(n))
 
 
 def metrics_table(
     returns: dict[str, np.ndarray],
     errors: Mapping[str, Mapping[int, str]] | None = None,
     greedy_final: bool | Mapping[str, bool] = True,
-    env: str | None = "pendulum/swingup",
-    optimum: float | None = None,
+    sticks: ys.Yardsticks | None = None,
 ) -> tuple[str, dict[str, dict]]:
     """metrics.csv text and the metrics per configuration (``analysis.metrics``).
 
     ``errors``: name -> seed -> why it diverged (listed in the "diverged_seeds" column).
-    ``optimum``: the task's best return; None: looked up for ``env``
-    (``analysis.task_optimum``).
+    ``sticks``: the task's yardsticks (its optimum, failure and success levels); None: the
+    paper's task's (``study_yardsticks``).
     """
-    if optimum is None:
-        optimum = _optimum(env)
+    if sticks is None:
+        sticks = study_yardsticks(returns)
     table = {
-        name: analysis.metrics(r, _greedy(greedy_final, name), optimum)
+        name: analysis.metrics(
+            r, _greedy(greedy_final, name), sticks.optimum, sticks.failure, sticks.success
+        )
         for name, r in returns.items()
     }
     buffer = io.StringIO()
@@ -142,7 +135,9 @@ def metrics_table(
     for name, m in table.items():
         record = analysis.metrics_record(m)
         record["diverged_seeds"] = _diverged_text(m["failures"], (errors or {}).get(name))
-        record[f"below_{FAIL_LEVEL:.0f}_seeds"] = " ".join(map(str, m["failures"].below))
+        record[f"{analysis.below_column(sticks.failure)}_seeds"] = " ".join(
+            map(str, m["failures"].below)
+        )
         if header is None:
             header = ["configuration", *record]
             writer.writerow(header)
@@ -174,27 +169,14 @@ def _greedy_from_manifest(data: dict, returns: dict) -> dict[str, bool]:
     }
 
 
-def _env_from_manifest(data: dict, returns: dict) -> str:
+def _env_from_manifest(data: dict, returns: Mapping) -> str:
     for n in returns:
         config = data.get("configs", {}).get(n, {}).get("config", {})
         if "env" in config:
             return config["env"]
         if "domain" in config:
             return f"{config['domain']}/{config.get('task', 'swingup')}"
-    return "pendulum/swingup"
-
-
-def _study_optimum(data: dict, returns: dict, env: str) -> float | None:
-    """The optimum where every configuration of the study runs the task as it was computed
-    for (``analysis.optimum_of``), else None."""
-    configs = [data.get("configs", {}).get(n, {}).get("config", {}) for n in returns] or [{}]
-    found = {
-        analysis.optimum_of(
-            env, c.get("task_kwargs"), c.get("environment_kwargs"), c.get("action_repeat", 1)
-        )
-        for c in configs
-    }
-    return found.pop() if len(found) == 1 else None
+    return paper.ENV
 
 
 def _counts(values) -> str:
@@ -220,7 +202,9 @@ def write_report(
     ``load_reference_runs``; ``greedy_final``: None reads it from ``out/study.json``
     (``configs[name]["config"]["agent"]["greedy_final_episode"]``, default true).  A
     hand-written ``out/NOTES.md`` (e.g. the analysis of a failure mode) is included verbatim,
-    under a heading that says so.
+    under a heading that says so.  The yardsticks -- doing nothing, random actions, the
+    optimum, the failure and swung-up levels -- are the study task's
+    (``study_yardsticks``).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -228,10 +212,10 @@ def write_report(
     if greedy_final is None:
         greedy_final = _greedy_from_manifest(manifest, returns)
     env = _env_from_manifest(manifest, returns)
-    optimum = _study_optimum(manifest, returns, env)
-    sticks = yardsticks(optimum)
-    figures(returns, out, sticks, greedy_final)
-    text, table = metrics_table(returns, errors, greedy_final, env, optimum)
+    sticks = study_yardsticks(returns, manifest)
+    seconds = ys.episode_seconds(sticks.task)
+    figures(returns, out, sticks, greedy_final, seconds / 60.0)
+    text, table = metrics_table(returns, errors, greedy_final, sticks)
     atomic_write_text(out / "metrics.csv", text)
     lines = [
         "# Reproduction of Grondman, Buşoniu and Babuška (CDC 2012)",
@@ -240,18 +224,18 @@ def write_report(
         "",
         "## What this study holds",
         "",
-        *_what_was_run(returns, table, manifest, env),
+        *_what_was_run(returns, table, manifest, env, sticks, seconds),
         "",
         "## How it is measured",
         "",
-        *_statistics_text(optimum),
+        *_statistics_text(sticks, env),
         "",
         "## Metrics",
         "",
         "Over the finished experiments (n); failures: diverged plus finished ones whose last-50 "
-        f"mean is below {FAIL_LEVEL:.0f}; gap: of the final greedy mean to the optimum.",
+        f"mean is below {sticks.failure:.0f}; gap: of the final greedy mean to the optimum.",
         "",
-        _metrics_markdown(table),
+        _metrics_markdown(table, sticks.success),
         "",
         "Medians and interquartile means (IQM, the mean of the middle 50 %):",
         "",
@@ -259,81 +243,41 @@ def write_report(
         "",
         "## Failures",
         "",
-        *_failures_markdown(table, errors),
+        *_failures_markdown(table, errors, sticks.failure),
         "",
     ]
     lines += ["## The paper's findings", ""]
-    missing = [n for n in analysis.CONFIGURATIONS if n not in returns]
+    missing = [n for n in paper.CONFIGURATIONS if n not in returns]
     if not missing:
-        findings = analysis.check_findings(returns, greedy_final)
-        lines += _findings_markdown(findings)
+        lines += paper.text.findings_markdown(paper.check_findings(returns, greedy_final))
     else:
-        lines += [
-            "The findings C1-C8 need both tunings' six configurations; this study lacks "
-            f"{', '.join(missing)}.",
-            "",
-        ]
+        lines += paper.text.missing_text(missing)
     if reference:
-        lines += _reference_markdown(reference)
+        lines += reference_markdown(reference)
     notes = out / NOTES
     if notes.is_file():  # the analysis a person wrote about these results, kept verbatim
         lines += [f"## Notes (written by hand in `{NOTES}`, not generated)", ""]
         lines += [notes.read_text().strip(), ""]
-    lines += _figures_markdown(out, returns, greedy_final, optimum)
+    lines += _figures_markdown(out, returns, greedy_final, sticks)
     path = out / "REPORT.md"
     atomic_write_text(path, "\n".join(lines))
     return path
 
 
-_GREEDY_LEARNING = {
-    "code": "what the authors' code learns (SAC: critic and actor; MLAC: all but the actor; "
-    "RMAC: nothing)",
-    "all": "everything, as in a learning episode",
-    "models": "the critic and the process model, not the actor or the reference model",
-    "none": "nothing",
-}
-
-
-def _schedule_text(manifest: dict) -> list[str]:
-    """The exploration schedule and the greedy episode's learning rule the study ran under."""
-    configs = [c.get("config", {}) for c in manifest.get("configs", {}).values()]
-    agents = [c.get("agent", {}) for c in configs]
-    if not agents or not all("exploration" in a for a in agents):
-        return []
-
-    def one(values: set) -> str:
-        return str(next(iter(values))) if len(values) == 1 else "(differs by configuration)"
-
-    interval = one({a["exploration"]["interval"] for a in agents})
-    sigma = one({a["exploration"]["sigma"] for a in agents})
-    rmac = {_schedule_value(c, "exploration_steps") for c in configs if c.get("algo") == "rmac"}
-    rmac_text = {
-        "code": "the authors' RMAC schedule, the step after each (1, 4, ... at interval 3), and "
-        "u_0 only in the first episode",
-        "aligned": "the same steps as SAC and MLAC",
-    }.get(one(rmac), "differs by configuration")
-    learning = {_schedule_value(c, "greedy_learning") for c in configs}
-    greedy = _GREEDY_LEARNING.get(one(learning), "differs by configuration")
-    return [
-        f"Schedule: a fresh exploration draw N(0, {sigma}²) every {interval} step(s) of a "
-        f"learning episode, zero in between (SAC and MLAC: from step 0; RMAC: {rmac_text}); "
-        f"in the greedy final episode learns {greedy}."
-    ]
-
-
-def _what_was_run(returns, table, manifest, env) -> list[str]:
-    tunings = [t for t in ("quick", "best") if any(n.startswith(f"{t}_") for n in returns)]
+def _what_was_run(returns, table, manifest, env, sticks, seconds) -> list[str]:
+    tunings = [t for t in paper.TUNINGS if any(n.startswith(f"{t}_") for n in returns)]
     experiments = _counts(m["experiments"] for m in table.values())
     episodes = _counts(m["windows"].episodes for m in table.values())
     greedy = {m["windows"].greedy_final for m in table.values()}
     w: Windows = max((m["windows"] for m in table.values()), key=lambda w: w.episodes)
+    steps = ys.episode_steps(sticks.task)
     lines = [
         f"{len(returns)} configuration{'s' if len(returns) != 1 else ''} "
         f"({' and '.join(tunings)} tuning of Table I) × "
-        f"{experiments} experiments × {episodes} episodes on `{env}` (the paper: 12 "
-        f"configurations × {PAPER_EXPERIMENTS} experiments × {PAPER_EPISODES} episodes).  "
-        "An episode is 3 s of simulated time (100 steps); a return is the undiscounted sum "
-        "of its rewards.",
+        f"{experiments} experiments × {episodes} episodes on `{env}` (the paper: "
+        f"{len(paper.CONFIGURATIONS)} configurations × {paper.EXPERIMENTS} experiments × "
+        f"{paper.EPISODES} episodes).  An episode is {seconds:g} s of simulated time "
+        f"({steps} steps); a return is the undiscounted sum of its rewards.",
     ]
     if greedy == {True}:
         lines.append(
@@ -344,13 +288,18 @@ def _what_was_run(returns, table, manifest, env) -> list[str]:
         lines.append("The experiments have no greedy final episode; every episode learns.")
     else:
         lines.append("Some configurations end with a greedy final episode, others do not.")
+    reach = (
+        ""
+        if sticks.success is None
+        else f'; "at {sticks.success:.0f}": the first learning episode at which the mean '
+        f"curve of the finished experiments reaches {sticks.success:.0f} (swung up and "
+        "balancing)"
+    )
     lines += [
         "",
         "Windows (learning episodes only): "
         f"first 50 = {w.describe('first50')}; last 50 = {w.describe('last50')}; "
-        f"C5's start = {w.describe('first10')}; final greedy = {w.describe('final')}; "
-        f'"at {SWUNG_UP:.0f}": the first learning episode at which the mean curve of the '
-        f"finished experiments reaches {SWUNG_UP:.0f} (swung up and balancing).",
+        f"C5's start = {w.describe('first10')}; final greedy = {w.describe('final')}{reach}.",
     ]
     if w.short:
         lines.append(
@@ -363,7 +312,7 @@ def _what_was_run(returns, table, manifest, env) -> list[str]:
                 else "the first and the last 50 overlap."
             )
         )
-    lines += ["", *_schedule_text(manifest)]
+    lines += ["", *schedule_text(manifest)]
     last = manifest.get("last_run")
     if last:
         lines += [
@@ -375,7 +324,7 @@ def _what_was_run(returns, table, manifest, env) -> list[str]:
     return lines
 
 
-def _statistics_text(optimum: float | None) -> list[str]:
+def _statistics_text(sticks: ys.Yardsticks, env: str) -> list[str]:
     lines = [
         f"Every interval is a {analysis.LEVEL * 100:.0f} % bootstrap interval from "
         f"`scipy.stats.bootstrap`, method {analysis.METHOD} (bias-corrected and accelerated), "
@@ -386,43 +335,42 @@ def _statistics_text(optimum: float | None) -> list[str]:
         "two values give no interval; values all alike give the value itself; where BCa is "
         "undefined the percentile interval is used.",
         "",
-        f"Thresholds: MUCH = {MUCH:.0f} (return units); failure: a last-50 mean below "
-        f"{FAIL_LEVEL:.0f}; swung up: {SWUNG_UP:.0f}.  Each part of a finding is the "
-        "difference of means A - B with its interval, judged by its rule, never by the "
-        "point estimate:",
+        *paper.text.rules_text(sticks.failure, sticks.success),
         "",
     ]
-    lines += [f'- "{rule}": {text}.' for rule, (_, text) in RULES.items()]
-    lines += [
-        "",
-        "A finding holds if all its parts hold, is contradicted if any part is contradicted, "
-        "and is otherwise not confirmed.",
-        "",
-        f"Yardsticks, in the text and in every figure: doing nothing (u = 0) scores "
-        f"{DO_NOTHING_RETURN} (100 steps hanging down at rest); "
+    at_rest = " (100 steps hanging down at rest)" if env == paper.ENV else ""
+    n = len(sticks.seeds)
+    lines.append(
+        "Yardsticks, in the text and in every figure, from the task (`mlac.app.yardsticks`): "
+        f"doing nothing (u = 0) scores {sticks.nothing_mean:.1f}{at_rest}; random actions "
+        f"(uniform in the action box at every step) score {sticks.random_mean:.1f} (the mean "
+        f"over the seeds 0-{n - 1}, one episode each); "
         + (
-            f"the optimum, the best achievable return of the task, is J* = {optimum:.1f} "
-            "(`mlac.app.optimum`); gap = (J* - J) / |J*| × 100 %."
-            if optimum is not None
-            else "the task's optimum is unknown here (no gap to it is given)."
-        ),
-    ]
+            f"the optimum, the best achievable return of the task, is J* = "
+            f"{sticks.optimum:.1f} (`mlac.app.optimum`); gap = (J* - J) / |J*| × 100 %.  "
+            if sticks.optimum is not None
+            else "the task's optimum is unknown here (no gap to it is given).  "
+        )
+        + f"The failure level, {sticks.failure:.0f}, is {sticks.rule}."
+    )
     return lines
 
 
-def _metrics_markdown(table: dict[str, dict]) -> str:
+def _metrics_markdown(table: dict[str, dict], reach: float | None) -> str:
+    at = "n/a" if reach is None else f"{reach:.0f}"
     rows = [
         "| configuration | n | failures (diverged) | first 50: mean | last 50: mean "
-        f"| final greedy: mean | gap to optimum | mean curve at {SWUNG_UP:.0f} |",
+        f"| final greedy: mean | gap to optimum | mean curve at {at} |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, m in table.items():
         gap = m["final_gap_percent"]
         gap_text = "n/a" if gap is None else _percent(gap)
+        reached = "n/a" if reach is None else (m["episode_at_level"] or "never")
         rows.append(
             f"| {name} | {m['finished']} of {m['experiments']} | {m['failures'].count} "
             f"({m['diverged']}) | {m['first50_mean']} | {m['last50_mean']} | "
-            f"{m['final_mean'] or 'n/a'} | {gap_text} | {m['episode_at_-1000'] or 'never'} |"
+            f"{m['final_mean'] or 'n/a'} | {gap_text} | {reached} |"
         )
     return "\n".join(rows)
 
@@ -445,7 +393,7 @@ def _robust_markdown(table: dict[str, dict]) -> str:
     return "\n".join(rows)
 
 
-def _failures_markdown(table, errors) -> list[str]:
+def _failures_markdown(table, errors, level: float) -> list[str]:
     lines = []
     for name, m in table.items():
         f: analysis.Failures = m["failures"]
@@ -461,83 +409,24 @@ def _failures_markdown(table, errors) -> list[str]:
             )
         if f.below:
             parts.append(
-                f"last-50 mean below {FAIL_LEVEL:.0f}: seed{'s' if len(f.below) > 1 else ''} "
+                f"last-50 mean below {level:.0f}: seed{'s' if len(f.below) > 1 else ''} "
                 + ", ".join(map(str, f.below))
             )
         lines.append(f"- {name}: {f.count} of {f.experiments} — " + "; ".join(parts) + ".")
     return lines or ["No experiment diverged or ended below the failure level."]
 
 
-def _findings_markdown(findings: list[analysis.Finding]) -> list[str]:
-    lines = [
-        f"**{analysis.tally_line(findings)}.**",
-        "",
-        "| | finding | verdict | part (A - B) | rule | measured: difference of means "
-        "[95 % CI] | part |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for f in findings:
-        mark = f"**{f.verdict}**" if f.verdict != analysis.HOLDS else f.verdict
-        for i, p in enumerate(f.parts):
-            head = f"| {f.key} | {f.statement} | {mark} " if i == 0 else "| | | "
-            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} |")
-    lines += [
-        "",
-        "C8 compares each approximator's start across the two tunings (Fig. 1a against "
-        "Fig. 2a), as the paper's sentence does; its LLR parts give the measured "
-        "degradation of the LLR variants' first 50 episodes.",
-        "",
-    ]
-    return lines
-
-
-def _display(folder: Path) -> str:
-    """A folder's name as the report prints it: relative to the working directory (the
-    repository's root when run there), never a path outside it."""
-    try:
-        shown = Path(os.path.relpath(folder.resolve(), Path.cwd())).as_posix()
-    except ValueError:  # another drive
-        return folder.name
-    return folder.name if shown.startswith("..") else shown
-
-
-def _reference_markdown(reference: dict[str, dict]) -> list[str]:
-    folder = next(iter(reference.values())).get("folder", "runs/libacrl")
-    lines = [
-        "## Against the authors' code",
-        "",
-        f"Our runs of the authors' example configurations (`{folder}/<name>/config.json`, "
-        "run by `mlac train`) against the numbers their code gave for the same "
-        f"configurations (`{folder}/reference.json`).  A row is comparable only where our "
-        "run's schedule (what learns in the greedy final episode, RMAC's exploration steps) "
-        "is the library's current default and the run has the episodes compared; else it "
-        "is marked not comparable, with why.",
-        "",
-        "| configuration | our run: schedule | runs | final episode, ours [95 % CI] "
-        "| authors' code | ep. 50 ours | ep. 50 authors | ep. 200 ours | ep. 200 authors |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for name, r in reference.items():
-        authors = (r["paper_final"], r["paper_ep50"], r["paper_ep200"])
-        if r.get("comparable") is None:
-            ours = (str(r["final"]), f"{r['ep50']:.0f}", f"{r['ep200']:.0f}")
-        else:
-            ours = (f"not comparable ({r['comparable']})", "—", "—")
-        lines.append(
-            f"| {name} | {r.get('schedule', '')} | {r['runs']} | {ours[0]} | {authors[0]} | "
-            f"{ours[1]} | {authors[1]} | {ours[2]} | {authors[2]} |"
-        )
-    return [*lines, ""]
-
-
-def _figures_markdown(out: Path, returns, greedy_final, optimum) -> list[str]:
+def _figures_markdown(out: Path, returns, greedy_final, sticks: ys.Yardsticks) -> list[str]:
     shown = [k for k in FIGURES if (out / f"{k}.png").is_file()]
     if not shown:
         return []
     greedy = any(_greedy(greedy_final, n) for n in returns)
-    sticks = f"doing nothing ({DO_NOTHING_RETURN})" + (
-        f" and the optimum ({optimum:.1f})" if optimum is not None else ""
-    )
+    lines_text = [
+        f"doing nothing (dotted, {sticks.nothing_mean:.1f})",
+        f"random actions (dash-dotted, {sticks.random_mean:.1f})",
+    ]
+    if sticks.optimum is not None:
+        lines_text.append(f"the optimum (black, long dashes, {sticks.optimum:.1f})")
     lines = [
         "## Figures",
         "",
@@ -551,8 +440,9 @@ def _figures_markdown(out: Path, returns, greedy_final, optimum) -> list[str]:
             if greedy
             else ""
         )
-        + f"Dotted lines: the yardsticks {sticks}; the legend names a yardstick that lies "
-        "outside a zoomed figure's range.",
+        + f"The yardsticks, each in a line style of its own: {', '.join(lines_text[:-1])} and "
+        f"{lines_text[-1]}; the legend names a yardstick that lies outside a zoomed figure's "
+        "range.",
         "",
     ]
     for k in shown:
@@ -560,96 +450,3 @@ def _figures_markdown(out: Path, returns, greedy_final, optimum) -> list[str]:
         what = {"all": "all episodes", "first50": "first 50", "last50": "last 50"}[shows]
         lines += [f"{k}: {TUNING_TEXT[tuning]}, {what}.", "", f"![{k}]({k}.png)", ""]
     return lines
-
-
-def _library_default(algo: str, field: str, fallback: str = "code") -> str:
-    try:
-        from mlac import config as cfg
-
-        return getattr(cfg.preset(algo, "llr").agent, field, fallback)
-    except Exception:  # a preset that cannot be built: the documented default
-        return fallback
-
-
-def _schedule_value(config: dict, field: str) -> str:
-    """A schedule field of a saved configuration; absent, the rule it ran under before the
-    field was an option (``SCHEDULE_FIELDS``)."""
-    return config.get("agent", {}).get(field, SCHEDULE_FIELDS[field][1])
-
-
-def _schedule(config: dict) -> tuple[str, str | None]:
-    """A run's schedule as text, and why it is not comparable (None: it is)."""
-    algo = config.get("algo", "sac")
-    agent = config.get("agent", {})
-    text, why = [], []
-    for field, (algos, _) in SCHEDULE_FIELDS.items():
-        if algo not in algos:
-            continue
-        value = _schedule_value(config, field)
-        default = _library_default(algo, field)
-        text.append(f'{field} "{value}"' + ("" if field in agent else " (saved before the option)"))
-        if value != default:
-            why.append(f'{field} "{value}", the library\'s default is "{default}"')
-    exploration = agent.get("exploration", {})
-    text.append(
-        f"{config.get('episodes', '?')} episodes, exploration every "
-        f"{exploration.get('interval', '?')} steps, "
-        + ("greedy final episode" if agent.get("greedy_final_episode", True) else "no greedy final")
-    )
-    return ", ".join(text), ("; ".join(why) or None)
-
-
-def load_reference_runs(folder: Path) -> dict[str, dict]:
-    """Summaries of ``<folder>/<name>/returns.csv`` runs (our runs of the authors' example
-    configurations, ``config.json`` beside) next to the numbers the authors' code gave for
-    the same configurations (``<folder>/reference.json``).
-
-    Each row holds "runs", "final" (``Estimate`` of the final episode over the finished
-    runs), "ep50", "ep200", the authors' "paper_final", "paper_ep50", "paper_ep200",
-    "schedule" (text), "comparable" (None, or why the run is not comparable: a schedule
-    other than the library's defaults, or too few episodes) and "folder".
-    """
-    folder = Path(folder)
-    paper = (
-        json.loads((folder / "reference.json").read_text())
-        if (folder / "reference.json").is_file()
-        else {}
-    )
-    found = {}
-    for name, numbers in paper.items():
-        csv_path = folder / name / "returns.csv"
-        if not csv_path.is_file():
-            continue
-        config_path = folder / name / "config.json"
-        config = (
-            json.loads(config_path.read_text()).get("config", {}) if config_path.is_file() else {}
-        )
-        with open(csv_path) as f:
-            rows = list(csv.DictReader(f))
-        seeds = sorted({int(r["seed"]) for r in rows})
-        per_seed = [[float(x["return"]) for x in rows if int(x["seed"]) == s] for s in seeds]
-        episodes = int(config.get("episodes", max(map(len, per_seed))))
-        r = np.full((len(seeds), episodes), np.nan)
-        for i, values in enumerate(per_seed):
-            r[i, : min(len(values), episodes)] = values[:episodes]
-        done = r[analysis.finished(r)]
-        schedule, why = (
-            _schedule(config) if config else ("unknown (no config.json)", "no config.json")
-        )
-        if episodes < max(REFERENCE_EPISODES):
-            why = f"{episodes} episodes, fewer than the {max(REFERENCE_EPISODES)} compared"
-        found[name] = {
-            "runs": f"{done.shape[0]} of {len(seeds)}"
-            if done.shape[0] < len(seeds)
-            else len(seeds),
-            "final": analysis.estimate(done[:, -1]) if episodes else None,
-            "ep50": done[:, 49].mean() if episodes >= 50 and done.size else float("nan"),
-            "ep200": done[:, 199].mean() if episodes >= 200 and done.size else float("nan"),
-            "paper_final": numbers["final"],
-            "paper_ep50": numbers["ep50"],
-            "paper_ep200": numbers["ep200"],
-            "schedule": schedule,
-            "comparable": why,
-            "folder": _display(folder),
-        }
-    return found

@@ -1,4 +1,5 @@
-"""``mlac reproduce``: the paper's two Table I studies, resumable, then figures and the report."""
+"""``mlac reproduce``: the paper's two Table I studies (``mlac.app.paper``), resumable, then
+figures and the report."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
+from mlac import registry
+from mlac.app import paper, store
 from mlac.app.execute import Job, JobOutput, run_jobs
 from mlac.app.results import (
     atomic_write_text,
@@ -22,13 +25,16 @@ from mlac.app.store import collect, pending, record_run
 from mlac.app.tasks import configure
 from mlac.config import ExperimentConfig, to_dict
 
-COMBINATIONS = [(algo, approx) for algo in cfg.ALGORITHMS for approx in cfg.APPROXIMATORS]
-# Relative cost per step, measured with `mlac bench`: the slow ones start first.
-_COST = {"sac": 1.0, "mlac": 1.3, "rmac": 1.5}
+#: The study's (algorithm, approximator) pairs: the paper's own (``mlac.app.paper``), never
+#: every registered algorithm.
+COMBINATIONS = list(paper.COMBINATIONS)
 
 
 def _cost(config: ExperimentConfig) -> float:
-    return _COST[config.algo] * (1.2 if config.critic.kind == "llr" else 1.0)
+    """Relative cost per step (the algorithm's, ``mlac.registry``, times the approximator's,
+    measured with ``mlac bench``): the slow experiments start first."""
+    approx = registry.approximator_of(config.critic).name
+    return registry.algorithm(config.algo).cost * paper.APPROXIMATOR_COST.get(approx, 1.0)
 
 
 class StudyError(ValueError):
@@ -66,8 +72,11 @@ def study_configs(
       ValueError: For an environment that cannot be built.
     """
     names = [(tuning, algo, approx) for tuning in tunings for algo, approx in COMBINATIONS]
+    # The names are the paper's: <tuning>_<algo>_<approx> (``paper.name``).
     # A field that none of the study's configurations has: one clear error, here.
-    cfg.set_where_present({f"{t}_{a}_{b}": cfg.preset(a, b, t) for t, a, b in names}, overrides)
+    cfg.set_where_present(
+        {paper.name(t, a, b): cfg.preset(a, b, t) for t, a, b in names}, overrides
+    )
 
     def configured(tuning: str, algo: str, approx: str) -> ExperimentConfig:
         def apply(config: ExperimentConfig) -> ExperimentConfig:
@@ -78,7 +87,7 @@ def study_configs(
 
         return configure(algo, approx, tuning, apply)
 
-    return {f"{t}_{a}_{b}": configured(t, a, b) for t, a, b in names}
+    return {paper.name(t, a, b): configured(t, a, b) for t, a, b in names}
 
 
 def _present(
@@ -87,7 +96,7 @@ def _present(
     """The overrides of fields ``config`` has (an optional role's, such as MLAC's reward
     model, count)."""
     names = set(cfg.field_names(config))
-    optional = cfg.OPTIONAL_ROLES[config.algo]
+    optional = registry.algorithm(config.algo).optional_roles
     return [(n, v) for n, v in overrides if n in names or n.split(".")[0] in optional]
 
 
@@ -109,6 +118,7 @@ def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool
     for name in different:
         for f in (out / name).glob("seed-*.npz"):
             f.unlink()
+        data.get("results", {}).pop(name, None)  # the consolidated results of the old one
     saved.update(
         {name: {"hash": config_hash(c), "config": to_dict(c)} for name, c in configs.items()}
     )
@@ -119,7 +129,7 @@ def _check_manifest(out: Path, configs: dict[str, ExperimentConfig], force: bool
 
 def run_study(
     out: str | Path,
-    tunings: Sequence[str] = cfg.TUNINGS,
+    tunings: Sequence[str] = paper.TUNINGS,
     experiments: int = 30,
     episodes: int = 600,
     workers: int | None = None,
@@ -139,7 +149,8 @@ def run_study(
 
     Each finished experiment is one small file ``<out>/<name>/seed-XX.npz`` written
     atomically, so an interrupted study resumes where it stopped; a corrupt or truncated
-    file is reported by name and recomputed.  An experiment that diverges is a result as
+    file is reported by name and recomputed.  The experiments ``consolidate`` moved into
+    ``returns.npz`` count as done (``mlac.app.store``).  An experiment that diverges is a result as
     well: its file holds the episodes it completed and why it stopped, and the report counts
     it.  Any other error (a configuration or programming error) stops the study at once
     with its message; the experiments already written stay.
@@ -148,15 +159,16 @@ def run_study(
       StudyError: When ``out`` holds results of other configurations (and not ``force``).
     """
     for t in tunings:
-        if t not in cfg.TUNINGS:
-            raise StudyError(f"unknown tuning {t!r}; allowed: {', '.join(cfg.TUNINGS)}")
+        if t not in paper.TUNINGS:
+            raise StudyError(f"unknown tuning {t!r}; allowed: {', '.join(paper.TUNINGS)}")
     if experiments < 1 or episodes < 1:
         raise StudyError(f"experiments and episodes must be >= 1, got {experiments}, {episodes}")
     stream = stream or sys.stderr
     out = Path(out)
     configs = study_configs(tunings, episodes, overrides)
     _check_manifest(out, configs, force)
-    jobs, paths = pending(out, configs, experiments, stream, _cost)
+    stored = store.read_consolidated(out, stream)
+    jobs, paths = pending(out, configs, experiments, stream, _cost, stored)
 
     def write(job: Job, output: JobOutput) -> None:
         write_result(paths[job.key], output.result)
@@ -166,15 +178,14 @@ def run_study(
     wall = time.perf_counter() - start
     if jobs:
         record_run(out / "study.json", len(jobs), used, wall)
-    returns, errors = collect(out, configs, experiments)
+    returns, errors = collect(out, configs, experiments, stored)
     return StudyResult(returns, errors, wall, len(jobs))
 
 
-def consolidate(out: Path, returns: dict[str, np.ndarray]) -> Path:
-    """Writes ``returns.npz``: one (experiments, episodes) array per configuration (NaN after
-    the last episode of a diverged experiment)."""
-    path = out / "returns.npz"
-    tmp = out / ".returns.tmp.npz"
-    np.savez_compressed(tmp, **returns)
-    tmp.replace(path)
-    return path
+def consolidate(out: Path, returns: dict[str, np.ndarray] | None = None) -> Path:
+    """Consolidates the study's results into ``returns.npz`` (``mlac.app.store.consolidate``):
+    one (experiments, episodes) array per configuration of ``returns`` (its names; None:
+    every configuration of the study), NaN after the last episode of a diverged experiment,
+    holding every experiment on disk (more than ``returns`` where an earlier call ran
+    more); the per-seed files it holds are removed.  Returns the file's path."""
+    return store.consolidate(Path(out), None if returns is None else list(returns))

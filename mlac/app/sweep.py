@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
 import shutil
 import sys
 import time
@@ -26,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac import config as cfg
+from mlac import registry, toml
 from mlac.app import store
 from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.results import (
@@ -35,6 +35,7 @@ from mlac.app.results import (
 )
 from mlac.app.tasks import configure
 from mlac.config import ConfigError, ExperimentConfig
+from mlac.toml import dumps as toml_text  # noqa: F401 (the best points' files, ranking)
 
 #: The tables and keys of a grid file.
 GRID_KEYS = ("algo", "approx", "tuning", "set", "grid")
@@ -114,22 +115,21 @@ def load_grid(path: str | Path) -> Sweep:
     lists of values.  Only its form is checked here; ``points`` checks every value.
 
     Raises:
-      SweepError: For an unreadable or malformed file, naming what is wrong.
+      ConfigError: For an unreadable file or malformed TOML.
+      SweepError: For a file of the wrong form, naming what is wrong.
     """
     path = Path(path)
-    try:
-        data = cfg.tomllib.loads(path.read_text())
-    except OSError as e:
-        raise SweepError(f"cannot read grid file {path}: {e.strerror}") from None
-    except cfg.tomllib.TOMLDecodeError as e:
-        raise SweepError(f"grid file {path} is not valid TOML: {e}") from None
+    data = toml.read(path, "grid file")
     unknown = [k for k in data if k not in GRID_KEYS]
     if unknown:
         raise SweepError(
             f"grid file {path}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: "
             f"{', '.join(GRID_KEYS)}"
         )
-    for key, allowed in (("algo", cfg.ALGORITHMS), ("approx", cfg.APPROXIMATORS)):
+    for key, allowed in (
+        ("algo", registry.algorithm_names()),
+        ("approx", registry.approximator_names()),
+    ):
         if data.get(key) not in allowed:
             raise SweepError(
                 f"grid file {path}: {key} must be one of {', '.join(allowed)}, "
@@ -145,7 +145,7 @@ def load_grid(path: str | Path) -> Sweep:
         raise SweepError(f"grid file {path}: [set] must be a table of dotted names = values")
     if not isinstance(grid, dict) or not grid:
         raise SweepError(f"grid file {path}: needs a [grid] table of dotted names = [values]")
-    grid = _flat(grid)  # actor.learning_rate = [...] unquoted is a nested table in TOML
+    grid = toml.flat(grid)  # actor.learning_rate = [...] unquoted is a nested table in TOML
     for name, values in grid.items():
         if not isinstance(values, list) or not values:
             raise SweepError(
@@ -154,7 +154,7 @@ def load_grid(path: str | Path) -> Sweep:
             )
         if len({json.dumps(v, default=str) for v in values}) != len(values):
             raise SweepError(f"grid file {path}: [grid] {name!r} repeats a value: {values}")
-    return Sweep(data["algo"], data["approx"], tuning, _flat(fixed), grid)
+    return Sweep(data["algo"], data["approx"], tuning, toml.flat(fixed), grid)
 
 
 def toml_overrides(path: str | Path) -> dict[str, object]:
@@ -162,25 +162,9 @@ def toml_overrides(path: str | Path) -> dict[str, object]:
     dotted name -> value.
 
     Raises:
-      SweepError: For an unreadable or malformed file.
+      ConfigError: For an unreadable or malformed file.
     """
-    try:
-        return _flat(cfg.tomllib.loads(Path(path).read_text()))
-    except OSError as e:
-        raise SweepError(f"cannot read configuration file {path}: {e.strerror}") from None
-    except cfg.tomllib.TOMLDecodeError as e:
-        raise SweepError(f"configuration file {path} is not valid TOML: {e}") from None
-
-
-def _flat(table: dict, prefix: str = "") -> dict[str, object]:
-    """``{"a": {"b": 1}}`` (a nested TOML table) and ``{"a.b": 1}`` alike as ``{"a.b": 1}``."""
-    flat = {}
-    for key, value in table.items():
-        if isinstance(value, dict):
-            flat |= _flat(value, f"{prefix}{key}.")
-        else:
-            flat[f"{prefix}{key}"] = value
-    return flat
+    return toml.flat(toml.read(path))
 
 
 def base_config(sweep: Sweep, episodes: int) -> ExperimentConfig:
@@ -197,26 +181,10 @@ def point_config(sweep: Sweep, point: Point, episodes: int) -> ExperimentConfig:
         range, naming the field.
     """
 
-    overrides = nested({"episodes": episodes, **sweep.fixed, **point.values})
+    overrides = toml.nested({"episodes": episodes, **sweep.fixed, **point.values})
     return configure(
         sweep.algo, sweep.approx, sweep.tuning, lambda config: cfg.from_dict(overrides, config)
     )
-
-
-def nested(values: dict[str, object]) -> dict[str, object]:
-    """Dotted name -> value as the nested tables of a TOML file, applied at once as
-    ``mlac train --config`` applies its file (so a ``kind`` and that role's fields go
-    together, whatever their order)."""
-    data: dict[str, object] = {}
-    for dotted, value in values.items():
-        node = data
-        *parents, last = dotted.split(".")
-        for part in parents:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                raise ConfigError(f"{dotted}: {part} is a value, not a table")
-        node[last] = value
-    return data
 
 
 def points(sweep: Sweep, episodes: int) -> list[tuple[Point, ExperimentConfig]]:
@@ -518,36 +486,3 @@ def experiments_on_disk(out: str | Path) -> int:
             n += 1
         counts.append(n)
     return min(counts) if counts else 0
-
-
-# ----------------------------------------------------------------------------- TOML
-
-
-def toml_text(values: dict[str, object], header: Sequence[str] = ()) -> str:
-    """Dotted name -> value as a TOML file of nested tables (what ``--config`` reads)."""
-    tables: dict[str, dict[str, object]] = {}
-    for dotted, value in values.items():
-        table, _, key = dotted.rpartition(".")
-        tables.setdefault(table, {})[key] = value
-    lines = [f"# {line}" for line in header]
-    for table in sorted(tables, key=lambda t: (t != "", t)):
-        if table:
-            lines += ["", f"[{table}]"]
-        lines += [f"{key} = {_toml_value(v)}" for key, v in tables[table].items()]
-    return "\n".join(lines) + "\n"
-
-
-def _toml_value(value: object) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, np.integer | np.floating):
-        return _toml_value(value.item())
-    if isinstance(value, int | str):
-        return json.dumps(value, ensure_ascii=False)
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"no TOML form for {value!r}")  # pragma: no cover

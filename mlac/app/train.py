@@ -3,21 +3,24 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import platform
+import shutil
+import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mlac.app.baselines import baseline_returns
+from mlac.app import store
+from mlac.app.curve import write_curve
 from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.experiment import write_agent_file
-from mlac.app.plots import learning_curve
-from mlac.app.results import atomic_write_text
+from mlac.app.results import atomic_write_text, config_hash, read_experiment, write_result
 from mlac.app.tasks import resolve_config
 from mlac.config import ExperimentConfig, to_dict
 
@@ -29,22 +32,35 @@ class TrainResult:
     Attributes:
       returns: Seed -> episode returns (shorter than ``episodes`` if it stopped early).
       errors: Seed -> why that experiment stopped early.
-      wall_time: Seconds for the whole run.
+      wall_time: Seconds this call ran experiments.
       out: The output folder.
+      missing: The seeds without a result (an interrupted run): ``config.json`` says
+        ``"finished": false``, and the same call again runs them.
+      resumed: The seeds whose results an earlier, unfinished call had written.
+      video: The first seed's video (``video``), else None.
     """
 
     returns: dict[int, np.ndarray]
     errors: dict[int, str]
     wall_time: float
     out: Path
+    missing: list[int] = field(default_factory=list)
+    resumed: list[int] = field(default_factory=list)
+    video: Path | None = None
 
 
 #: The files a run folder holds (``train`` writes them; ``force`` removes earlier ones).
 RUN_FILES = ("returns.csv", "config.json", "curve.png")
+#: The run folder's results store (``mlac.app.store``): ``<out>/seeds/seed-SS.npz``, one
+#: result file per seed, written as each experiment finishes; a rerun resumes from it.
+STORE = "seeds"
+#: The default output folder of ``mlac train`` (``run_folder``).
+RUN_FOLDER = "runs/train/ENV/ALGO-APPROX-TUNING"
 
 
 class RunFolderError(ValueError):
-    """The output folder holds an earlier run's results."""
+    """The output folder holds the results of another run (another configuration, or files
+    of no run this version can resume)."""
 
 
 def train(
@@ -55,16 +71,26 @@ def train(
     progress: bool = True,
     force: bool = False,
     scheduler: str | None = None,
+    video: bool = False,
+    stream=None,
 ) -> TrainResult:
     """Runs one learning experiment per seed and writes the run folder.
 
     Writes ``returns.csv`` (seed, episode, return), ``config.json`` (the resolved
-    configuration, seeds, versions, wall time, errors), ``curve.png`` (mean and 95 %
+    configuration and its results digest, the seeds done and missing, versions, wall times,
+    errors), ``curve.png`` (mean and 95 %
     bootstrap band over seeds, with the task's measured zero-action return and, where known,
     its optimum) and ``agent-seed<S>.npz`` per seed (the agent as it was at the start of its
     final episode, which ``mlac render`` replays).  The seeds are jobs of the execution layer
     (``mlac.app.execute``); each experiment is a pure function of (config, seed), so the
     results do not depend on the executor, ``workers`` or the order in which seeds finish.
+
+    A run resumes: each seed's result is written to the run folder's results store as it
+    arrives (``seeds/seed-SS.npz``, ``mlac.app.store``), and a call with the same
+    configuration on the same folder runs only the seeds not there (the others, diverged
+    ones included, are kept).  ``config.json`` is written first: until every seed has its
+    result it says ``"finished": false`` and names the ``"missing_seeds"``, and an
+    interrupted call says so on ``stream``.
 
     Args:
       config: The configuration; the fields its task implies are filled first
@@ -74,39 +100,60 @@ def train(
       workers: Worker processes of the local Dask cluster, >= 1 (default: all cores, at
         most one per seed); 1 runs the seeds in this process.
       progress: Show a progress bar on stderr.
-      force: Replace an earlier run's results in ``out`` (else refused).
+      force: Replace an earlier run's results in ``out``, also one of this configuration
+        (which is otherwise resumed); without it, a run of another configuration is refused.
       scheduler: The address of a Dask scheduler to run the seeds on instead.
+      video: Also render the first seed's final greedy episode (``agent-seed<S>.mp4``).
+      stream: Where progress and notes go (stderr).
 
     Raises:
-      RunFolderError: When ``out`` holds results and ``force`` is not set.
+      RunFolderError: When ``out`` holds another run's results and ``force`` is not set.
       ValueError: For ``workers`` < 1 or no seeds.
       SchedulerUnreachable: When ``scheduler`` does not answer.
     """
     out = Path(out)
-    seeds = list(seeds)
+    seeds = list(dict.fromkeys(seeds))
+    stream = stream or sys.stderr
     if workers is not None and workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     if not seeds:
         raise ValueError("no seeds to run")
+    if min(seeds) < 0:
+        raise ValueError(f"seeds must be >= 0, got {min(seeds)}")
     config = resolve_config(config)
-    earlier = [out / name for name in RUN_FILES if (out / name).exists()]
-    earlier += sorted(out.glob("agent-seed*.npz"))
-    if earlier and not force:
+    digest = config_hash(config)
+    resumable, earlier = _earlier_run(out, digest)
+    if earlier and not (resumable or force):
         raise RunFolderError(
-            f"{out} holds the results of an earlier run ({earlier[0].name}, ...); use --force "
-            f"to replace them, or another --out"
+            f"{out} holds the results of another run ({earlier[0].name}, ...: "
+            f"{'another configuration' if resumable is False else 'not resumable'}); use "
+            f"--force to replace them, or another --out"
         )
     # A scheduler is reached before anything on disk changes (--force discards a run).
     connected = DaskExecutor(scheduler) if scheduler is not None else None
     try:
-        for path in earlier:
-            path.unlink()
+        for path in earlier if force else ():
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
         out.mkdir(parents=True, exist_ok=True)
+        found, paths = store.pending(out, {STORE: config}, max(seeds) + 1, stream)
+        jobs = [dataclasses.replace(j, agent=True) for j in found if j.seed in set(seeds)]
+        waiting = {job.seed for job in jobs}
+        done = {
+            s: read_experiment(_result(out, s), config.episodes, digest)
+            for s in seeds
+            if s not in waiting
+        }
+        _write_config(out, config, seeds, done, 0.0)  # "finished": false until all ran
     except BaseException:
         if connected is not None:
             connected.close()
         raise
-    data = to_dict(config)
+    if done and jobs:
+        print(
+            f"mlac: resuming {out}: {len(done)} of {len(seeds)} seed(s) on disk, running "
+            f"{len(jobs)}",
+            file=stream,
+        )
     start = time.perf_counter()
     outcomes: dict[int, JobOutput] = {}
 
@@ -114,21 +161,99 @@ def train(
         outcomes[job.seed] = output
         if output.agent is not None:  # a diverged agent is no agent to replay
             write_agent_file(out / f"agent-seed{job.seed}.npz", output.agent)
+        write_result(paths[job.key], output.result)  # last: a result means its agent is there
 
-    jobs = [Job(f"seed-{seed}", data, seed, agent=True) for seed in seeds]
     try:
-        run_jobs(jobs, keep, workers, scheduler, progress, connected=connected)
+        run_jobs(jobs, keep, workers, scheduler, progress, stream, connected)
     finally:  # an error stops the run; the seeds finished before it keep their results
         wall = time.perf_counter() - start
-        returns = {seed: outcomes[seed].returns for seed in sorted(outcomes)}
-        errors = {seed: o.error for seed, o in sorted(outcomes.items()) if o.error}
-        if outcomes:
-            seed_times = {seed: o.wall_time for seed, o in sorted(outcomes.items())}
+        for seed, output in outcomes.items():
+            done[seed] = (output.returns, output.wall_time, output.error)
+        returns = {seed: done[seed][0] for seed in sorted(done)}
+        errors = {seed: done[seed][2] for seed in sorted(done) if done[seed][2]}
+        missing = [seed for seed in seeds if seed not in done]
+        if returns:
+            seed_times = {seed: done[seed][1] for seed in sorted(done)}
             _write_outputs(out, config, returns, errors, wall, seed_times)
-    return TrainResult(returns, errors, wall, out)
+            _write_config(out, config, seeds, done, wall)
+        if missing:
+            print(
+                f"mlac: {out} is unfinished ({len(returns)} of {len(seeds)} seed(s) done; "
+                f'config.json says "finished": false); the same command runs the rest',
+                file=stream,
+            )
+    resumed = sorted(set(done) - set(outcomes))
+    result = TrainResult(returns, errors, wall, out, missing, resumed)
+    first = out / f"agent-seed{seeds[0]}.npz"
+    if video and first.is_file():
+        from mlac.app.render import render_agent
+
+        result.video = render_agent(first, first.with_suffix(".mp4")).path
+    return result
 
 
-def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
+def _result(out: Path, seed: int) -> Path:
+    """A seed's result file in the run folder's store (``mlac.app.store``'s naming)."""
+    return out / STORE / f"seed-{seed:02d}.npz"
+
+
+def _earlier_run(out: Path, digest: str) -> tuple[bool | None, list[Path]]:
+    """(whether ``out`` holds a run of the configuration ``digest`` to resume -- True, of
+    another -- False, or files of no readable run -- None; the files of that run)."""
+    earlier = [out / name for name in (*RUN_FILES, STORE) if (out / name).exists()]
+    earlier += sorted(out.glob("agent-seed*.*"))
+    if not earlier:
+        return True, []
+    try:
+        meta = json.loads((out / "config.json").read_text())
+        return meta["config_hash"] == digest, earlier
+    except (OSError, ValueError, KeyError, TypeError):  # an earlier version's, or none
+        return None, earlier
+
+
+def run_folder(config: ExperimentConfig, tuning: str, root: str | Path = "runs/train") -> Path:
+    """The default output folder of ``mlac train`` (``RUN_FOLDER``):
+    ``<root>/ENV/ALGO-APPROX-TUNING``, from the resolved configuration.
+
+    ENV is the environment as a folder name (``pendulum-swingup``,
+    ``dm_control-cartpole-balance``, a model file's stem); ALGO the algorithm; APPROX the
+    approximator kind of its roles (kinds joined by "+" where they differ, in role order);
+    TUNING the preset the configuration started from.
+    """
+    kinds = dict.fromkeys(getattr(config, role).kind for role in config.roles)
+    return Path(root) / env_folder(config.env) / f"{config.algo}-{'+'.join(kinds)}-{tuning}"
+
+
+def env_folder(env: str) -> str:
+    """A folder name for an environment name."""
+    import envs
+
+    parsed = envs.registry.parse(env)
+    if parsed.source == "mjcf":
+        return Path(parsed.path).stem
+    prefix = "dm_control-" if parsed.source == "dm_control" else ""
+    return f"{prefix}{parsed.domain}-{parsed.task}"
+
+
+def _write_config(out, config, seeds, done, wall) -> None:
+    """``config.json``: the resolved configuration and its results digest, the seeds with a
+    result, whether every seed has one (``finished``) and which do not (``missing_seeds``),
+    wall times, why seeds diverged, and the versions."""
+    meta = {
+        "config": to_dict(config),
+        "config_hash": config_hash(config),
+        "finished": all(seed in done for seed in seeds),
+        "seeds": sorted(done),
+        "missing_seeds": [seed for seed in seeds if seed not in done],
+        "wall_time_s": wall,
+        "seed_wall_time_s": {str(s): done[s][1] for s in sorted(done)},
+        "errors": {str(s): done[s][2] for s in sorted(done) if done[s][2]},
+        "versions": versions(),
+    }
+    atomic_write_text(out / "config.json", json.dumps(meta, indent=2) + "\n")
+
+
+def _write_outputs(out, config, returns, errors, wall, seed_times, x_axis="episode") -> None:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["seed", "episode", "return"])
@@ -136,36 +261,7 @@ def _write_outputs(out, config, returns, errors, wall, seed_times) -> None:
         for episode, value in enumerate(returns[seed]):
             writer.writerow([seed, episode, repr(float(value))])
     atomic_write_text(out / "returns.csv", buffer.getvalue())
-    meta = {
-        "config": to_dict(config),
-        "seeds": sorted(returns),
-        "wall_time_s": wall,
-        "seed_wall_time_s": {str(s): t for s, t in sorted(seed_times.items())},
-        "errors": {str(s): e for s, e in errors.items()},
-        "versions": versions(),
-    }
-    atomic_write_text(out / "config.json", json.dumps(meta, indent=2) + "\n")
-    complete = [r for r in returns.values() if len(r) == config.episodes]
-    if complete:
-        name = f"{config.algo.upper()}-{config.critic.kind.upper()}"
-        title = f"{name} on {config.env}"
-        nothing = float(baseline_returns(config, "zero", sorted(returns)).mean())
-        yardsticks = {f"doing nothing ({nothing:.1f})": nothing}
-        optimum = _optimum(config)
-        if optimum is not None:
-            yardsticks[f"optimum ({optimum:.1f})"] = optimum
-        learning_curve(
-            {title: np.stack(complete)}, out / "curve.png", title=title, yardsticks=yardsticks
-        )
-
-
-def _optimum(config: ExperimentConfig) -> float | None:
-    """The task's best achievable return (``mlac optimum``) where it applies."""
-    from mlac.app.analysis import optimum_of
-
-    return optimum_of(
-        config.env, config.task_kwargs, config.environment_kwargs, config.action_repeat
-    )
+    write_curve(out / "curve.png", config, returns, x_axis)
 
 
 def versions() -> dict[str, str]:

@@ -1,0 +1,98 @@
+"""The paper's study as one object (Grondman, Buşoniu and Babuška, CDC 2012): Table I's
+twelve configurations, the thresholds of its findings, the findings C1-C8 and the report text
+that belongs to them, the authors'-code comparison and the failure modes of ``runs/paper``.
+
+Only this package knows the paper's algorithms by name: ``mlac reproduce`` builds its study
+from ``COMBINATIONS`` (a newly registered algorithm does not enter it), and everything
+generic takes its yardsticks from the task (``mlac.app.yardsticks``), which for the
+swing-up gives this study's failure level, -1500, and its swung-up level, -1000.
+"""
+
+from mlac.app.paper import reference, text
+from mlac.app.paper.findings import (
+    CONTRADICTED,
+    HOLDS,
+    NOT_CONFIRMED,
+    RULES,
+    VERDICTS,
+    Finding,
+    Part,
+    check_findings,
+    combine,
+    tally,
+    tally_line,
+    verdict,
+)
+from mlac.app.paper.study import (
+    ALGORITHMS,
+    APPROXIMATOR_COST,
+    APPROXIMATORS,
+    COMBINATIONS,
+    CONFIGURATIONS,
+    ENV,
+    EPISODE_MINUTES,
+    EPISODES,
+    EXPERIMENTS,
+    FAIL_LEVEL,
+    FIGURES,
+    MLAC_TRAP,
+    MLAC_TRAP_SEEDS,
+    MLAC_TRAP_STRETCHES,
+    MLAC_TRAP_TUNING,
+    MUCH,
+    RMAC_GREEDY,
+    RMAC_GREEDY_SEEDS,
+    SWUNG_UP,
+    TUNING_TEXT,
+    TUNINGS,
+    configurations,
+    label,
+    label_of,
+    name,
+    names,
+    parse,
+)
+
+__all__ = [
+    "ALGORITHMS",
+    "APPROXIMATORS",
+    "APPROXIMATOR_COST",
+    "COMBINATIONS",
+    "CONFIGURATIONS",
+    "CONTRADICTED",
+    "ENV",
+    "EPISODES",
+    "EPISODE_MINUTES",
+    "EXPERIMENTS",
+    "FAIL_LEVEL",
+    "FIGURES",
+    "HOLDS",
+    "MLAC_TRAP",
+    "MLAC_TRAP_SEEDS",
+    "MLAC_TRAP_STRETCHES",
+    "MLAC_TRAP_TUNING",
+    "MUCH",
+    "NOT_CONFIRMED",
+    "RMAC_GREEDY",
+    "RMAC_GREEDY_SEEDS",
+    "RULES",
+    "SWUNG_UP",
+    "TUNINGS",
+    "TUNING_TEXT",
+    "VERDICTS",
+    "Finding",
+    "Part",
+    "check_findings",
+    "combine",
+    "configurations",
+    "label",
+    "label_of",
+    "name",
+    "names",
+    "parse",
+    "reference",
+    "tally",
+    "tally_line",
+    "text",
+    "verdict",
+]

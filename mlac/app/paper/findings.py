@@ -1,0 +1,309 @@
+"""The paper's findings C1-C8: each part a difference of means with its 95 % bootstrap
+interval, judged by a rule (``RULES``), never by the point estimate: "holds", "contradicted"
+or "not confirmed"."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from mlac.app.analysis import Estimate, difference, finished, window
+from mlac.app.paper.study import ALGORITHMS, MUCH, label
+
+HOLDS, CONTRADICTED, NOT_CONFIRMED = "holds", "contradicted", "not confirmed"
+VERDICTS = (HOLDS, CONTRADICTED, NOT_CONFIRMED)
+
+
+def _better(e: Estimate) -> str:
+    if e.low > 0:
+        return HOLDS
+    if e.high < 0:
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+def _much_better(e: Estimate) -> str:
+    if e.low > MUCH:
+        return HOLDS
+    if e.high < MUCH:
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+def _not_better(e: Estimate) -> str:
+    if e.high <= 0:
+        return HOLDS
+    if e.low > 0:
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+def _slightly_worse(e: Estimate) -> str:
+    if e.low > -MUCH and e.high <= 0:
+        return HOLDS
+    if e.high < -MUCH or e.low > 0:
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+def _not_much_better(e: Estimate) -> str:
+    if e.high < MUCH:
+        return HOLDS
+    if e.low > MUCH:
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+#: Rule -> (verdict of the 95 % interval of a difference A - B, what it means).
+RULES: dict[str, tuple[Callable[[Estimate], str], str]] = {
+    "better": (_better, "holds if the interval's low end > 0; contradicted if its high end < 0"),
+    "much better": (
+        _much_better,
+        f"holds if the low end > {MUCH:.0f}; contradicted if the high end < {MUCH:.0f}",
+    ),
+    "not better": (_not_better, "holds if the high end <= 0; contradicted if the low end > 0"),
+    "slightly worse": (
+        _slightly_worse,
+        f"holds if the interval lies inside (-{MUCH:.0f}, 0]; contradicted if it lies entirely "
+        f"outside it (high end < -{MUCH:.0f} or low end > 0)",
+    ),
+    "not much better": (
+        _not_much_better,
+        f"holds if the high end < {MUCH:.0f}; contradicted if the low end > {MUCH:.0f}",
+    ),
+}
+
+
+def verdict(rule: str, e: Estimate) -> str:
+    """The verdict of ``rule`` (``RULES``) on the interval of a difference; "not confirmed"
+    where there is no interval."""
+    if not e.has_interval:
+        return NOT_CONFIRMED
+    return RULES[rule][0](e)
+
+
+def combine(verdicts) -> str:
+    """A finding holds if every part holds, is contradicted if any part is, else not
+    confirmed."""
+    verdicts = list(verdicts)
+    if verdicts and all(v == HOLDS for v in verdicts):
+        return HOLDS
+    if any(v == CONTRADICTED for v in verdicts):
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+@dataclass(frozen=True)
+class Part:
+    """One comparison of a finding: "A - B" (its label), the rule, the measured difference
+    of means with its interval, and the verdict."""
+
+    label: str
+    rule: str
+    estimate: Estimate
+    verdict: str
+
+    def __str__(self) -> str:
+        return f"{self.label} ({self.rule}): {self.estimate} → {self.verdict}"
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One of the paper's findings: its parts and the combined verdict."""
+
+    key: str
+    statement: str
+    verdict: str
+    parts: tuple[Part, ...]
+
+    @property
+    def holds(self) -> bool:
+        return self.verdict == HOLDS
+
+    @property
+    def evidence(self) -> str:
+        return "; ".join(str(p) for p in self.parts)
+
+
+def tally(findings: list[Finding]) -> dict[str, int]:
+    """How many findings have each verdict."""
+    return {v: sum(f.verdict == v for f in findings) for v in VERDICTS}
+
+
+def tally_line(findings: list[Finding]) -> str:
+    """E.g. "5 of 8 findings hold, 2 contradicted, 1 not confirmed"."""
+    t = tally(findings)
+    return (
+        f"{t[HOLDS]} of {len(findings)} findings hold, {t[CONTRADICTED]} contradicted, "
+        f"{t[NOT_CONFIRMED]} not confirmed"
+    )
+
+
+def _greedy(greedy_final: bool | Mapping[str, bool], name: str) -> bool:
+    if isinstance(greedy_final, Mapping):
+        return bool(greedy_final.get(name, True))
+    return bool(greedy_final)
+
+
+def check_findings(
+    returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool] = True
+) -> list[Finding]:
+    """Evaluates C1-C8 on the study's returns (``<tuning>_<algo>_<approx>`` arrays, all 12
+    configurations); each part is a difference of means over the finished experiments with
+    its 95 % bootstrap interval and the verdict of its rule (``RULES``).
+
+    ``greedy_final``: whether the last episode is greedy (one flag, or one per name).
+    """
+
+    def w(tuning, algo, approx, which):
+        name = f"{tuning}_{algo}_{approx}"
+        r = np.atleast_2d(returns[name])
+        return window(r[finished(r)], which, _greedy(greedy_final, name))
+
+    def part(label, a, b, rule):
+        e = difference(a, b)
+        return Part(label, rule, e, verdict(rule, e))
+
+    findings = []
+
+    def add(key, statement, parts):
+        findings.append(Finding(key, statement, combine(p.verdict for p in parts), tuple(parts)))
+
+    add(
+        "C1",
+        "Quick tuning, first 50 episodes: LLR better than RBF for each of SAC, MLAC and RMAC.",
+        [
+            part(
+                f"{a.upper()}: LLR - RBF",
+                w("quick", a, "llr", "first50"),
+                w("quick", a, "rbf", "first50"),
+                "better",
+            )
+            for a in ALGORITHMS
+        ],
+    )
+    add(
+        "C2",
+        "Quick tuning, first 50: MLAC-LLR and RMAC-LLR better than SAC-LLR.",
+        [
+            part(
+                f"{label(a, 'llr')} - SAC-LLR",
+                w("quick", a, "llr", "first50"),
+                w("quick", "sac", "llr", "first50"),
+                "better",
+            )
+            for a in ("mlac", "rmac")
+        ],
+    )
+    add(
+        "C3",
+        "Quick tuning, first 50: with RBF, MLAC and RMAC not better than SAC.",
+        [
+            part(
+                f"{label(a, 'rbf')} - SAC-RBF",
+                w("quick", a, "rbf", "first50"),
+                w("quick", "sac", "rbf", "first50"),
+                "not better",
+            )
+            for a in ("mlac", "rmac")
+        ],
+    )
+    add(
+        "C4",
+        "Quick tuning, last 50: SAC-LLR and MLAC-LLR much better than their RBF counterparts.",
+        [
+            part(
+                f"{a.upper()}: LLR - RBF",
+                w("quick", a, "llr", "last50"),
+                w("quick", a, "rbf", "last50"),
+                "much better",
+            )
+            for a in ("sac", "mlac")
+        ],
+    )
+    others = [(a, x) for a in ALGORITHMS for x in ("rbf", "llr") if (a, x) != ("rmac", "llr")]
+    start = [
+        part(
+            f"RMAC-LLR - {label(a, x)}, first 10",
+            w("quick", "rmac", "llr", "first10"),
+            w("quick", a, x, "first10"),
+            "better",
+        )
+        for a, x in others
+    ]
+    last = {k: w("quick", *k, "last50") for k in others}
+    best = max(others, key=lambda k: np.nanmean(last[k]) if np.isfinite(last[k]).any() else -1e300)
+    end = part(
+        f"{label(*best)} (the best other last-50 mean) - RMAC-LLR, last 50",
+        last[best],
+        w("quick", "rmac", "llr", "last50"),
+        "better",
+    )
+    add(
+        "C5",
+        "Quick tuning: RMAC-LLR has the steepest start (first 10 episodes better than every "
+        "other configuration's) and does not reach the best final return (last 50).",
+        [*start, end],
+    )
+    add(
+        "C6",
+        "Best tuning, last 50: LLR better than RBF for SAC and MLAC; RMAC-RBF better than "
+        "RMAC-LLR.",
+        [
+            part(
+                f"{a.upper()}: LLR - RBF",
+                w("best", a, "llr", "last50"),
+                w("best", a, "rbf", "last50"),
+                "better",
+            )
+            for a in ("sac", "mlac")
+        ]
+        + [
+            part(
+                "RMAC: RBF - LLR",
+                w("best", "rmac", "rbf", "last50"),
+                w("best", "rmac", "llr", "last50"),
+                "better",
+            )
+        ],
+    )
+    add(
+        "C7",
+        "Best tuning, last 50: MLAC-RBF and RMAC-RBF slightly worse than SAC-RBF.",
+        [
+            part(
+                f"{label(a, 'rbf')} - SAC-RBF",
+                w("best", a, "rbf", "last50"),
+                w("best", "sac", "rbf", "last50"),
+                "slightly worse",
+            )
+            for a in ("mlac", "rmac")
+        ],
+    )
+    add(
+        "C8",
+        "First 50, quick against best tuning: the RBF variants' initial performance degraded "
+        f"significantly (quick - best much better, > {MUCH:.0f}), whereas the LLR variants "
+        f"still learn quickly (quick - best below {MUCH:.0f}).",
+        [
+            part(
+                f"{label(a, 'rbf')}: quick - best",
+                w("quick", a, "rbf", "first50"),
+                w("best", a, "rbf", "first50"),
+                "much better",
+            )
+            for a in ALGORITHMS
+        ]
+        + [
+            part(
+                f"{label(a, 'llr')}: quick - best",
+                w("quick", a, "llr", "first50"),
+                w("best", a, "llr", "first50"),
+                "not much better",
+            )
+            for a in ALGORITHMS
+        ],
+    )
+    return findings

@@ -1,0 +1,95 @@
+"""Table I's study: its configurations, the thresholds of its findings, its figures."""
+
+from __future__ import annotations
+
+from mlac import registry
+
+#: The paper's task (Section V): the DC-motor pendulum's swing-up.
+ENV = "pendulum/swingup"
+#: The paper's algorithms, approximators and tunings: Table I.  Literal names: an algorithm
+#: registered later does not enter the paper's study.
+ALGORITHMS = ("sac", "mlac", "rmac")
+APPROXIMATORS = ("rbf", "llr")
+TUNINGS = ("quick", "best")
+#: (algorithm, approximator) in the order of the study's configurations.
+COMBINATIONS = tuple((algo, approx) for algo in ALGORITHMS for approx in APPROXIMATORS)
+#: The twelve configurations by name, ``<tuning>_<algo>_<approx>``.
+CONFIGURATIONS = tuple(f"{t}_{a}_{x}" for t in TUNINGS for a, x in COMBINATIONS)
+#: The paper's protocol: experiments per configuration and episodes per experiment.
+EXPERIMENTS, EPISODES = 30, 600
+
+#: A difference of returns the paper calls "much" (and the bound of "slightly").
+MUCH = 200.0
+#: A finished experiment whose last-50 mean is below this failed: the swing-up's own level
+#: (``envs.pendulum.FAILURE_LEVELS``), which its yardsticks give (``mlac.app.yardsticks``).
+FAIL_LEVEL = -1500.0
+#: A return of -1000: swung up and balancing (``envs.pendulum.SUCCESS_LEVELS``).
+SWUNG_UP = -1000.0
+#: One 3 s episode in minutes, the x unit of the paper's figures.
+EPISODE_MINUTES = 0.05
+
+#: Relative cost per step of an approximator in the study, measured with ``mlac bench``
+#: (with the algorithm's ``cost``: the slow experiments start first).
+APPROXIMATOR_COST = {"rbf": 1.0, "llr": 1.2}
+
+TUNING_TEXT = {
+    "quick": "tuned for quick initial learning",
+    "best": "tuned for best final performance",
+}
+#: The paper's figures: name -> (tuning, what it shows: "all", "first50" or "last50").
+FIGURES = {
+    "fig1a": ("quick", "all"),
+    "fig1b": ("quick", "first50"),
+    "fig2a": ("best", "all"),
+    "fig2b": ("best", "last50"),
+}
+
+
+def name(tuning: str, algo: str, approx: str) -> str:
+    """A configuration's name in the study: ``<tuning>_<algo>_<approx>``."""
+    return f"{tuning}_{algo}_{approx}"
+
+
+def parse(configuration: str) -> tuple[str, str, str]:
+    """(tuning, algorithm, approximator) of a configuration's name."""
+    tuning, algo, approx = configuration.split("_")
+    return tuning, algo, approx
+
+
+def label(algo: str, approx: str) -> str:
+    """E.g. "MLAC-LLR": the registry's labels."""
+    return f"{registry.algorithm(algo).label}-{registry.approximator(approx).label}"
+
+
+def label_of(configuration: str) -> str:
+    """The label of a configuration's name: "quick_mlac_llr" -> "MLAC-LLR"."""
+    return label(*parse(configuration)[1:])
+
+
+def names(tunings=TUNINGS, combinations=COMBINATIONS) -> list[str]:
+    """The study's configuration names for ``tunings``."""
+    return [name(t, a, x) for t in tunings for a, x in combinations]
+
+
+def configurations(tunings=TUNINGS) -> dict:
+    """Table I's configurations by name (``mlac.config.preset``), unresolved."""
+    from mlac import config as cfg
+
+    return {name(t, a, x): cfg.preset(a, x, t) for t in tunings for a, x in COMBINATIONS}
+
+
+# ------------------------------------------------------- the failure modes of runs/paper/NOTES.md
+
+#: RMAC-LLR's greedy final episode under the library's first schedule
+#: (``benchmarks/failure_modes.py``): the configuration and, per tuning, the seeds whose
+#: greedy final episode failed in that study (final < -1500 or far below its learning
+#: episodes 550-599).
+RMAC_GREEDY = ("rmac", "llr")
+RMAC_GREEDY_SEEDS = {"best": [9, 4], "quick": [17]}
+#: Best MLAC-RBF's trap: the configuration, its tuning, and a seed that never leaves the trap
+#: (last 50 about -4300) and one that never enters it.
+MLAC_TRAP = ("mlac", "rbf")
+MLAC_TRAP_TUNING = "best"
+MLAC_TRAP_SEEDS = [4, 12]
+#: The stretches of episodes the MLAC-RBF analysis reports on.
+MLAC_TRAP_STRETCHES = [(0, 50), (50, 200), (200, 400), (400, 599)]
