@@ -26,6 +26,7 @@ reward scale           the agent learns from c r, c = 5 pi^2 (the pendulum's rew
 LLR memory N           the same number of episodes remembered: N' = N * steps' / 100
 LLR neighbours k       at least 2 (d + 1) for d inputs (twice a local linear fit's unknowns)
 sizes                  left to ``resolve``: RBF centres and ranges, LLR distance weights
+                       (each kind's ``carry_over`` and ``resolve``, in its settings class)
 =====================  ==================================================================
 
 ``resolve`` fills what a task implies and a configuration leaves empty: the input ranges
@@ -43,10 +44,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mlac.agents import MLACConfig
-from mlac.approximators.factory import DEFAULT_CENTRES, LLRConfig, RBFConfig, check_feature_budget
-from mlac.config import ExperimentConfig, reward_model
+from mlac.agents.mlac.settings import MLACConfig
+from mlac.agents.settings import STATE_ACTION_ROLES
+from mlac.config import ExperimentConfig, optional_role_default
 from mlac.errors import ConfigError
+from mlac.rules import reward_gradient_source
 from mlac.spec import TaskInfo
 
 __all__ = [
@@ -99,17 +101,9 @@ def carry_over(
         agent.reward_gradient = "auto"
     episode_ratio = steps / PAPER_STEPS if math.isfinite(steps) else 1.0
     n, m = task.state_dim, task.action_dim
-    for role in config.roles:
-        approximator = getattr(config, role)
-        inputs = n + m if role in ("process", "reward") else n
-        if isinstance(approximator, LLRConfig):
-            approximator.memory_size = max(1, round(approximator.memory_size * episode_ratio))
-            approximator.neighbours = min(
-                approximator.memory_size, max(approximator.neighbours, 2 * (inputs + 1))
-            )
-            approximator.distance_weights = ()
-        else:
-            approximator.centres, approximator.lower, approximator.upper = (), (), ()
+    for role in config.roles:  # each kind's rule (ApproximatorConfig.carry_over)
+        inputs = n + m if role in STATE_ACTION_ROLES else n
+        getattr(config, role).carry_over(inputs, episode_ratio)
     config.ranges.low, config.ranges.high = (), ()
     return config
 
@@ -147,17 +141,9 @@ def resolve(
         np.concatenate((state_low, task.action_low)),
         np.concatenate((state_high, task.action_high)),
     )
-    for role in config.roles:
-        approximator = getattr(config, role)
-        lo, hi = with_action if role in ("process", "reward") else (state_low, state_high)
-        if isinstance(approximator, RBFConfig):
-            if not approximator.centres:
-                approximator.centres = (DEFAULT_CENTRES,) * lo.size
-            if not approximator.lower:
-                approximator.lower, approximator.upper = tuple(lo.tolist()), tuple(hi.tolist())
-            check_feature_budget(role, approximator.centres, approximator.feature_budget)
-        elif not approximator.distance_weights:
-            approximator.distance_weights = tuple((1.0 / (hi - lo)).tolist())
+    for role in config.roles:  # each kind's rule (ApproximatorConfig.resolve)
+        lo, hi = with_action if role in STATE_ACTION_ROLES else (state_low, state_high)
+        getattr(config, role).resolve(role, lo, hi)
     return config
 
 
@@ -173,8 +159,8 @@ def _resolve_reward_gradient(config: ExperimentConfig, task: TaskInfo) -> None:
                 "remove it or set agent.gradient = 'reward'"
             )
         return
-    if agent.reward_gradient == "auto":
-        agent.reward_gradient = "task" if task.reward_input_gradient is not None else "learned"
+    has_gradient = task.reward_input_gradient is not None
+    agent.reward_gradient = reward_gradient_source(agent.reward_gradient, has_gradient)
     if agent.reward_gradient == "task":
         if task.reward_input_gradient is None:
             raise ConfigError(
@@ -188,4 +174,4 @@ def _resolve_reward_gradient(config: ExperimentConfig, task: TaskInfo) -> None:
                 "'learned'; remove it or set agent.reward_gradient = 'learned'"
             )
     elif config.reward is None:
-        config.reward = reward_model(config)
+        config.reward = optional_role_default(config, "reward")

@@ -20,6 +20,8 @@ from typing import Any
 from mlac.errors import ConfigError
 
 __all__ = [
+    "DEFAULT_ALGORITHM",
+    "DEFAULT_APPROXIMATOR",
     "AlgorithmSpec",
     "ApproximatorSpec",
     "algorithm",
@@ -30,6 +32,11 @@ __all__ = [
     "register_algorithm",
     "register_approximator",
 ]
+
+
+#: The algorithm and approximator of a configuration that names none (the paper's best pair).
+DEFAULT_ALGORITHM = "mlac"
+DEFAULT_APPROXIMATOR = "llr"
 
 
 def load(path: str) -> Any:
@@ -177,72 +184,39 @@ def _lookup(table: dict, what: str, name: str):
 
 
 def _builtins() -> None:
-    """The paper's algorithms and approximators."""
-    from mlac.agents.mlac import MLACConfig
-    from mlac.agents.rmac import RMACConfig
-    from mlac.agents.sac import SACConfig
-    from mlac.approximators.factory import LLRConfig, RBFConfig
+    """The paper's algorithms and approximators: one registration each."""
+    from mlac.agents.mlac.settings import MLACConfig
+    from mlac.agents.rmac.settings import RMACConfig
+    from mlac.agents.sac.settings import SACConfig
+    from mlac.approximators.llr.settings import LLRConfig
+    from mlac.approximators.rbf.settings import RBFConfig
 
-    register_approximator(
-        ApproximatorSpec(
-            "rbf",
-            "RBF",
-            RBFConfig,
-            "mlac.approximators.rbf:RBF",
-            "mlac.reference.rbf:ReferenceRBF",
-            line_style="--",
-        )
-    )
-    register_approximator(
-        ApproximatorSpec(
-            "llr",
-            "LLR",
-            LLRConfig,
-            "mlac.approximators.llr:LLR",
-            "mlac.reference.llr:ReferenceLLR",
-            line_style="-",
-        )
-    )
-    register_algorithm(
-        AlgorithmSpec(
-            "sac",
-            "SAC",
-            SACConfig,
-            ("critic", "actor"),
-            "mlac.agents.sac:SAC",
-            "mlac.reference.sac:sac_step",
-            greedy_learning="all",
-            cost=1.0,
-            colour="tab:blue",
-        )
-    )
-    register_algorithm(
-        AlgorithmSpec(
-            "mlac",
-            "MLAC",
-            MLACConfig,
-            ("critic", "actor", "process"),
-            "mlac.agents.mlac:MLAC",
-            "mlac.reference.mlac:mlac_step",
-            optional_roles=("reward",),
-            greedy_learning="models",
-            cost=1.3,
-            colour="tab:red",
-        )
-    )
-    register_algorithm(
-        AlgorithmSpec(
-            "rmac",
-            "RMAC",
-            RMACConfig,
-            ("critic", "process", "reference"),
-            "mlac.agents.rmac:RMAC",
-            "mlac.reference.rmac:rmac_step",
-            greedy_learning="none",
-            cost=1.5,
-            colour="tab:green",
-        )
-    )
+    register_approximator(ApproximatorSpec(
+        name="rbf", label="RBF", settings=RBFConfig, line_style="--",
+        fast="mlac.approximators.rbf.fast:RBF",
+        reference="mlac.approximators.rbf.reference:ReferenceRBF",
+    ))  # fmt: skip
+    register_approximator(ApproximatorSpec(
+        name="llr", label="LLR", settings=LLRConfig, line_style="-",
+        fast="mlac.approximators.llr.fast:LLR",
+        reference="mlac.approximators.llr.reference:ReferenceLLR",
+    ))  # fmt: skip
+    register_algorithm(AlgorithmSpec(
+        name="sac", label="SAC", settings=SACConfig, roles=("critic", "actor"),
+        agent="mlac.agents.sac.agent:SAC", reference="mlac.agents.sac.reference:SACReference",
+        greedy_learning="all", cost=1.0, colour="tab:blue",
+    ))  # fmt: skip
+    register_algorithm(AlgorithmSpec(
+        name="mlac", label="MLAC", settings=MLACConfig, roles=("critic", "actor", "process"),
+        optional_roles=("reward",), agent="mlac.agents.mlac.agent:MLAC",
+        reference="mlac.agents.mlac.reference:MLACReference",
+        greedy_learning="models", cost=1.3, colour="tab:red",
+    ))  # fmt: skip
+    register_algorithm(AlgorithmSpec(
+        name="rmac", label="RMAC", settings=RMACConfig, roles=("critic", "process", "reference"),
+        agent="mlac.agents.rmac.agent:RMAC", reference="mlac.agents.rmac.reference:RMACReference",
+        greedy_learning="none", cost=1.5, colour="tab:green",
+    ))  # fmt: skip
 
 
 _builtins()

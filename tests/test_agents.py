@@ -9,11 +9,11 @@ import pytest
 
 from mlac import config as cfg
 from mlac.agents import MLAC, RMAC, MLACConfig, make_agent
-from mlac.agents.base import Exploration, td_error
+from mlac.agents.base import Exploration
 from mlac.app.experiment import load_agent, make_environment, run_experiment, task_info
 from mlac.approximators.base import Approximator
 from mlac.loop import EnvironmentLoop
-from mlac.reference.common import explores
+from mlac.rules import explores, td_error
 from mlac.spec import TaskInfo
 
 PENDULUM = TaskInfo([-3.0], [3.0], [True, False], lambda x, u: -2.0 * u)

@@ -32,9 +32,30 @@ def test_envs_imports_nothing_of_mlac():
     assert modules_loaded_by(imports, "m.split('.')[0] == 'mlac'") == []
 
 
+#: The fast path: numba, the compiled kernels, the fast agents and approximators.
+FAST = (
+    "m.split('.')[0] == 'numba' or m.endswith(('._kernels', '.fast', '.agent', '.factory'))"
+    " or m in ('mlac.agents.base', 'mlac.approximators.base')"
+)
+
+
+def test_the_configuration_loads_no_numba_and_no_agent():
+    assert modules_loaded_by("import mlac.config", FAST) == []
+    assert "mlac.config" in modules_loaded_by("import mlac.config", "m.startswith('mlac')")
+
+
 def test_the_reference_implementations_are_plain_numpy():
-    bad = "m.startswith(('mlac.approximators', 'mlac.agents')) or m.split('.')[0] == 'numba'"
-    assert modules_loaded_by("import mlac.reference.episode", bad) == []
+    """The reference episode, every registered algorithm's reference step and every
+    approximator's reference class load nothing of the fast path."""
+    imports = (
+        "import mlac.reference.episode\n"
+        "from mlac import registry\n"
+        "[registry.algorithm(a).reference_class() for a in registry.algorithm_names()]\n"
+        "[registry.approximator(a).reference_class() for a in registry.approximator_names()]"
+    )
+    assert modules_loaded_by(imports, FAST) == []
+    loaded = modules_loaded_by(imports, "m.startswith('mlac.')")
+    assert "mlac.agents.rmac.reference" in loaded and "mlac.approximators.llr.reference" in loaded
 
 
 def test_envs_and_the_agents_flatten_observations_alike():

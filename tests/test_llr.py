@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mlac.angles import wrap_angle
-from mlac.approximators.llr import LLR
+from mlac.approximators.llr.fast import LLR
 
 
 def _filled(xs: np.ndarray, ys: np.ndarray, memory_size: int | None = None, **kw) -> LLR:
@@ -636,7 +636,7 @@ def test_neighbour_cache_never_changes_a_result(memory_size, neighbours, fallbac
 
 
 def test_lowest_score_row_is_the_first_minimum() -> None:
-    from mlac.approximators._llr_kernels import _lowest_score_row
+    from mlac.approximators.llr._kernels import _lowest_score_row
 
     rng = np.random.default_rng(3)
     for n in [*range(1, 40), 2000]:
@@ -647,7 +647,7 @@ def test_lowest_score_row_is_the_first_minimum() -> None:
 
 def _cache_entries_are_exact(llr: LLR) -> bool:
     """Every live cache entry holds the first L rows of the full (distance, row) order."""
-    from mlac.approximators import _llr_kernels as kernels
+    from mlac.approximators.llr import _kernels as kernels
 
     meta, fill, k = llr._meta, llr.fill, llr.neighbours
     kc = kernels.list_size(k)

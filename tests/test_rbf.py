@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mlac.approximators.base import Approximator
-from mlac.approximators.rbf import RBF
+from mlac.approximators.rbf.fast import RBF
 
 PI = math.pi
 

@@ -1,5 +1,5 @@
-"""The fast agents against the reference steps of ``mlac.reference``: the same actions, TD errors
-and parameters to 1e-9, for every algorithm, approximator and documented option."""
+"""The fast agents against their reference steps (``AlgorithmSpec.reference``): the same
+actions, TD errors and parameters to 1e-9, for every algorithm, approximator and option."""
 
 from __future__ import annotations
 
@@ -7,20 +7,14 @@ import numpy as np
 import pytest
 
 from mlac import config as cfg
+from mlac import registry
 from mlac.agents import make_agent, make_approximators
 from mlac.agents.base import Exploration
 from mlac.app.experiment import make_environment, task_info
 from mlac.loop import EnvironmentLoop
-from mlac.reference import ReferenceLLR, ReferenceRBF
-from mlac.reference.common import (
-    exploration,
-    explores,
-    greedy_learning,
-    saturate,
-    select_action,
-)
-from mlac.reference.episode import learning_step, run_episode
-from mlac.reference.rmac import rmac_policy
+from mlac.reference.common import Transition, exploration, select_action
+from mlac.reference.episode import reference_step, run_episode
+from mlac.rules import explores, greedy_learning, saturate
 from mlac.spec import flatten_observation
 
 TOLERANCE = {"rtol": 1e-9, "atol": 1e-9}
@@ -43,6 +37,8 @@ OPTIONS = {
         {"agent.saturation_threshold": 0.6, "agent.zero_gradient_near_bounds": True},
         {"agent.exploration.interval": 1},
         {"agent.greedy_learning": "all"},
+        {"agent.reward_gradient": "learned", "reward.lam": 0.0},  # a learned reward model
+        {"agent.reward_gradient": "learned", "reward.lam": 0.0, "agent.greedy_learning": "all"},
     ],
     "rmac": [
         {},
@@ -98,21 +94,17 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
     (so that rounding-level differences cannot compound over the episode)."""
     task, settings, algo = agent.task, config.agent, config.algo
     low, high = task.action_low, task.action_high
-    learning = "all" if exploring else greedy_learning(algo, settings.greedy_learning)
+    code_rule = registry.algorithm(algo).greedy_learning
+    learning = "all" if exploring else greedy_learning(code_rule, settings.greedy_learning)
+    step_of = reference_step(algo, settings, task, reference)
     agent.exploring = exploring
     timestep = env.reset()
     agent.observe_first(timestep)
     for approximator in reference.values():
         approximator.reset_traces()  # z_0 = 0 (Algorithm 1, line 1)
     x_tm1 = flatten_observation(timestep.observation)
-    reference_tm1 = None
-    if algo == "rmac":
-        u_start = saturate(np.zeros(task.action_dim), low, high)  # u_{-1}
-        reference_tm1, policy = rmac_policy(
-            settings, task, reference["process"], reference["reference"], x_tm1, x_tm1, u_start
-        )
-    else:
-        policy = reference["actor"].value(x_tm1)
+    u_start = saturate(np.zeros(task.action_dim), low, high)  # u_{-1}
+    policy = step_of.next_policy(x_tm1, x_tm1, u_start)
     k = 0
     while not timestep.last():
         action = agent.select_action(timestep.observation)
@@ -127,28 +119,23 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
         agent.observe(action, timestep)
         agent.update()
         x_t = flatten_observation(timestep.observation)
-        r_t, discount_t = timestep.reward, timestep.discount
+        r_t = timestep.reward * settings.reward_scale
+        discount_t = timestep.discount
         if learning == "none":  # nothing learns: the parameters stay, the next action as is
             assert_same_parameters(agent.approximators, reference)
+            policy = step_of.next_policy(x_t, x_tm1, u)
             if algo == "rmac":
-                reference_tm1, policy = rmac_policy(
-                    settings, task, reference["process"], reference["reference"], x_t, x_tm1, u
-                )
-                np.testing.assert_allclose(agent._reference_tm1, reference_tm1, **TOLERANCE)
-            else:
-                policy = reference["actor"].value(x_t)
+                np.testing.assert_allclose(agent._reference_tm1, step_of.reference_tm1, **TOLERANCE)
             x_tm1 = x_t
             k += 1
             continue
-        step = learning_step(
-            algo, settings, task, reference, x_tm1, u_pol, u, du, reference_tm1, r_t,
-            discount_t, x_t, k == 0, learning == "all",
-        )  # fmt: skip
+        transition = Transition(x_tm1, u_pol, u, du, r_t, discount_t, x_t, k == 0)
+        step = step_of.learn(transition, learning == "all")
         if algo == "mlac" and learning == "all":
             np.testing.assert_allclose(agent.actor_error, step.actor_error, **TOLERANCE)
         if algo == "rmac":
-            reference_tm1 = agent._reference_tm1.copy()  # R(x_k+1), from the fast agent's step
-            np.testing.assert_allclose(reference_tm1, step.reference_t, **TOLERANCE)
+            np.testing.assert_allclose(agent._reference_tm1, step.reference_t, **TOLERANCE)
+            step_of.reference_tm1 = agent._reference_tm1.copy()  # R(x_k+1), the fast agent's
         np.testing.assert_allclose(agent.td_error, step.td_error, **TOLERANCE)
         assert_same_parameters(agent.approximators, reference)
         policy, x_tm1 = step.policy_t, x_t
@@ -164,8 +151,7 @@ def test_fast_agent_matches_the_reference_step(algo, approx, options, seed):
     agent = make_agent(config, task, np.random.default_rng(seed))
     for _ in range(2):  # learn a while with the fast agent alone, then start from its state
         _run_fast_episode(agent, env)
-    implementations = {"rbf": ReferenceRBF, "llr": ReferenceLLR}
-    reference = make_approximators(config, task, implementations)
+    reference = make_approximators(config, task, "reference")
     for role, approximator in agent.approximators.items():
         reference[role].load_state_dict(approximator.state_dict())
     steps = sum(lockstep_episode(agent, reference, env, config, True) for _ in range(2))
@@ -287,7 +273,7 @@ def test_reference_episodes_from_scratch_give_the_fast_agents_returns(algo, appr
     env_fast, env_reference = make_environment(config, seed), make_environment(config, seed)
     task = task_info(env_fast)
     agent = make_agent(config, task, np.random.default_rng(seed))
-    functions = make_approximators(config, task, {"rbf": ReferenceRBF, "llr": ReferenceLLR})
+    functions = make_approximators(config, task, "reference")
     rng = np.random.default_rng(seed)
     loop = EnvironmentLoop(env_fast, agent)
     for episode in range(3):

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from mlac.angles import wrap_angle
-from mlac.approximators.llr import LLR
-from mlac.approximators.rbf import RBF
+from mlac.approximators.llr.fast import LLR
+from mlac.approximators.rbf.fast import RBF
 from mlac.reference import ReferenceLLR, ReferenceRBF
 
 TOL = {"rtol": 1e-9, "atol": 1e-9}

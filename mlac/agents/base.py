@@ -1,65 +1,23 @@
-"""What SAC, MLAC and RMAC share: settings, the acme actor protocol, TD error, exploration."""
+"""What the fast agents share: the acme actor protocol, the TD error step, exploration."""
 
 from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Literal
 
 import dm_env
 import numpy as np
 
+from mlac import registry
 from mlac.agents._kernels import process_sample
+from mlac.agents.settings import AgentConfig
 from mlac.approximators.base import Approximator
 from mlac.errors import DivergenceError
-from mlac.reference.common import explores, greedy_learning, td_error
+from mlac.rules import explores, greedy_learning, saturate, td_error
 from mlac.spec import TaskInfo, flatten_observation
 
-__all__ = ["Agent", "AgentConfig", "DivergenceError", "Exploration", "ExplorationConfig"]
-
-
-@dataclass
-class ExplorationConfig:
-    """Gaussian exploration added to the policy action.
-
-    Attributes:
-      sigma: Standard deviation of each draw.
-      interval: A fresh draw every ``interval`` steps (k mod interval == 0) and zero in
-        between (the authors' code: 3); 1 is the paper's Algorithm 1 literally.
-    """
-
-    sigma: float = 1.0
-    interval: int = 3
-
-
-@dataclass
-class AgentConfig:
-    """The settings SAC, MLAC and RMAC share (each algorithm's settings class adds its own).
-
-    Attributes:
-      gamma: Discount factor.
-      exploration: The exploration schedule.
-      greedy_final_episode: The last episode of an experiment runs without exploration.
-      greedy_learning: What learns in a greedy episode: "code": what the authors' code
-        learns in its greedy final episode (SAC: the critic and the actor, whose error
-        delta Delta u is then 0 but whose LLR memory still stores a sample; MLAC: all but the
-        actor; RMAC: nothing); "all": every update of a learning episode; "models": the
-        critic and the process and reward models, not the actor or the reference model (the
-        rule of this library's first studies, e.g. ``runs/paper-interval-1``); "none":
-        nothing.
-      reward_scale: The agent learns from c r instead of the task's reward r (the TD error,
-        a learned reward model, a known dr/du); returns are reported unscaled.  1 on the
-        paper's tasks; ``mlac.defaults.carry_over`` gives other tasks the pendulum's reward
-        span, so that TD errors, values and actor steps keep Table I's scale.
-    """
-
-    gamma: float = 0.97
-    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
-    greedy_final_episode: bool = True
-    greedy_learning: Literal["code", "all", "models", "none"] = "code"
-    reward_scale: float = 1.0
+__all__ = ["Agent", "DivergenceError", "Exploration"]
 
 
 class Exploration:
@@ -108,8 +66,9 @@ class Agent(ABC):
     Set ``exploring = False`` for a greedy episode: no exploration, and what learns is
     ``settings.greedy_learning`` (by default the authors' code's rule per algorithm).
 
-    Subclasses define ``ROLES`` (the approximators they use), ``OPTIONAL_ROLES`` (those
-    they may use), ``_policy(x)`` (the policy's output) and ``_learn()``.
+    Subclasses set ``NAME`` (their registered name, ``mlac.registry``, whose spec gives the
+    roles and the greedy-episode rule) and define ``_policy(x)`` (the policy's output) and
+    ``_learn()``.
 
     Attributes:
       settings: The algorithm's settings (``SACConfig``, ``MLACConfig``, ``RMACConfig``).
@@ -118,8 +77,6 @@ class Agent(ABC):
       td_error: The TD error delta_k of the last learning step (eq. (1a)).
     """
 
-    ROLES: tuple[str, ...] = ()
-    OPTIONAL_ROLES: tuple[str, ...] = ()
     NAME = ""
 
     def __init__(
@@ -129,12 +86,13 @@ class Agent(ABC):
         approximators: dict[str, Approximator],
         rng: np.random.Generator,
     ) -> None:
-        missing = [r for r in self.ROLES if r not in approximators]
+        spec = registry.algorithm(self.NAME)
+        missing = [r for r in spec.roles if r not in approximators]
         if missing:
-            raise ValueError(f"{self.NAME} needs approximators for {', '.join(missing)}")
+            raise ValueError(f"{spec.label} needs approximators for {', '.join(missing)}")
         self.settings = settings
         self.task = task
-        roles = self.ROLES + tuple(r for r in self.OPTIONAL_ROLES if r in approximators)
+        roles = spec.roles + tuple(r for r in spec.optional_roles if r in approximators)
         self.approximators = {r: approximators[r] for r in roles}
         self.critic = approximators["critic"]
         self.gamma = float(settings.gamma)
@@ -143,7 +101,7 @@ class Agent(ABC):
             settings.exploration.sigma, settings.exploration.interval, task.action_dim, rng
         )
         self.exploring = True
-        self.greedy_learning = greedy_learning(self.NAME.lower(), settings.greedy_learning)
+        self.greedy_learning = greedy_learning(spec.greedy_learning, settings.greedy_learning)
         self.episode = -1  # the agent's episode (counted by observe_first)
         self.td_error = math.nan
         self._low, self._high = task.action_low, task.action_high
@@ -252,8 +210,8 @@ class Agent(ABC):
         return x
 
     def _saturate(self, u: np.ndarray) -> np.ndarray:
-        """u clipped to the action bounds (two ufuncs: np.clip's wrapper costs microseconds)."""
-        return np.minimum(np.maximum(u, self._low), self._high)
+        """u clipped to the action bounds (``mlac.rules.saturate``)."""
+        return saturate(u, self._low, self._high)
 
     def _critic_step(self, values: tuple[float, float] | None = None) -> float:
         """Eqs. (1a)-(1c): the TD error of the current critic, then the critic's update.
@@ -281,7 +239,8 @@ class Agent(ABC):
         return delta
 
     def _process_step(self, process: Approximator, prediction: np.ndarray | None = None) -> None:
-        """The process-model update: target x_{k+1} (unwrapped) at the input (x_k, u_k).
+        """The process-model update: target x_{k+1} (unwrapped) at the input (x_k, u_k)
+        (``mlac.rules.process_target``, compiled).
 
         ``prediction`` is f(x_k, u_k) when the caller has it already.
         """

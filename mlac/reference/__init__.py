@@ -7,17 +7,40 @@ the same values, Jacobians, actions, TD errors and parameters to 1e-9
 (``tests/test_reference_approximators.py``, ``tests/test_reference_agents.py``; one known
 deviation of the fast LLR is tracked there as a strict xfail).
 
-* ``rbf.ReferenceRBF`` -- normalized radial basis functions on a grid (Sec. IV-A,
-  eqs. (6)-(7)).
-* ``llr.ReferenceLLR`` -- local linear regression over a sample memory (Sec. IV-B).
-* ``common`` -- what the three algorithms share: the TD error (eq. (1a)), the critic and
-  process-model updates, exploration and action selection (Algorithm 1, lines 7, 17-22).
-* ``sac.sac_step``, ``mlac.mlac_step``, ``rmac.rmac_step`` -- one learning step of SAC
-  (eq. (2)), MLAC (eq. (3)) and RMAC (eq. (5)), in the order of Algorithm 1.
-* ``episode.run_episode`` -- Algorithm 1's loop around those steps.
+Each algorithm and approximator keeps its reference beside its fast implementation, in its
+own folder:
+
+* ``mlac/approximators/rbf/reference.py`` -- ``ReferenceRBF``, normalized radial basis
+  functions on a grid (Sec. IV-A, eqs. (6)-(7)).
+* ``mlac/approximators/llr/reference.py`` -- ``ReferenceLLR``, local linear regression over
+  a sample memory (Sec. IV-B).
+* ``mlac/agents/sac/reference.py``, ``mlac/agents/mlac/reference.py``,
+  ``mlac/agents/rmac/reference.py`` -- one learning step of SAC (eq. (2)), MLAC (eq. (3),
+  with the learned reward model) and RMAC (eq. (5)), in the order of Algorithm 1.
+* ``mlac.rules`` -- the small rules both paths share: the TD error (eq. (1a)), saturation,
+  the exploration schedule, the process model's target, the saturation mask.
+
+Here:
+
+* ``common`` -- the reference steps' glue: exploration draws, action selection, the critic
+  and process-model updates (Algorithm 1, lines 17-22), and ``ReferenceStep``.
+* ``episode.run_episode`` -- Algorithm 1's loop around any registered algorithm's step.
 """
 
-from mlac.reference.llr import ReferenceLLR
-from mlac.reference.rbf import ReferenceRBF
+from __future__ import annotations
+
+from typing import Any
 
 __all__ = ["ReferenceLLR", "ReferenceRBF"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "ReferenceLLR":
+        from mlac.approximators.llr.reference import ReferenceLLR
+
+        return ReferenceLLR
+    if name == "ReferenceRBF":
+        from mlac.approximators.rbf.reference import ReferenceRBF
+
+        return ReferenceRBF
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,12 +1,19 @@
-"""The pieces of Algorithm 1 that SAC, MLAC and RMAC share, in plain numpy."""
+"""The reference steps' shared glue, in plain numpy: what a learned function offers, the
+exploration draw, action selection, and the critic and process-model updates (the small
+rules themselves are ``mlac.rules``, shared with the fast agents)."""
 
 from __future__ import annotations
 
-from typing import Protocol
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
-from mlac.angles import wrap_angle
+from mlac.rules import process_target, saturate
+from mlac.spec import TaskInfo
+
+if TYPE_CHECKING:
+    from mlac.agents.settings import AgentConfig
 
 
 class Function(Protocol):
@@ -25,37 +32,6 @@ class Function(Protocol):
     def reset_traces(self) -> None: ...
 
 
-def saturate(u: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """u clipped to the action bounds [low, high]."""
-    return np.minimum(np.maximum(u, low), high)
-
-
-# What the authors' code learns in its greedy final episode (``greedy_learning = "code"``):
-# SAC everything, MLAC all but the actor, RMAC nothing (reference/libacrl.md sections 6, 8).
-GREEDY_LEARNING_OF_THE_CODE = {"sac": "all", "mlac": "models", "rmac": "none"}
-
-
-def greedy_learning(algo: str, setting: str) -> str:
-    """What learns in a greedy episode: "all", "models" (the critic and the process and
-    reward models, not the actor or the reference model) or "none"; ``setting`` "code" is
-    the authors' code's rule for ``algo``."""
-    return GREEDY_LEARNING_OF_THE_CODE[algo] if setting == "code" else setting
-
-
-def explores(k: int, episode: int, interval: int, shifted: bool = False) -> bool:
-    """Whether step k of an episode gets a fresh exploration draw (Algorithm 1, lines 3 and
-    21, on the authors' schedule).
-
-    Every ``interval`` steps, from step 0 (k mod interval == 0; interval 1 is Algorithm 1
-    literally); ``shifted`` is RMAC's schedule in the authors' code: the action chosen at
-    step k - 1 with k - 1 mod interval == 0 is explored (steps 1, 4, ..., 97 of 100 at
-    interval 3), and the first action u_0 only in the experiment's first episode (0).
-    """
-    if not shifted:
-        return k % interval == 0
-    return episode == 0 if k == 0 else (k - 1) % interval == 0
-
-
 def exploration(explored: bool, sigma: float, rng: np.random.Generator, m: int) -> np.ndarray:
     """Algorithm 1, line 21: Delta u_k ~ N(0, sigma^2) on a step that ``explores``, and
     exactly zero on the others (the draw is not held)."""
@@ -70,15 +46,6 @@ def select_action(
     """Algorithm 1, line 22: (u_pol, u) = the saturated policy output and the applied action,
     the exploration added to the unsaturated output and the sum saturated."""
     return saturate(policy_output, low, high), saturate(policy_output + du, low, high)
-
-
-def td_error(r_t: float, discount_t: float, gamma: float, v_tm1: float, v_t: float) -> float:
-    """Algorithm 1, line 7, eq. (1a): delta_k = r_{k+1} + gamma V(x_{k+1}) - V(x_k).
-
-    ``discount_t`` is 0 at a termination (no bootstrap) and 1 otherwise, a time-limit
-    truncation included.
-    """
-    return r_t + gamma * discount_t * v_t - v_tm1
 
 
 def critic_update(critic: Function, x_tm1: np.ndarray, delta: float, v_tm1: float) -> None:
@@ -99,5 +66,74 @@ def process_model_update(
     The target's angles continue x_k's (x_k + wrap(x_{k+1} - x_k)): the model predicts the
     change of an angle, not a jump across the +-pi seam.
     """
-    x_target = np.where(angle_mask, x_tm1 + wrap_angle(x_t - x_tm1), x_t)
-    process.update_towards(np.concatenate((x_tm1, u_tm1)), x_target)
+    process.update_towards(np.concatenate((x_tm1, u_tm1)), process_target(x_tm1, x_t, angle_mask))
+
+
+class Transition(NamedTuple):
+    """One step's experience, as Algorithm 1 names it.
+
+    Attributes:
+      x_tm1: x_k.
+      u_pol_tm1: The saturated policy action selected at x_k (before exploration).
+      u_tm1: u_k, the applied (saturated) action.
+      du_tm1: Delta u_k, the exploration term added at x_k (unclipped).
+      r_t: r_{k+1}, as the agent learns it (the task's reward times ``reward_scale``).
+      discount_t: 0 at a termination, else 1.
+      x_t: x_{k+1}.
+      first_step: Whether k = 0.
+    """
+
+    x_tm1: np.ndarray
+    u_pol_tm1: np.ndarray
+    u_tm1: np.ndarray
+    du_tm1: np.ndarray
+    r_t: float
+    discount_t: float
+    x_t: np.ndarray
+    first_step: bool
+
+
+class ReferenceStep(ABC):
+    """One algorithm's learning step (Algorithm 1, lines 7-20) and its choice of the next
+    action, in plain numpy: what ``run_episode`` drives, and what the fast agent is tested
+    against (``AlgorithmSpec.reference``).  It holds what the algorithm carries from step
+    to step (RMAC's R(x_k)).
+
+    Args:
+      settings: The algorithm's settings.
+      task: Action bounds, angles and the reward's input derivative.
+      approximators: Role -> function, initialised by the caller (line 2).
+    """
+
+    #: Whether the algorithm explores on RMAC's shifted schedule (``mlac.rules.explores``).
+    shifted_exploration = False
+
+    def __init__(
+        self, settings: AgentConfig, task: TaskInfo, approximators: dict[str, Function]
+    ) -> None:
+        self.settings = settings
+        self.task = task
+        self.approximators = approximators
+
+    @abstractmethod
+    def next_policy(self, x_t: np.ndarray, x_tm1: np.ndarray, u_tm1: np.ndarray) -> np.ndarray:
+        """The policy's output for x_{k+1} without learning (Algorithm 1, line 9; RMAC:
+        lines 12-13 from x_k and u_k); at the start of an episode x_t = x_tm1 = x_0 and
+        u_tm1 = u_{-1}, the saturated zero action."""
+
+    @abstractmethod
+    def learn(self, t: Transition, policy_learns: bool = True) -> StepResult:
+        """Learns from the transition and chooses the policy output for x_{k+1};
+        ``policy_learns`` False leaves the actor or the reference model as it is."""
+
+
+class StepResult(NamedTuple):
+    """What every learning step produces besides the updates.
+
+    Attributes:
+      td_error: delta_k (line 7).
+      policy_t: The policy output for x_{k+1} (line 9; RMAC: line 13, saturated).
+    """
+
+    td_error: float
+    policy_t: np.ndarray

@@ -1,8 +1,9 @@
 """Numba kernels of the local linear regression (LLR) approximator: search, fit, update.
 
-What these kernels compute is ``mlac.reference.llr.ReferenceLLR``: brute-force neighbours, a
-least-squares fit, the update's seven steps (``tests/test_reference_approximators.py`` holds
-them equal to 1e-9). What they add is speed only, and this is the one place it is explained:
+What these kernels compute is ``reference.ReferenceLLR`` (this folder's): brute-force
+neighbours, a least-squares fit, the update's seven steps
+(``tests/test_reference_approximators.py`` holds them equal to 1e-9). What they add is
+speed only, and this is the one place it is explained:
 
 * Search: the weighted L1 distances in one branch-free loop per input over the transposed
   memory; the k nearest by a bounded insertion sort, not a full sort; for a large memory a
@@ -56,7 +57,6 @@ from mlac.approximators._angles import wrap_difference_scalar, wrap_scalar
 PI = math.pi
 
 #: Relative singular-value cut-off of the minimum-norm least-squares slope.
-RCOND = 1e-5  # the default relative singular-value cut-off of the local fits
 #: Most sweeps of the one-sided Jacobi SVD (2-3 suffice for 2-3 inputs).
 MAX_SWEEPS = 60
 _EPS = 2.220446049250313e-16

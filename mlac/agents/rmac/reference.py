@@ -10,15 +10,16 @@ import numpy as np
 from mlac.angles import wrap_angle
 from mlac.reference.common import (
     Function,
+    ReferenceStep,
+    Transition,
     critic_update,
     process_model_update,
-    saturate,
-    td_error,
 )
+from mlac.rules import saturate, td_error
 from mlac.spec import TaskInfo
 
 if TYPE_CHECKING:
-    from mlac.agents.rmac import RMACConfig
+    from mlac.agents.rmac.settings import RMACConfig
 
 
 class RMACStep(NamedTuple):
@@ -143,3 +144,30 @@ def rmac_step(
     # Lines 19-20, eqs. (1b)-(1c): the critic.
     critic_update(critic, x_tm1, delta, v_tm1)
     return RMACStep(delta, policy_t, reference_t)
+
+
+class RMACReference(ReferenceStep):
+    """RMAC's step for ``mlac.reference.episode.run_episode``: ``rmac_step`` on the critic,
+    the process model and the reference model, carrying R(x_k) from the step that chose u_k
+    (``reference_tm1``)."""
+
+    def __init__(self, settings: RMACConfig, task: TaskInfo, approximators: dict) -> None:
+        super().__init__(settings, task, approximators)
+        self.shifted_exploration = settings.exploration_steps == "code"
+        self.reference_tm1 = np.zeros(task.state_dim)
+
+    def next_policy(self, x_t: np.ndarray, x_tm1: np.ndarray, u_tm1: np.ndarray) -> np.ndarray:
+        f = self.approximators
+        self.reference_tm1, policy = rmac_policy(
+            self.settings, self.task, f["process"], f["reference"], x_t, x_tm1, u_tm1
+        )
+        return policy
+
+    def learn(self, t: Transition, policy_learns: bool = True) -> RMACStep:
+        f = self.approximators
+        step = rmac_step(
+            self.settings, self.task, f["critic"], f["process"], f["reference"], t.x_tm1,
+            t.u_tm1, self.reference_tm1, t.r_t, t.discount_t, t.x_t, policy_learns,
+        )  # fmt: skip
+        self.reference_tm1 = step.reference_t
+        return step

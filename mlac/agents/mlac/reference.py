@@ -8,15 +8,16 @@ import numpy as np
 
 from mlac.reference.common import (
     Function,
+    ReferenceStep,
+    Transition,
     critic_update,
     process_model_update,
-    saturate,
-    td_error,
 )
+from mlac.rules import near_bounds, reward_gradient_source, saturate, saturation_limits, td_error
 from mlac.spec import TaskInfo
 
 if TYPE_CHECKING:
-    from mlac.agents.mlac import MLACConfig
+    from mlac.agents.mlac.settings import MLACConfig
 
 
 class MLACStep(NamedTuple):
@@ -40,6 +41,7 @@ def actor_error(
     process: Function,
     x: np.ndarray,
     u_pol: np.ndarray,
+    reward: Function | None = None,
 ) -> np.ndarray:
     """MLAC's actor error g at state x and saturated policy action u_pol, eq. (3).
 
@@ -48,21 +50,28 @@ def actor_error(
     product of eq. (3) without the reward term, where x' = f(x, u_pol) (eq. (3) as printed
     takes V's gradient at x_k).  With ``zero_gradient_near_bounds`` (Sec. IV-A), df/du is
     zero for the inputs beyond ``saturation_threshold`` of the bound.  dr/du is the task's
-    (the fast agent also offers a learned reward model, ``agent.reward_gradient``).
+    derivative, or the input Jacobian of the learned reward model ``reward`` r(x, u) at
+    (x, u_pol) (``agent.reward_gradient``, ``mlac.rules.reward_gradient_source``).
     """
     n = task.state_dim
     x_pred, df_dxu = process.value_and_jacobian(np.concatenate((x, u_pol)))  # x' = f(x, u)
     _, dv_dx = critic.value_and_jacobian(x_pred)  # dV/dx' at x', shape (1, n)
     df_du = df_dxu[:, n:].copy()
     if settings.zero_gradient_near_bounds:
-        centre = 0.5 * (task.action_low + task.action_high)
-        limit = settings.saturation_threshold * (task.action_high - centre)
-        df_du[:, np.abs(u_pol - centre) > limit] = 0.0
+        centre, limit = saturation_limits(
+            task.action_low, task.action_high, settings.saturation_threshold
+        )
+        df_du[:, near_bounds(u_pol, centre, limit)] = 0.0
     dv_du = dv_dx[0] @ df_du
     if settings.gradient == "eq3":
         return dv_du
-    # dr/du of the reward the agent learns from, c r (c = settings.reward_scale)
-    dr_du = settings.reward_scale * task.reward_input_gradient(x, u_pol)
+    source = reward_gradient_source(
+        settings.reward_gradient, task.reward_input_gradient is not None
+    )
+    if source == "learned":  # the reward model learns c r already
+        dr_du = reward.value_and_jacobian(np.concatenate((x, u_pol)))[1][0, n:]
+    else:  # dr/du of the reward the agent learns from, c r (c = settings.reward_scale)
+        dr_du = settings.reward_scale * task.reward_input_gradient(x, u_pol)
     return dr_du + settings.gamma * dv_du
 
 
@@ -80,6 +89,7 @@ def mlac_step(
     x_t: np.ndarray,
     first_step: bool,
     policy_learns: bool = True,
+    reward: Function | None = None,
 ) -> MLACStep:
     """Learns from (x_k, u_k, r_{k+1}, x_{k+1}) and chooses pi(x_{k+1}) (Algorithm 1, MLAC).
 
@@ -98,6 +108,9 @@ def mlac_step(
       first_step: Whether k = 0 (the actor has not changed since u_pol_tm1 was selected).
       policy_learns: False for a step whose actor does not learn (a greedy episode
         under ``greedy_learning`` "models"; ``greedy_learning`` says which).
+      reward: The learned reward model r(x, u), or None: it gives dr/du where
+        ``agent.reward_gradient`` resolves to "learned", and learns (x_k, u_k) -> r_{k+1} as
+        the process model learns x_{k+1}.
     """
     # Line 7, eq. (1a): the TD error of the critic before its update.
     v_tm1 = critic.value(x_tm1)[0]
@@ -117,12 +130,31 @@ def mlac_step(
             if current
             else u_pol_tm1
         )
-        g = actor_error(settings, task, critic, process, x_tm1, u_pol)
+        g = actor_error(settings, task, critic, process, x_tm1, u_pol, reward)
         actor.update(x_tm1, g, u_tm1)  # an LLR actor stores the applied action
     # The authors' code ("code") chooses the next action only after line 10.
     policy_t = policy_before if algorithm1 else actor.value(x_t)
     # Line 17: the process model, with the applied action.
     process_model_update(process, x_tm1, u_tm1, x_t, task.angle_mask)
+    # The reward model, as the process model: r(x_k, u_k) -> r_{k+1}.
+    if reward is not None:
+        reward.update_towards(np.concatenate((x_tm1, u_tm1)), np.array([r_t]))
     # Lines 19-20, eqs. (1b)-(1c): the critic.
     critic_update(critic, x_tm1, delta, v_tm1)
     return MLACStep(delta, policy_t, g)
+
+
+class MLACReference(ReferenceStep):
+    """MLAC's step for ``mlac.reference.episode.run_episode``: ``mlac_step`` on the critic,
+    the actor, the process model and, where the configuration has one, the reward model."""
+
+    def next_policy(self, x_t: np.ndarray, x_tm1: np.ndarray, u_tm1: np.ndarray) -> np.ndarray:
+        return self.approximators["actor"].value(x_t)
+
+    def learn(self, t: Transition, policy_learns: bool = True) -> MLACStep:
+        f = self.approximators
+        return mlac_step(
+            self.settings, self.task, f["critic"], f["actor"], f["process"], t.x_tm1,
+            t.u_pol_tm1, t.u_tm1, t.r_t, t.discount_t, t.x_t, t.first_step, policy_learns,
+            f.get("reward"),
+        )  # fmt: skip

@@ -8,9 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mlac.angles import TWO_PI, wrap_angle, wrap_difference
-
-#: Default relative singular-value cut-off of the local least-squares fit.
-RCOND = 1e-5
+from mlac.approximators.llr.settings import RCOND
 
 
 def l1_distances(

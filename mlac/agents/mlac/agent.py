@@ -1,53 +1,16 @@
-"""Model-learning actor-critic (MLAC, the paper's Section III-B) and its settings."""
+"""The fast MLAC agent: the model-learning actor-critic (Sec. III-B), compiled approximators."""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
 from mlac.agents._kernels import chain_rule_gradient
-from mlac.agents.base import Agent, AgentConfig
+from mlac.agents.base import Agent
+from mlac.agents.mlac.settings import MLACConfig
 from mlac.approximators.base import Approximator
 from mlac.errors import ConfigError
+from mlac.rules import reward_gradient_source, saturation_limits
 from mlac.spec import TaskInfo
-
-
-@dataclass
-class MLACConfig(AgentConfig):
-    """MLAC's settings.
-
-    Attributes:
-      update_order: "algorithm1": the next action comes from the actor before its update
-        (the paper's Algorithm 1, line 9); "code": after it (the authors' code).
-      gradient: "reward": the actor's error is d/du [r(x, u) + gamma V(f(x, u))] at the
-        policy action (the authors' code); "eq3": the product of eq. (3), dV/dx df/du,
-        without the reward term, with dV/dx taken at the predicted next state
-        x' = f(x_k, u_pol) as in "reward" (eq. (3) as printed writes it at x_k).
-      reward_gradient: Where "reward" takes dr/du from: "task": the task's known derivative
-        (the pendulum's -2 P u); "learned": a reward model r(x, u) learned from the observed
-        rewards (the ``reward`` approximator, the process model's input), for tasks that
-        give no derivative or whose reward is of the next state (dm-control's suite);
-        "auto": "task" where the task gives it, else "learned" (``mlac.defaults.resolve``).
-      gradient_at: The policy action at which the gradient is taken: "current": the output
-        of the actor being updated, pi_theta_k(x_k) (Algorithm 1, line 10: the gradient of
-        the current actor); "selected": the action selected for x_k, which under
-        ``update_order = "algorithm1"`` came from the actor before its previous update.  The
-        two coincide under ``update_order = "code"``.
-      saturation_threshold: Fraction of the action bound beyond which the process model's
-        input Jacobian is zeroed (the code: 0.92).
-      zero_gradient_near_bounds: Whether it is zeroed there (Section IV); the Table I
-        presets set it for an RBF process model (the paper) and not for LLR (the authors'
-        code zeroes it for both).
-    """
-
-    update_order: Literal["algorithm1", "code"] = "algorithm1"
-    gradient: Literal["reward", "eq3"] = "reward"
-    reward_gradient: Literal["auto", "task", "learned"] = "auto"
-    gradient_at: Literal["current", "selected"] = "current"
-    saturation_threshold: float = 0.92
-    zero_gradient_near_bounds: bool = False
 
 
 class MLAC(Agent):
@@ -74,9 +37,7 @@ class MLAC(Agent):
     The last step's g is kept in ``actor_error``; ``prediction`` holds f(x_k, u_pol).
     """
 
-    ROLES = ("critic", "actor", "process")
-    OPTIONAL_ROLES = ("reward",)
-    NAME = "MLAC"
+    NAME = "mlac"  # its name in mlac.registry
 
     def __init__(
         self,
@@ -91,16 +52,15 @@ class MLAC(Agent):
         self.actor_error = np.zeros(self._m)
         self.prediction = np.zeros(self._n)  # f(x_k, u_pol) of the last step
         self._zero_near_bounds = settings.zero_gradient_near_bounds
-        centre = 0.5 * (self._low + self._high)
-        limit = settings.saturation_threshold * (self._high - centre)
+        centre, limit = saturation_limits(self._low, self._high, settings.saturation_threshold)
         self._centre_list, self._limit_list = centre.tolist(), limit.tolist()
         self._next_before_update = settings.update_order == "algorithm1"
         self._requery = self._next_before_update and settings.gradient_at == "current"
         self._use_reward = settings.gradient == "reward"
         self.reward_model = self.approximators.get("reward")
-        source = settings.reward_gradient
-        if source == "auto":
-            source = "task" if task.reward_input_gradient is not None else "learned"
+        source = reward_gradient_source(
+            settings.reward_gradient, task.reward_input_gradient is not None
+        )
         if source == "learned" and self.reward_model is None:
             raise ConfigError("agent.reward_gradient = 'learned' needs a reward approximator")
         self._learned_reward = source == "learned"
@@ -129,7 +89,7 @@ class MLAC(Agent):
     ) -> np.ndarray:
         """g from df/d(x, u) at (x, u_pol) and the critic's gradient dV/dx' at x', (1, n)."""
         zeroed = self._zeroed
-        if self._zero_near_bounds:
+        if self._zero_near_bounds:  # mlac.rules.near_bounds, in plain floats
             bounds = zip(u_pol.tolist(), self._centre_list, self._limit_list, strict=True)
             zeroed[:] = [abs(u - c) > limit for u, c, limit in bounds]
         g = np.empty(self._m)

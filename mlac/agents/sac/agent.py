@@ -1,27 +1,13 @@
-"""Standard actor-critic (SAC, the paper's Section III-A) and its settings."""
+"""The fast SAC agent: the standard actor-critic (Sec. III-A), compiled approximators."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
-
 import numpy as np
 
-from mlac.agents.base import Agent, AgentConfig
+from mlac.agents.base import Agent
+from mlac.agents.sac.settings import SACConfig
 from mlac.approximators.base import Approximator
 from mlac.spec import TaskInfo
-
-
-@dataclass
-class SACConfig(AgentConfig):
-    """SAC's settings.
-
-    Attributes:
-      update_order: "algorithm1": the next action comes from the actor before its update
-        (the paper's Algorithm 1, line 9); "code": after it (the authors' code).
-    """
-
-    update_order: Literal["algorithm1", "code"] = "algorithm1"
 
 
 class SAC(Agent):
@@ -32,8 +18,7 @@ class SAC(Agent):
     update and the actor update both use the TD error of the critic before its update.
     """
 
-    ROLES = ("critic", "actor")
-    NAME = "SAC"
+    NAME = "sac"  # its name in mlac.registry
 
     def __init__(
         self,

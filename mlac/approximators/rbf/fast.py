@@ -7,8 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mlac.approximators import _rbf_kernels as _k
 from mlac.approximators.base import Approximator
+from mlac.approximators.rbf import _kernels as _k
 from mlac.errors import NonFiniteError
 
 _F64 = np.dtype(np.float64)

@@ -6,10 +6,11 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from mlac.reference.common import Function, critic_update, td_error
+from mlac.reference.common import Function, ReferenceStep, Transition, critic_update
+from mlac.rules import td_error
 
 if TYPE_CHECKING:
-    from mlac.agents.sac import SACConfig
+    from mlac.agents.sac.settings import SACConfig
 
 
 class SACStep(NamedTuple):
@@ -67,3 +68,18 @@ def sac_step(
     # Lines 19-20, eqs. (1b)-(1c): the critic.
     critic_update(critic, x_tm1, delta, v_tm1)
     return SACStep(delta, policy_t)
+
+
+class SACReference(ReferenceStep):
+    """SAC's step for ``mlac.reference.episode.run_episode``: ``sac_step`` on the critic and
+    the actor."""
+
+    def next_policy(self, x_t: np.ndarray, x_tm1: np.ndarray, u_tm1: np.ndarray) -> np.ndarray:
+        return self.approximators["actor"].value(x_t)
+
+    def learn(self, t: Transition, policy_learns: bool = True) -> SACStep:
+        f = self.approximators
+        return sac_step(
+            self.settings, f["critic"], f["actor"], t.x_tm1, t.u_tm1, t.du_tm1, t.r_t,
+            t.discount_t, t.x_t, policy_learns,
+        )  # fmt: skip

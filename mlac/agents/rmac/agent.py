@@ -1,41 +1,17 @@
-"""Reference-model actor-critic (RMAC, the paper's Section III-C) and its settings."""
+"""The fast RMAC agent: the reference-model actor-critic (Sec. III-C), compiled approximators."""
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
-from mlac.agents.base import Agent, AgentConfig
+from mlac.agents.base import Agent
+from mlac.agents.rmac.settings import RMACConfig
 from mlac.angles import wrap_angle
 from mlac.approximators.base import Approximator
-from mlac.reference.common import explores
+from mlac.rules import explores
 from mlac.spec import TaskInfo
-
-
-@dataclass
-class RMACConfig(AgentConfig):
-    """RMAC's settings.
-
-    Attributes:
-      reference_error: The error of eq. (5), x_r - x^_{k+1}: "fresh": x^_{k+1} = R(x_k) of
-        the current reference model (eq. (5) with Sec. III-C's x^_{k+1} = R_eta_k(x_k));
-        "stale": the R(x_k) computed when u_k was chosen, before the last reference update
-        (Algorithm 1, lines 12 and 15, as written, and the authors' code).
-      inverse: "taylor": the action from the first-order Taylor inverse of the process model
-        around (x_k, u_{k-1}), as an increment on u_{k-1} (the paper); "code": the authors'
-        LLR variant, the model around (x_{k-1}, u_{k-1}) solved for the absolute action.
-      exploration_steps: Which steps explore: "code": the authors' RMAC schedule, the action
-        chosen after a step k with k mod interval == 0 (steps 1, 4, ..., 97 of 100 at
-        interval 3), and u_0 only in the agent's first episode; "aligned": steps 0, 3, ...,
-        99 in every episode, as SAC and MLAC.
-    """
-
-    reference_error: Literal["fresh", "stale"] = "fresh"
-    inverse: Literal["taylor", "code"] = "taylor"
-    exploration_steps: Literal["code", "aligned"] = "code"
 
 
 class RMAC(Agent):
@@ -54,8 +30,7 @@ class RMAC(Agent):
     x_{k+1} is chosen with R and f as they were before this step's updates (Algorithm 1).
     """
 
-    ROLES = ("critic", "process", "reference")
-    NAME = "RMAC"
+    NAME = "rmac"  # its name in mlac.registry
 
     def __init__(
         self,

@@ -7,8 +7,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mlac.approximators import _llr_kernels as _k
 from mlac.approximators.base import Approximator
+from mlac.approximators.llr import _kernels as _k
+from mlac.approximators.llr.settings import RCOND
 from mlac.errors import NonFiniteError
 
 _F64 = np.dtype(np.float64)
@@ -108,7 +109,7 @@ class LLR(Approximator):
         nearest_fallback: bool = True,
         score: str = "distance",
         score_smoothing: float = 0.95,
-        rcond: float = _k.RCOND,
+        rcond: float = RCOND,
         cache_size: int = 4,
     ) -> None:
         self._init_common(in_dim, out_dim, learning_rate, trace_decay, angle_dims, output_bounds)

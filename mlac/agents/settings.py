@@ -1,0 +1,76 @@
+"""The settings every algorithm shares: discount, exploration, the greedy episode, reward scale."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+from mlac.settings import Settings
+
+__all__ = ["ROLES", "STATE_ACTION_ROLES", "AgentConfig", "ExplorationConfig"]
+
+#: Every role an approximator may have, in a configuration's order: the critic V(x), the
+#: actor pi(x), the process model f(x, u), the reference model R(x), the reward model r(x, u).
+ROLES = ("critic", "actor", "process", "reference", "reward")
+#: The roles whose input is (x, u): the state followed by the action.
+STATE_ACTION_ROLES = ("process", "reward")
+
+
+@dataclass
+class ExplorationConfig(Settings):
+    """Gaussian exploration added to the policy action.
+
+    Attributes:
+      sigma: Standard deviation of each draw.
+      interval: A fresh draw every ``interval`` steps (k mod interval == 0) and zero in
+        between (the authors' code: 3); 1 is the paper's Algorithm 1 literally.
+    """
+
+    sigma: float = 1.0
+    interval: int = 3
+
+    def check(self) -> None:
+        self.need_finite("sigma", 0)
+        self.need(self.interval >= 1, "interval", ">= 1")
+
+
+@dataclass
+class AgentConfig(Settings):
+    """The settings all algorithms share (each algorithm's settings class adds its own).
+
+    Attributes:
+      gamma: Discount factor.
+      exploration: The exploration schedule.
+      greedy_final_episode: The last episode of an experiment runs without exploration.
+      greedy_learning: What learns in a greedy episode: "code": what the authors' code
+        learns in its greedy final episode (``AlgorithmSpec.greedy_learning``; SAC: the
+        critic and the actor, whose error delta Delta u is then 0 but whose LLR memory still
+        stores a sample; MLAC: all but the actor; RMAC: nothing); "all": every update of a
+        learning episode; "models": the critic and the process and reward models, not the
+        actor or the reference model (the rule of this library's first studies, e.g.
+        ``runs/paper-interval-1``); "none": nothing.
+      reward_scale: The agent learns from c r instead of the task's reward r (the TD error,
+        a learned reward model, a known dr/du); returns are reported unscaled.  1 on the
+        paper's tasks; ``mlac.defaults.carry_over`` gives other tasks the pendulum's reward
+        span, so that TD errors, values and actor steps keep Table I's scale.
+    """
+
+    gamma: float = 0.97
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    greedy_final_episode: bool = True
+    greedy_learning: Literal["code", "all", "models", "none"] = "code"
+    reward_scale: float = 1.0
+
+    #: Agent fields of earlier versions -> their names now (``mlac.config.migrate``).
+    RENAMED: ClassVar[dict[str, str]] = {}
+    #: The options this algorithm ran under before ``greedy_learning`` was an option.
+    BEFORE_GREEDY_OPTIONS: ClassVar[dict[str, Any]] = {}
+
+    @classmethod
+    def upgrade_agent(cls, agent: dict[str, Any], config: dict[str, Any]) -> None:
+        """Turns an earlier version's agent table (the options of every algorithm) into this
+        algorithm's, in place; ``config`` is the whole configuration.  Nothing by default."""
+
+    def check(self) -> None:
+        self.need(0 <= self.gamma < 1, "gamma", "in [0, 1)")
+        self.need_finite("reward_scale", 0, strict=True)

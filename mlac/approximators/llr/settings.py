@@ -1,0 +1,94 @@
+"""The settings of local linear regression, and the rules that belong to the kind."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from mlac.approximators.settings import ApproximatorConfig, Shape
+from mlac.errors import ConfigError
+
+__all__ = ["RCOND", "LLRConfig"]
+
+#: The default relative singular-value cut-off of the local fits (fast and reference).
+RCOND = 1e-5
+
+
+@dataclass
+class LLRConfig(ApproximatorConfig):
+    """Local linear regression on a memory of samples (the paper's Section IV-B).
+
+    Attributes:
+      kind: Always "llr".
+      learning_rate: alpha.
+      lam: Trace decay lambda; the traces decay by gamma*lambda per update.
+      memory_size: N, the number of samples kept.
+      neighbours: k, the number of nearest neighbours of a local fit.
+      distance_weights: Weights of the L1 distance per input dimension; empty: all ones.
+      nearest_fallback: Fall back to the nearest neighbour outside the neighbours' bounding
+        box (the authors' "robust" flag).
+      score: Redundancy score deciding which sample a full memory replaces: "distance"
+        (mean neighbour distance) or "residual" (squared fit error).
+      rcond: Relative singular-value cut-off of the local fits (in the distance metric's
+        units); guards against unbounded slopes from near-collinear neighbours.
+      cache_size: Neighbour lists kept for repeated queries, repaired on every insertion:
+        a speed setting that never changes a result (0: no cache). Not the authors' stale
+        cache, which reused neighbour lists without repairing them.
+    """
+
+    kind: Literal["llr"] = "llr"
+    learning_rate: float = 0.1
+    lam: float = 0.0
+    memory_size: int = 2000
+    neighbours: int = 20
+    distance_weights: tuple[float, ...] = ()
+    nearest_fallback: bool = True
+    score: Literal["distance", "residual"] = "distance"
+    rcond: float = RCOND
+    cache_size: int = 4
+
+    def check(self) -> None:
+        super().check()
+        self.need(self.memory_size >= 1, "memory_size", ">= 1")
+        self.need(1 <= self.neighbours <= self.memory_size, "neighbours", "in [1, memory_size]")
+        self.need(all(w >= 0 for w in self.distance_weights), "distance_weights", ">= 0")
+        self.need(0 <= self.rcond < 1, "rcond", "in [0, 1)")
+        self.need(self.cache_size >= 0, "cache_size", ">= 0")
+
+    def build(self, cls: type, shape: Shape) -> Any:
+        weights = self.distance_weights or None
+        if weights is not None and len(weights) != shape.in_dim:
+            raise ConfigError(
+                f"{shape.name}.distance_weights must give one weight per input "
+                f"({shape.in_dim}), got {list(weights)}"
+            )
+        return cls(
+            shape.in_dim,
+            shape.out_dim,
+            memory_size=self.memory_size,
+            neighbours=self.neighbours,
+            learning_rate=self.learning_rate,
+            trace_decay=shape.gamma * self.lam,
+            distance_weights=weights,
+            angle_dims=shape.wrapped,
+            output_bounds=shape.output_bounds,
+            nearest_fallback=self.nearest_fallback,
+            score=self.score,
+            rcond=self.rcond,
+            cache_size=self.cache_size,
+        )
+
+    def carry_over(self, inputs: int, episode_ratio: float) -> None:
+        """The same number of episodes remembered (N' = N * episode_ratio), at least
+        2 (d + 1) neighbours for d inputs (twice a local linear fit's unknowns); the distance
+        weights come from the new task (``resolve``)."""
+        self.memory_size = max(1, round(self.memory_size * episode_ratio))
+        self.neighbours = min(self.memory_size, max(self.neighbours, 2 * (inputs + 1)))
+        self.distance_weights = ()
+
+    def resolve(self, name: str, low: np.ndarray, high: np.ndarray) -> None:
+        """Distance weights 1 / span per input, where empty."""
+        if not self.distance_weights:
+            self.distance_weights = tuple((1.0 / (high - low)).tolist())
