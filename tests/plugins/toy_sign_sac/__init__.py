@@ -1,0 +1,1 @@
+"""Sign-SAC, a toy algorithm: SAC whose actor moves along sign(delta) Delta u."""
