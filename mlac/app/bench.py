@@ -244,7 +244,7 @@ def step_costs(
 
     if env is None:
         prefix, pairs = "step", combinations or registered_combinations()
-        configs = {c: cfg.preset(*c, "quick") for c in pairs}
+        configs = {c: resolve_config(cfg.preset(*c, "quick")) for c in pairs}
     else:
         prefix, pairs = f"step/{env}", combinations or other_env_combinations()
         configs = {c: resolve_config(preset_for(*c, "quick", env)) for c in pairs}

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac import registry
+from mlac import registry, toml
 from mlac.app import analysis as an
 from mlac.app import yardsticks as ys
 from mlac.app.results import atomic_write_text
-from mlac.app.sweep import CRITERIA, Point, SweepResult, _get, base_config, toml_text
+from mlac.app.sweep import CRITERIA, Point, SweepResult, _get, base_config
 
 #: What each criterion means, in words.
 CRITERION_TEXT = {
@@ -265,7 +265,7 @@ def _write_best(result: SweepResult, best: Scores, criterion: str, out: Path) ->
         f"mlac train --algo {sweep.algo} --approx {sweep.approx} --tuning {sweep.tuning} "
         f"--episodes {result.points[0][1].episodes} --config {out / f'best-{criterion}.toml'}",
     ]
-    atomic_write_text(out / f"best-{criterion}.toml", toml_text(values, header))
+    atomic_write_text(out / f"best-{criterion}.toml", toml.dumps(values, header))
 
 
 def _write_csv(found: list[Scores], path: Path) -> None:

@@ -35,7 +35,6 @@ from mlac.app.results import (
 )
 from mlac.app.tasks import configure
 from mlac.config import ConfigError, ExperimentConfig
-from mlac.toml import dumps as toml_text  # noqa: F401 (the best points' files, ranking)
 
 #: The tables and keys of a grid file.
 GRID_KEYS = ("algo", "approx", "tuning", "set", "grid")
