@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from mlac import config as cfg
+from mlac import registry
 from mlac.app.execute import DaskExecutor, InProcess, Job, Progress, run_job
 from mlac.app.tasks import resolve_config
 
@@ -38,8 +39,8 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--jobs", type=int, default=8)
     parser.add_argument("--episodes", type=int, default=600)
-    parser.add_argument("--algo", default="sac")
-    parser.add_argument("--approx", default="rbf")
+    parser.add_argument("--algo", default=registry.algorithm_names()[0])
+    parser.add_argument("--approx", default=registry.approximator_names()[0])
     parser.add_argument("--tuning", default="quick")
     parser.add_argument("--workers", type=int, nargs="*", default=[1, 2])
     args = parser.parse_args()

@@ -303,17 +303,28 @@ def test_a_registered_algorithm_is_a_choice_of_the_cli_and_a_pair_of_the_bench(t
 
 
 def test_the_bench_times_a_registered_algorithm_with_its_cost_hint(toy_algorithm, capsys):
-    from mlac import config as cfg
     from mlac.app import bench
 
-    try:
-        cfg.preset("toy", "rbf")
-    except cfg.ConfigError:
-        pytest.skip("mlac.config does not take its algorithms from the registry yet")
     costs = bench.step_costs(warmup_episodes=1, rounds=1)
     assert costs["step/toy-rbf"] > 0 and costs["step/toy-llr"] > 0
     line = bench._hint("step/toy-rbf", costs)
     assert "x step/sac-rbf, cost hint 0.5" in line
+
+
+def test_the_curve_of_a_run_in_minutes_of_simulated_time(tmp_path):
+    """``--x-axis minutes``: the paper's unit (a 3 s pendulum episode is 0.05 min)."""
+    from mlac import config as cfg
+    from mlac.app.curve import x_axis
+
+    out = tmp_path / "m"
+    argv = ["train", "--algo", "sac", "--approx", "llr", "--episodes", "2", "--seeds", "1"]
+    assert main([*argv, "--x-axis", "minutes", "--out", str(out), "--quiet"]) == 0
+    assert (out / "curve.png").stat().st_size > 0
+    assert x_axis(cfg.preset("sac", "llr"), "minutes") == (
+        pytest.approx(0.05),
+        "simulated time (minutes)",
+    )
+    assert main([*argv, "--x-axis", "hours", "--out", str(out)]) == 2
 
 
 # ----------------------------------------------------------------------------- errors

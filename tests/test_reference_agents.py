@@ -210,7 +210,7 @@ def test_sac_and_mlac_explore_steps_0_3_to_99_in_every_learning_episode(algo):
 
 
 def test_rmac_explores_steps_1_4_to_97_and_u0_only_in_its_first_episode():
-    """The authors' RMAC schedule (reference/libacrl.md section 7), the default."""
+    """The authors' RMAC schedule (docs/libacrl.md section 7), the default."""
     steps = explored_steps("rmac", {})
     assert steps[0] == [0, *range(1, 98, 3)]
     assert steps[1] == list(range(1, 98, 3))

@@ -44,6 +44,7 @@ def _train(args: argparse.Namespace) -> int:
         force=args.force,
         scheduler=args.scheduler,
         video=args.video,
+        x_axis=args.x_axis,
     )
     for _, error in sorted(result.errors.items()):
         print(f"mlac: {error} (its episodes are in returns.csv)", file=sys.stderr)
@@ -87,31 +88,19 @@ def _configure(args: argparse.Namespace):
 
 def _reproduce(args: argparse.Namespace) -> int:
     """Runs (or resumes) the paper's studies, then writes figures, metrics and the report."""
-    from pathlib import Path
+    from mlac.app import paper
+    from mlac.app.reproduce import reproduce
 
-    from mlac.app.report import load_reference_runs, write_report
-    from mlac.app.reproduce import consolidate, run_study
-
-    tunings = ["quick", "best"] if args.tuning == "both" else [args.tuning]
-    out = Path(args.out)
-    result = run_study(
-        out,
-        tunings,
-        args.experiments,
-        args.episodes,
-        args.workers,
-        args.force,
-        not args.quiet,
-        overrides=args.set or (),
-        scheduler=args.scheduler,
-    )
+    tunings = list(paper.TUNINGS) if args.tuning == "both" else [args.tuning]
+    result, report = reproduce(
+        args.out, tunings, args.experiments, args.episodes, args.reference,
+        workers=args.workers, force=args.force, progress=not args.quiet,
+        overrides=args.set or (), scheduler=args.scheduler,
+    )  # fmt: skip
     diverged = [(n, e) for n, seeds in result.errors.items() for e in seeds.values()]
     for name, error in diverged:
         print(f"mlac: {name}: {error} (counted in the report)", file=sys.stderr)
-    if result.returns:
-        consolidate(out, result.returns)
-        reference = load_reference_runs(Path(args.reference)) if args.reference else None
-        report = write_report(out, result.returns, reference, errors=result.errors)
+    if report is not None:
         print(
             f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; "
             f"{len(result.returns)} configuration(s) complete, {len(diverged)} experiment(s) "
@@ -335,7 +324,8 @@ def build_parser() -> argparse.ArgumentParser:
     from mlac.app.train import RUN_FOLDER
 
     parser = argparse.ArgumentParser(
-        prog="mlac", description="Model-learning actor-critic RL on MuJoCo plants."
+        prog=__package__.partition(".")[0],
+        description="Model-learning actor-critic RL on MuJoCo plants.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     train = sub.add_parser("train", help="run learning experiments (Table I presets)")
@@ -370,10 +360,19 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="render the first seed's final greedy episode (agent-seed<S>.mp4)",
     )
+    train.add_argument(
+        "--x-axis",
+        default="episode",
+        choices=["episode", "minutes"],
+        help="curve.png's x axis: episodes, or minutes of simulated time as in the paper's "
+        "figures (episode)",
+    )
     train.set_defaults(func=_train)
 
     rep = sub.add_parser("reproduce", help="the paper's Table I studies, figures and report")
-    rep.add_argument("--tuning", default="both", choices=["quick", "best", "both"])
+    from mlac.app.paper import TUNINGS
+
+    rep.add_argument("--tuning", default="both", choices=[*TUNINGS, "both"])
     rep.add_argument("--experiments", type=_count, default=30, help="per configuration (30)")
     rep.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
     rep.add_argument("--out", default="runs/paper", help="output folder (runs/paper)")

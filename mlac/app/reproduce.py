@@ -189,3 +189,27 @@ def consolidate(out: Path, returns: dict[str, np.ndarray] | None = None) -> Path
     holding every experiment on disk (more than ``returns`` where an earlier call ran
     more); the per-seed files it holds are removed.  Returns the file's path."""
     return store.consolidate(Path(out), None if returns is None else list(returns))
+
+
+def reproduce(
+    out: str | Path,
+    tunings: Sequence[str] = paper.TUNINGS,
+    experiments: int = 30,
+    episodes: int = 600,
+    reference: str | Path | None = None,
+    **options,
+) -> tuple[StudyResult, Path | None]:
+    """``mlac reproduce``: runs (or resumes) the study (``run_study``, which takes
+    ``options``), consolidates its results into ``returns.npz`` and writes the figures,
+    ``metrics.csv`` and ``REPORT.md``, compared with the authors' code's runs in the folder
+    ``reference`` (None: no comparison).  Returns the study's result and the report's path
+    (None when no configuration is complete)."""
+    from mlac.app.report import load_reference_runs, write_report
+
+    out = Path(out)
+    result = run_study(out, tunings, experiments, episodes, **options)
+    if not result.returns:
+        return result, None
+    consolidate(out, result.returns)
+    runs = load_reference_runs(Path(reference)) if reference else None
+    return result, write_report(out, result.returns, runs, errors=result.errors)

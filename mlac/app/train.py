@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac.app import store
-from mlac.app.curve import write_curve
+from mlac.app.curve import X_AXES, write_curve
 from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.experiment import write_agent_file
 from mlac.app.results import atomic_write_text, config_hash, read_experiment, write_result
@@ -73,6 +73,7 @@ def train(
     scheduler: str | None = None,
     video: bool = False,
     stream=None,
+    x_axis: str = "episode",
 ) -> TrainResult:
     """Runs one learning experiment per seed and writes the run folder.
 
@@ -105,10 +106,12 @@ def train(
       scheduler: The address of a Dask scheduler to run the seeds on instead.
       video: Also render the first seed's final greedy episode (``agent-seed<S>.mp4``).
       stream: Where progress and notes go (stderr).
+      x_axis: The curve's x axis: "episode", or "minutes" of simulated time (the paper's
+        figures; ``mlac.app.curve.X_AXES``).
 
     Raises:
       RunFolderError: When ``out`` holds another run's results and ``force`` is not set.
-      ValueError: For ``workers`` < 1 or no seeds.
+      ValueError: For ``workers`` < 1, no seeds or an unknown ``x_axis``.
       SchedulerUnreachable: When ``scheduler`` does not answer.
     """
     out = Path(out)
@@ -120,6 +123,8 @@ def train(
         raise ValueError("no seeds to run")
     if min(seeds) < 0:
         raise ValueError(f"seeds must be >= 0, got {min(seeds)}")
+    if x_axis not in X_AXES:
+        raise ValueError(f"unknown x axis {x_axis!r}; allowed: {', '.join(X_AXES)}")
     config = resolve_config(config)
     digest = config_hash(config)
     resumable, earlier = _earlier_run(out, digest)
@@ -173,8 +178,7 @@ def train(
         errors = {seed: done[seed][2] for seed in sorted(done) if done[seed][2]}
         missing = [seed for seed in seeds if seed not in done]
         if returns:
-            seed_times = {seed: done[seed][1] for seed in sorted(done)}
-            _write_outputs(out, config, returns, errors, wall, seed_times)
+            _write_outputs(out, config, returns, x_axis)
             _write_config(out, config, seeds, done, wall)
         if missing:
             print(
@@ -253,7 +257,8 @@ def _write_config(out, config, seeds, done, wall) -> None:
     atomic_write_text(out / "config.json", json.dumps(meta, indent=2) + "\n")
 
 
-def _write_outputs(out, config, returns, errors, wall, seed_times, x_axis="episode") -> None:
+def _write_outputs(out: Path, config: ExperimentConfig, returns, x_axis: str) -> None:
+    """``returns.csv`` and ``curve.png`` of the seeds done."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["seed", "episode", "return"])
@@ -269,7 +274,7 @@ def versions() -> dict[str, str]:
     from importlib import metadata
 
     found = {"python": platform.python_version()}
-    for package in ("mlac", "numpy", "numba", "mujoco", "dm-control"):
+    for package in (__package__.partition(".")[0], "numpy", "numba", "mujoco", "dm-control"):
         try:
             found[package] = metadata.version(package)
         except metadata.PackageNotFoundError:

@@ -3,11 +3,10 @@
 Table I gives, per algorithm, approximator and tuning ("quick": quick initial learning;
 "best": the best final performance), the learning rate and size of the actor (or the
 reference model) and the critic, and for an RBF process model its grid.  Parameters the
-paper does not give are the authors' code's (``../shared/reference/libacrl.md``, kept
-outside this repository): gamma 0.97, critic lambda 0.65 (actor, process and reference 0),
-exploration N(0, 1) every third step, the LLR process model N = 100, k = 10, alpha = 0,
-residual score, no fallback.  An algorithm or approximator without a row (one registered
-later) starts from its settings' defaults.
+paper does not give are the authors' code's (``docs/libacrl.md``): gamma 0.97, critic
+lambda 0.65 (actor, process and reference 0), exploration N(0, 1) every third step, the LLR
+process model N = 100, k = 10, alpha = 0, residual score, no fallback.  An algorithm or
+approximator without a row (one registered later) starts from its settings' defaults.
 """
 
 from __future__ import annotations
