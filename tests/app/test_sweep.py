@@ -101,6 +101,7 @@ def tiny(tmp_path_factory):
     return path, out
 
 
+@pytest.mark.slow
 def test_a_sweep_writes_one_result_file_per_point_and_seed_and_ranks_the_points(tiny):
     _, out = tiny
     manifest = json.loads((out / "sweep.json").read_text())
@@ -160,6 +161,7 @@ def test_the_heat_map_over_two_grid_parameters(tiny, capsys):
     assert "'critic.lam' is not a parameter of this grid" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_an_output_folder_of_another_sweep_is_refused_unless_forced(tiny, tmp_path, capsys):
     _, out = tiny
     other = _grid(tmp_path, TINY.replace("0.4", "0.8"))
@@ -214,6 +216,7 @@ def test_sensitivity_deviates_one_parameter_at_a_time(tmp_path):
         sw.points(sw.Sweep("sac", "rbf", "quick", {}, {}, ("critic.lamda",), (2.0,)), 10)
 
 
+@pytest.mark.slow
 def test_the_sensitivity_table_and_plot(tmp_path, capsys):
     out = tmp_path / "sens"
     argv = ["sensitivity", "--algo", "sac", "--approx", "rbf", "--tuning", "quick"]

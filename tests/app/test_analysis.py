@@ -275,6 +275,7 @@ def test_every_finding_holds_on_a_paper_like_study():
     assert [p.rule for p in c8.parts] == ["much better"] * 3 + ["not much better"] * 3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("change", "broken"),
     [
@@ -337,6 +338,7 @@ def small_study(experiments=3, episodes=20):
     return returns
 
 
+@pytest.mark.slow
 def test_the_report_of_a_small_study_says_what_it_holds(tmp_path, monkeypatch):
     monkeypatch.setattr(ys, "optimum_of", lambda task: -750.0)
     (tmp_path / "fig2a.png").write_bytes(b"stale: a tuning that was not run")
@@ -406,6 +408,7 @@ def test_metrics_csv_has_the_median_failure_and_gap_columns():
     assert float(row["final_gap_percent"]) > 0
 
 
+@pytest.mark.slow
 def test_a_reference_run_of_another_schedule_is_not_comparable(tmp_path):
     (tmp_path / "reference.json").write_text(
         json.dumps(

@@ -17,7 +17,7 @@ from mlac.errors import ConfigError
 from mlac.loop import EnvironmentLoop
 from mlac.reference.episode import run_episode
 
-PLUGINS = Path(__file__).with_name("plugins")
+PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
 
 
 @pytest.fixture
@@ -56,6 +56,7 @@ def test_a_registered_algorithm_and_approximator_are_configurations(toys):
         cfg.set_field(config, "critic.learning_rate", -1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("approx", ["llr", "affine"])
 def test_the_toy_agent_matches_its_reference_step(toys, approx):
     """The reference episode dispatches through the registry to the new algorithm's step."""
@@ -74,6 +75,7 @@ def test_the_toy_agent_matches_its_reference_step(toys, approx):
         assert reference == pytest.approx(fast, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_the_toys_train_through_mlac_train_and_appear_in_mlac_bench(toys, tmp_path, capsys):
     from mlac.app.cli import main
 

@@ -73,6 +73,7 @@ def _rbf_input(rng: np.random.Generator, kw: dict) -> np.ndarray:
     return x
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("case", sorted(RBF_CASES))
 def test_rbf_matches_fast_under_random_queries_and_updates(case: str, seed: int) -> None:
@@ -228,6 +229,7 @@ def _stored_input(rng: np.random.Generator, kw: dict, ref: ReferenceLLR) -> np.n
     return x
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("case", sorted(LLR_CASES))
 def test_llr_matches_fast_under_random_queries_and_updates(case: str, seed: int) -> None:

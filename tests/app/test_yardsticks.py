@@ -51,6 +51,7 @@ def test_the_failure_rule(nothing, random, best, stated, level):
     assert ys.failure_level(nothing, random, best, stated)[0] == pytest.approx(level)
 
 
+@pytest.mark.slow
 def test_a_suite_tasks_yardsticks_are_its_own_and_cached(monkeypatch):
     task = ys.Task(BALANCE, action_repeat=3)
     sticks = ys.measure(task, [0, 1])
@@ -88,6 +89,7 @@ def _balance(episodes: int, **fields) -> cfg.ExperimentConfig:
     return configure("sac", "llr", "quick", apply)
 
 
+@pytest.mark.slow
 def test_a_sweep_on_a_suite_task_counts_failures_by_its_yardsticks(tmp_path):
     grid = tmp_path / "grid.toml"
     grid.write_text(
@@ -111,6 +113,7 @@ def test_a_sweep_on_a_suite_task_counts_failures_by_its_yardsticks(tmp_path):
     assert "| 2/2 |" in text  # the failures column
 
 
+@pytest.mark.slow
 def test_train_on_a_suite_task_draws_its_own_yardsticks(tmp_path, monkeypatch):
     from mlac.app.train import train
 

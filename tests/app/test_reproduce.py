@@ -17,6 +17,7 @@ def tiny(out, **kwargs):
     )
 
 
+@pytest.mark.dask
 def test_tiny_study_through_the_cli(tmp_path, monkeypatch):
     import mlac.app.reproduce as reproduce
 
@@ -47,6 +48,7 @@ def test_tiny_study_through_the_cli(tmp_path, monkeypatch):
     assert "first50_median" in header and "diverged_seeds" in header
 
 
+@pytest.mark.slow
 def test_resume_gives_the_same_results_as_one_run(tmp_path, monkeypatch):
     import mlac.app.reproduce as reproduce
 
@@ -68,6 +70,7 @@ def test_resume_gives_the_same_results_as_one_run(tmp_path, monkeypatch):
     assert tiny(part).ran == 0  # nothing left to do
 
 
+@pytest.mark.slow
 def test_a_consolidated_study_resumes_and_grows_without_losing_experiments(tmp_path, monkeypatch):
     import mlac.app.reproduce as reproduce
 
@@ -133,6 +136,7 @@ def test_the_manifest_keeps_the_last_run(tmp_path, monkeypatch):
     assert last["experiments"] == 2 and last["wall_time_s"] > 0
 
 
+@pytest.mark.slow
 def test_set_changes_every_configuration_of_the_study(tmp_path, monkeypatch, capsys):
     import mlac.app.reproduce as reproduce
 
@@ -165,7 +169,7 @@ def test_the_committed_study_belongs_to_the_current_configurations():
     from mlac.app import store
     from mlac.app.results import config_hash
 
-    study = Path(__file__).parent.parent / "runs" / "paper"
+    study = Path(__file__).resolve().parents[2] / "runs" / "paper"
     saved = json.loads((study / "study.json").read_text())["configs"]
     configs = study_configs(["quick", "best"], 600)
     assert sorted(saved) == sorted(configs)

@@ -59,6 +59,7 @@ def test_run_experiment_does_not_swallow_other_errors(monkeypatch, error):
         run_experiment(cfg.set_field(cfg.preset("sac", "rbf"), "episodes", 2), 0)
 
 
+@pytest.mark.slow
 def test_a_diverged_seed_is_counted_and_its_configuration_still_reported(tmp_path, monkeypatch):
     from mlac.errors import DivergenceError
 
@@ -93,6 +94,7 @@ def test_a_configuration_error_stops_the_study_at_once(tmp_path, monkeypatch):
     assert not list(out.glob("*/seed-*.npz"))  # the first job failed: nothing else ran
 
 
+@pytest.mark.dask
 def test_an_error_in_a_worker_process_stops_the_study(tmp_path, monkeypatch):
     """Through Dask: a cluster of threads here, so that the failure patched in reaches its
     workers (the error travels as from worker processes)."""

@@ -48,6 +48,7 @@ def short(config: cfg.ExperimentConfig, seconds: float = 0.5) -> cfg.ExperimentC
     return config
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("domain", "task"), suite.ALL_TASKS)
 def test_every_suite_task_loads_by_name_and_the_agents_specs_match(domain, task):
     env = envs.make(f"dm_control:{domain}/{task}")
@@ -172,6 +173,7 @@ def test_resolve_derives_ranges_weights_and_centres_and_records_them(tmp_path):
     assert recorded["critic"]["distance_weights"] == list(llr.critic.distance_weights)
 
 
+@pytest.mark.slow
 def test_a_warm_up_estimates_the_ranges_the_task_does_not_state():
     config = resolve_config(short(preset_for("sac", "llr", env="dm_control:cartpole/balance"), 2))
     low, high = np.array(config.ranges.low), np.array(config.ranges.high)
@@ -239,6 +241,7 @@ def test_the_learned_reward_gradient_is_the_reward_models_input_jacobian():
 COMBINATIONS = [(a, b) for a in cfg.ALGORITHMS for b in cfg.APPROXIMATORS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env", ["dm_control:cartpole/balance", "dm_control:acrobot/swingup"])
 @pytest.mark.parametrize(("algo", "approx"), COMBINATIONS)
 def test_each_agent_learns_a_few_finite_episodes_on_suite_tasks(env, algo, approx):
@@ -252,6 +255,7 @@ def test_each_agent_learns_a_few_finite_episodes_on_suite_tasks(env, algo, appro
     assert np.isfinite(result.returns).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("algo", "approx"), COMBINATIONS)
 def test_each_agent_learns_a_few_finite_episodes_on_the_cart_pole(algo, approx):
     config = cfg.set_field(preset_for(algo, approx, env="cartpole/swingup"), "episodes", 3)
@@ -316,6 +320,7 @@ def test_a_bad_model_file_is_one_message_exit_2_and_nothing_written(tmp_path, ca
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -350,6 +355,7 @@ def test_bad_environment_input_is_one_message_exit_2(tmp_path, capsys, argv, mes
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.render
 def test_train_on_an_unseen_mjcf_plant_refuses_to_mix_runs_and_renders(tmp_path, capsys):
     (tmp_path / "double.xml").write_text(DOUBLE_PENDULUM)
     argv = _train(
@@ -370,6 +376,7 @@ def test_train_on_an_unseen_mjcf_plant_refuses_to_mix_runs_and_renders(tmp_path,
     assert video.stat().st_size > 1000
 
 
+@pytest.mark.render
 def test_a_saved_suite_agent_renders(tmp_path):
     argv = ["train", "--algo", "sac", "--approx", "llr", "--env", "dm_control:cartpole/balance"]
     argv += ["--episodes", "1", "--seed", "0", "--set", "task_kwargs.time_limit=0.2"]
@@ -470,12 +477,13 @@ def test_reproduce_moves_the_study_to_another_environment():
 def test_the_committed_tuned_cart_pole_configurations_load(algo):
     from pathlib import Path
 
-    path = Path(__file__).parent.parent / "runs" / "plants" / f"cartpole-swingup-{algo}.toml"
+    path = Path(__file__).resolve().parents[2] / "runs" / "plants" / f"cartpole-swingup-{algo}.toml"
     config = resolve_config(cfg.load_toml(path, preset_for(algo, "llr", env="cartpole/swingup")))
     assert config.critic.memory_size == 10_000
     assert config.critic.distance_weights == (0.05, 1.0, 0.05, 0.2)
 
 
+@pytest.mark.slow
 def test_a_repeat_the_user_sets_is_kept_and_the_rest_carried_over_to_its_step():
     from mlac.app.tasks import configure
 

@@ -57,8 +57,16 @@ APPROXIMATOR_OPTIONS = {
         {"critic.cache_size": 0, "critic.lam": 0.9},
     ],
 }
+#: The quick loop (``-m "not slow"``) keeps each algorithm's default case with LLR.
 CASES = [
-    pytest.param(algo, approx, options, seed, id=f"{algo}-{approx}-{i}-seed{seed}")
+    pytest.param(
+        algo,
+        approx,
+        options,
+        seed,
+        id=f"{algo}-{approx}-{i}-seed{seed}",
+        marks=() if (approx, options, seed) == ("llr", {}, 0) else pytest.mark.slow,
+    )
     for algo, variants in OPTIONS.items()
     for approx in cfg.APPROXIMATORS
     for i, options in enumerate(variants + APPROXIMATOR_OPTIONS[approx])
@@ -251,6 +259,7 @@ def test_the_greedy_episode_learns_what_the_authors_code_learns(algo, approx, le
     assert parameters_after_a_greedy_episode(algo, approx, {}) == learns
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", cfg.ALGORITHMS)
 def test_the_greedy_learning_options(algo):
     models = {"sac": {"critic"}, "mlac": {"critic", "process"}, "rmac": {"critic", "process"}}
@@ -263,6 +272,7 @@ def test_the_greedy_learning_options(algo):
     assert everything == set(cfg.ROLES[algo])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("approx", cfg.APPROXIMATORS)
 @pytest.mark.parametrize("algo", cfg.ALGORITHMS)
 def test_reference_episodes_from_scratch_give_the_fast_agents_returns(algo, approx):

@@ -10,7 +10,7 @@ import pytest
 import envs
 from mlac.app import optimum
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ZERO_RETURN = 100 * -5 * math.pi**2  # doing nothing: hanging down for 100 steps, -4934.8
 BEST_STUDY_FINAL = -839.0  # about the best mean final greedy return in runs/paper/metrics.csv
 

@@ -17,6 +17,7 @@ def read_returns(folder):
     return {(int(r["seed"]), int(r["episode"])): float(r["return"]) for r in rows}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["sac", "mlac", "rmac"])
 @pytest.mark.parametrize("approx", ["rbf", "llr"])
 def test_train_smoke_all_combinations(tmp_path, algo, approx):
@@ -32,6 +33,7 @@ def test_train_smoke_all_combinations(tmp_path, algo, approx):
     assert (out / "agent-seed0.npz").is_file() and (out / "agent-seed1.npz").is_file()
 
 
+@pytest.mark.dask
 def test_results_do_not_depend_on_workers(tmp_path):
     common = ["train", "--algo", "mlac", "--approx", "llr", "--episodes", "2", "--seeds", "2"]
     assert main([*common, "--out", str(tmp_path / "w1"), "--workers", "1", "--quiet"]) == 0
@@ -39,6 +41,7 @@ def test_results_do_not_depend_on_workers(tmp_path):
     assert read_returns(tmp_path / "w1") == read_returns(tmp_path / "w2")
 
 
+@pytest.mark.slow
 def test_config_file_and_dotted_overrides(tmp_path):
     toml = tmp_path / "c.toml"
     toml.write_text(
@@ -70,6 +73,7 @@ def test_bad_configuration_is_one_message_and_exit_2(tmp_path, capsys, argv, mes
     assert message in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_unknown_algorithm_exits_2():
     result = subprocess.run(
         [sys.executable, "-m", "mlac.app.cli", "train", "--algo", "ppo", "--approx", "llr"],
@@ -100,6 +104,7 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
     assert (out / "agent-seed0.npz").is_file() and not (out / "agent-seed1.npz").exists()
 
 
+@pytest.mark.slow
 def test_bench_names(capsys):
     from mlac.app.bench import approximator_costs, step_costs
 
@@ -123,6 +128,7 @@ def test_bench_names(capsys):
 # ----------------------------------------------------------------------------- run folders
 
 
+@pytest.mark.slow
 def test_the_default_run_folder_is_one_rule_of_the_resolved_configuration(
     tmp_path, monkeypatch, capsys
 ):
@@ -177,6 +183,7 @@ def _interrupt_seed(monkeypatch, interrupted_seed, ran):
     monkeypatch.setattr(execute, "run_experiment", run)
 
 
+@pytest.mark.slow
 def test_an_interrupted_train_says_it_is_unfinished_and_a_rerun_runs_only_the_rest(
     tmp_path, monkeypatch, capsys
 ):
@@ -213,6 +220,7 @@ def test_an_interrupted_train_says_it_is_unfinished_and_a_rerun_runs_only_the_re
     assert main([*other, "--force"]) == 0 and sorted(ran) == [0, 1, 2]  # ...or replaced
 
 
+@pytest.mark.slow
 def test_sigterm_leaves_train_unfinished_and_marked_so(tmp_path):
     import signal
     import time
@@ -262,6 +270,7 @@ def test_the_compile_message_only_while_numba_compiles():
     assert stream.getvalue().count(Progress.COMPILING) == 1
 
 
+@pytest.mark.slow
 def test_a_run_with_cached_kernels_says_nothing_of_compiling(tmp_path, capsys):
     argv = ["train", "--algo", "sac", "--approx", "llr", "--episodes", "2", "--seed", "0"]
     assert main([*argv, "--out", str(tmp_path / "warm"), "--workers", "1"]) == 0  # compiles
@@ -302,6 +311,7 @@ def test_a_registered_algorithm_is_a_choice_of_the_cli_and_a_pair_of_the_bench(t
     assert len(pairs) == len(registry.algorithm_names()) * len(registry.approximator_names())
 
 
+@pytest.mark.slow
 def test_the_bench_times_a_registered_algorithm_with_its_cost_hint(toy_algorithm, capsys):
     from mlac.app import bench
 

@@ -94,6 +94,7 @@ def test_exploration_schedule_draws_every_interval_steps():
     assert Exploration(0.0, 3, 1, np.random.default_rng(0)).draw()[0] == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("approx", ["rbf", "llr"])
 def test_mlac_gradient_is_the_derivative_of_reward_plus_value(approx):
     result = trained_agent("mlac", approx, episodes=4)
@@ -239,6 +240,7 @@ def test_same_seed_same_returns_and_seeds_differ():
     assert not np.array_equal(a, c)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("algo", "approx", "episodes"),
     [
@@ -316,6 +318,7 @@ def _copying_episode(env, agent, learn: bool) -> float:
     return total
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("algo", "approx"), [("sac", "rbf"), ("mlac", "llr"), ("rmac", "rbf")])
 def test_a_loop_that_copies_observations_gets_the_same_returns(algo, approx):
     config = cfg.preset(algo, approx, "quick")

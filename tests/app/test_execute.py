@@ -22,6 +22,8 @@ from mlac.app.reproduce import run_study
 from mlac.app.train import train
 from mlac.config import preset, set_field
 
+pytestmark = pytest.mark.dask
+
 TINY = sw.Sweep("sac", "rbf", "quick", {}, {"critic.learning_rate": [0.2, 0.4]})
 
 

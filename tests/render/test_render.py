@@ -9,6 +9,8 @@ import envs
 from mlac.app.render import render_agent
 from render import RenderError, Trajectory, frame_times, render_frames, write_video
 
+pytestmark = pytest.mark.render
+
 
 class Bang:
     """A stand-in agent: full voltage one way, then the other."""

@@ -333,6 +333,7 @@ def test_memory_never_exceeds_its_size_and_replaces_the_lowest_score() -> None:
     np.testing.assert_array_equal(small.inputs[2], [-9.0, 9.0])
 
 
+@pytest.mark.slow
 def test_output_bounds_clip_stored_outputs() -> None:
     llr = LLR(
         1,
@@ -599,6 +600,7 @@ def test_update_towards_is_an_update_by_the_prediction_error():
         np.testing.assert_array_equal(towards.state_dict()[key], value)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fallback", [True, False])
 @pytest.mark.parametrize("memory_size,neighbours", [(12, 5), (40, 4), (200, 8)])
 def test_neighbour_cache_never_changes_a_result(memory_size, neighbours, fallback):
@@ -667,6 +669,7 @@ def _cache_entries_are_exact(llr: LLR) -> bool:
     return True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(12))
 def test_neighbour_cache_under_random_settings_and_operations(seed):
     """Random sizes, weights (some zero), angles, scores, trace decays and bounds; queries,
