@@ -2,8 +2,8 @@
 
 Table I was tuned for the paper's pendulum: 0.03 s control steps, 100-step episodes, an
 input in [-3, 3] and a quadratic reward.  ``carry_over`` moves those per-step quantities to
-another task by what they mean in time and in the task's units (the README's "Other plants"
-section gives the reasoning):
+another task by what they mean in time and in the task's units (``docs/other-plants.md``
+gives the reasoning):
 
 =====================  ==================================================================
 quantity               carried over as
@@ -44,11 +44,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mlac.agents.mlac.settings import MLACConfig
 from mlac.agents.settings import STATE_ACTION_ROLES
-from mlac.config import ExperimentConfig, optional_role_default
+from mlac.config import ExperimentConfig
 from mlac.errors import ConfigError
-from mlac.rules import reward_gradient_source
 from mlac.spec import TaskInfo
 
 __all__ = [
@@ -97,8 +95,7 @@ def carry_over(
     half_range = float(np.mean(0.5 * (task.action_high - task.action_low)))
     sigma = agent.exploration.sigma * half_range / PAPER_ACTION_HALF_RANGE / math.sqrt(ts_ratio)
     agent.exploration.sigma = min(sigma, half_range)
-    if isinstance(agent, MLACConfig):
-        agent.reward_gradient = "auto"
+    agent.carry_over()  # the algorithm's own rule (AgentConfig.carry_over)
     episode_ratio = steps / PAPER_STEPS if math.isfinite(steps) else 1.0
     n, m = task.state_dim, task.action_dim
     for role in config.roles:  # each kind's rule (ApproximatorConfig.carry_over)
@@ -135,7 +132,7 @@ def resolve(
             f"ranges.low and ranges.high must give one value per state element ({n}), got "
             f"{len(config.ranges.low)} and {len(config.ranges.high)}"
         )
-    _resolve_reward_gradient(config, task)
+    config.agent.resolve(config, task)  # the algorithm's own rule (AgentConfig.resolve)
     state_low, state_high = np.array(config.ranges.low), np.array(config.ranges.high)
     with_action = (
         np.concatenate((state_low, task.action_low)),
@@ -145,33 +142,3 @@ def resolve(
         lo, hi = with_action if role in STATE_ACTION_ROLES else (state_low, state_high)
         getattr(config, role).resolve(role, lo, hi)
     return config
-
-
-def _resolve_reward_gradient(config: ExperimentConfig, task: TaskInfo) -> None:
-    """MLAC's source of dr/du: the task's where it gives one, else a learned reward model."""
-    agent = config.agent
-    if not isinstance(agent, MLACConfig):
-        return
-    if agent.gradient == "eq3":
-        if config.reward is not None:
-            raise ConfigError(
-                "reward (a learned reward model) is used only with agent.gradient = 'reward'; "
-                "remove it or set agent.gradient = 'reward'"
-            )
-        return
-    has_gradient = task.reward_input_gradient is not None
-    agent.reward_gradient = reward_gradient_source(agent.reward_gradient, has_gradient)
-    if agent.reward_gradient == "task":
-        if task.reward_input_gradient is None:
-            raise ConfigError(
-                f"agent.reward_gradient = 'task', but {config.env} gives no reward derivative "
-                f"dr/du; set agent.reward_gradient = 'learned' (a learned reward model) or "
-                f"agent.gradient = 'eq3'"
-            )
-        if config.reward is not None:
-            raise ConfigError(
-                "reward (a learned reward model) is used only with agent.reward_gradient = "
-                "'learned'; remove it or set agent.reward_gradient = 'learned'"
-            )
-    elif config.reward is None:
-        config.reward = optional_role_default(config, "reward")

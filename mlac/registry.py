@@ -6,6 +6,11 @@ episode -- reads this registry.  A new algorithm is one folder (its settings, it
 step, its fast agent; see ``mlac/agents/sac/``) and one ``register_algorithm`` line; a new
 approximator is one folder and one ``register_approximator`` line.
 
+Plug-ins outside the package register themselves in every process that imports the registry
+(Dask workers included): the modules named in the environment variable ``MLAC_PLUGINS``
+(comma-separated) are imported, and the callables of the entry-point group ``mlac.plugins``
+of installed packages are called, after the built-ins.
+
 The registry imports only the settings classes (plain dataclasses).  The fast agents and
 approximators, which load numba, are named by ``"module:attribute"`` and imported on first
 use, so ``import mlac.config`` stays light.
@@ -14,12 +19,14 @@ use, so ``import mlac.config`` stays light.
 from __future__ import annotations
 
 import importlib
+import os
 from dataclasses import dataclass
 from typing import Any
 
 from mlac.errors import ConfigError
 
 __all__ = [
+    "COST_UNIT",
     "DEFAULT_ALGORITHM",
     "DEFAULT_APPROXIMATOR",
     "AlgorithmSpec",
@@ -37,6 +44,8 @@ __all__ = [
 #: The algorithm and approximator of a configuration that names none (the paper's best pair).
 DEFAULT_ALGORITHM = "mlac"
 DEFAULT_APPROXIMATOR = "llr"
+#: The algorithm whose per-step cost ``AlgorithmSpec.cost`` is relative to.
+COST_UNIT = "sac"
 
 
 def load(path: str) -> Any:
@@ -57,10 +66,11 @@ class AlgorithmSpec:
       optional_roles: Approximators it may have besides (MLAC's learned reward model).
       agent: ``"module:Class"`` of its fast agent (a ``mlac.agents.base.Agent``).
       reference: ``"module:Class"`` of its reference step (a
-        ``mlac.reference.episode.ReferenceStep``), plain numpy.
+        ``mlac.reference.common.ReferenceStep``), plain numpy.
       greedy_learning: What learns in a greedy episode under ``greedy_learning = "code"``
         (the authors' code's rule): "all", "models" or "none".
-      cost: Its per-step cost relative to SAC's (longest jobs are started first).
+      cost: Its per-step cost relative to ``COST_UNIT``'s, SAC's (a study starts its
+        costliest jobs first; ``mlac bench`` prints the measured ratio beside it).
       colour: Its colour in figures.
     """
 
@@ -94,9 +104,9 @@ class ApproximatorSpec:
     """One kind of function approximator.
 
     The settings class (a subclass of ``mlac.approximators.settings.ApproximatorConfig``)
-    holds the rules that belong to the kind: ``build_arguments`` (its constructor's
-    arguments for a role), ``carry_over`` (how a pendulum preset moves to another task) and
-    ``resolve`` (the sizes a task implies).
+    holds the rules that belong to the kind: ``build`` (an instance for a role),
+    ``carry_over`` (how a pendulum preset moves to another task), ``resolve`` (the sizes a
+    task implies) and ``as_reward_model``.
 
     Attributes:
       name: Its ``kind`` in configurations and on the command line ("llr").
@@ -219,4 +229,21 @@ def _builtins() -> None:
     ))  # fmt: skip
 
 
+#: The entry-point group of installed plug-ins: each names a callable that registers.
+PLUGIN_GROUP = "mlac.plugins"
+#: The environment variable naming plug-in modules to import (comma-separated).
+PLUGIN_VARIABLE = "MLAC_PLUGINS"
+
+
+def _plugins() -> None:
+    """Imports the modules of ``MLAC_PLUGINS`` and calls the ``mlac.plugins`` entry points."""
+    from importlib import metadata
+
+    for module in filter(None, (m.strip() for m in os.environ.get(PLUGIN_VARIABLE, "").split(","))):
+        importlib.import_module(module)
+    for entry in metadata.entry_points(group=PLUGIN_GROUP):
+        entry.load()()
+
+
 _builtins()
+_plugins()

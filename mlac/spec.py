@@ -20,8 +20,9 @@ class TaskInfo:
       action_low: Lower action bounds, shape (m,), finite.
       action_high: Upper action bounds, shape (m,), finite.
       angle_mask: Bool per element of the flattened observation: True for angles.
-      reward_input_gradient: ``(x, u) -> dr/du`` of shape (m,), or None (then MLAC's default
-        gradient cannot be formed and MLAC needs ``agent.gradient = "eq3"``).
+      reward_input_gradient: ``(x, u) -> dr/du`` of shape (m,), or None (then MLAC takes
+        dr/du from a learned reward model, ``agent.reward_gradient``, or uses
+        ``agent.gradient = "eq3"``).
     """
 
     action_low: np.ndarray

@@ -66,8 +66,9 @@ class Agent(ABC):
     Set ``exploring = False`` for a greedy episode: no exploration, and what learns is
     ``settings.greedy_learning`` (by default the authors' code's rule per algorithm).
 
-    Subclasses set ``NAME`` (their registered name, ``mlac.registry``, whose spec gives the
-    roles and the greedy-episode rule) and define ``_policy(x)`` (the policy's output) and
+    The algorithm's spec (``mlac.registry``: its roles and greedy-episode rule) is the one
+    ``make_agent`` passes, else the one registered under the class's ``NAME``.  Subclasses
+    set ``NAME`` and define ``_policy(x)`` (the policy's output) and
     ``_learn()``.
 
     Attributes:
@@ -85,8 +86,9 @@ class Agent(ABC):
         task: TaskInfo,
         approximators: dict[str, Approximator],
         rng: np.random.Generator,
+        spec: registry.AlgorithmSpec | None = None,
     ) -> None:
-        spec = registry.algorithm(self.NAME)
+        spec = spec or registry.algorithm(self.NAME)
         missing = [r for r in spec.roles if r not in approximators]
         if missing:
             raise ValueError(f"{spec.label} needs approximators for {', '.join(missing)}")

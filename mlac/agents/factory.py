@@ -29,8 +29,8 @@ def make_agent(config: ExperimentConfig, task: TaskInfo, rng: np.random.Generato
       task: Action bounds, angle mask and reward gradient of the task.
       rng: The generator of the agent's exploration.
     """
-    agent_class = registry.algorithm(config.algo).agent_class()
-    return agent_class(config.agent, task, make_approximators(config, task), rng)
+    spec = registry.algorithm(config.algo)
+    return spec.agent_class()(config.agent, task, make_approximators(config, task), rng, spec)
 
 
 def role_shape(role: str, task: TaskInfo, gamma: float) -> Shape:

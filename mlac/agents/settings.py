@@ -71,6 +71,18 @@ class AgentConfig(Settings):
         """Turns an earlier version's agent table (the options of every algorithm) into this
         algorithm's, in place; ``config`` is the whole configuration.  Nothing by default."""
 
+    def carry_over(self) -> None:
+        """This algorithm's own rule for moving its pendulum settings to another task
+        (``mlac.defaults.carry_over`` moves the shared ones); nothing by default."""
+
+    def resolve(self, config: Any, task: Any) -> None:
+        """Fills, in the experiment's configuration ``config``, what this algorithm takes
+        from the task (``mlac.defaults.resolve``); nothing by default.
+
+        Raises:
+          ConfigError: When the configuration does not fit the task.
+        """
+
     def check(self) -> None:
         self.need(0 <= self.gamma < 1, "gamma", "in [0, 1)")
         self.need_finite("reward_scale", 0, strict=True)

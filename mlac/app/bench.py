@@ -8,6 +8,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from mlac import registry
+
 PI = math.pi
 
 
@@ -194,13 +196,12 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
 #: The approximator ``mlac bench`` times every algorithm with on other environments than the
 #: pendulum: LLR, whose presets carry over to any task (an RBF grid grows exponentially with
 #: the state's dimension).
-OTHER_ENV_APPROXIMATOR = "llr"
+OTHER_ENV_APPROXIMATOR = registry.DEFAULT_APPROXIMATOR
 
 
 def registered_combinations() -> tuple[tuple[str, str], ...]:
     """Every registered (algorithm, approximator) pair (``mlac.registry``), in registration
     order: what ``mlac bench`` times on the pendulum."""
-    from mlac import registry
 
     return tuple(
         (algo, approx)
@@ -212,7 +213,6 @@ def registered_combinations() -> tuple[tuple[str, str], ...]:
 def other_env_combinations() -> tuple[tuple[str, str], ...]:
     """Every registered algorithm with ``OTHER_ENV_APPROXIMATOR``: what ``mlac bench`` times
     on other environments."""
-    from mlac import registry
 
     return tuple((algo, OTHER_ENV_APPROXIMATOR) for algo in registry.algorithm_names())
 
@@ -303,13 +303,11 @@ def run(json_output: bool = False, quick: bool = False, env: str | None = None) 
 
 def _hint(name: str, costs: dict[str, float]) -> str:
     """For ``step/<algo>-<approx>`` on the pendulum: the algorithm's cost hint in the
-    registry (its per-step cost relative to SAC's, by which a study starts its costliest
-    jobs first) beside the measured ratio to ``step/sac-<approx>``, to check the hint by."""
-    from mlac import registry
-
+    registry (its per-step cost relative to ``registry.COST_UNIT``'s, SAC, by which a study
+    starts its costliest jobs first) beside the measured ratio, to check the hint by."""
     for algo, approx in registered_combinations():
-        sac = costs.get(f"step/sac-{approx}")
-        if name == f"step/{algo}-{approx}" and sac:
+        unit = f"step/{registry.COST_UNIT}-{approx}"
+        if name == f"step/{algo}-{approx}" and costs.get(unit):
             hint = registry.algorithm(algo).cost
-            return f"; {costs[name] / sac:.2f} x step/sac-{approx}, cost hint {hint:g}"
+            return f"; {costs[name] / costs[unit]:.2f} x {unit}, cost hint {hint:g}"
     return ""

@@ -44,6 +44,8 @@ import numpy as np
 from numba import njit
 from scipy import optimize
 
+from mlac.angles import TWO_PI
+
 #: The environments whose optimum this module computes: the swing-up is deterministic (one
 #: initial state); the balance task draws its initial angle, so it has no single optimum.
 SUPPORTED_ENVS: tuple[str, ...] = ("pendulum/swingup",)
@@ -60,8 +62,6 @@ N_POLICY_INPUTS = 601
 FTOL = 1e-15
 GTOL = 1e-10
 MAXITER = 20000
-
-TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True)

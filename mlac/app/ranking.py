@@ -12,11 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mlac import config as cfg
 from mlac import registry, toml
 from mlac.app import analysis as an
 from mlac.app import yardsticks as ys
 from mlac.app.results import atomic_write_text
-from mlac.app.sweep import CRITERIA, Point, SweepResult, _get, base_config
+from mlac.app.sweep import CRITERIA, Point, SweepResult, base_config
 
 #: What each criterion means, in words.
 CRITERION_TEXT = {
@@ -96,7 +97,7 @@ def base_point(result: SweepResult) -> Point | None:
         return None
     base = base_config(result.sweep, result.points[0][1].episodes)
     for point, _ in result.points:
-        if all(_plain(_get(base, k)) == _plain(v) for k, v in point.values.items()):
+        if all(_plain(cfg.get_field(base, k)) == _plain(v) for k, v in point.values.items()):
             return point
     return None
 
@@ -423,7 +424,7 @@ def _ratio(s: Scores, base) -> float:
     """A deviation's value over the base's (the factor, after rounding an integer)."""
     if s.point.parameter is None:
         return 1.0
-    return float(s.point.values[s.point.parameter]) / float(_get(base, s.point.parameter))
+    return float(s.point.values[s.point.parameter]) / float(cfg.get_field(base, s.point.parameter))
 
 
 def _sensitivity_plot(result: SweepResult, found: list[Scores], path: Path) -> Path:

@@ -226,7 +226,7 @@ def _deviations(
                 f"unknown parameter {parameter!r} of {sweep.algo.upper()}-"
                 f"{sweep.approx.upper()}; its numeric fields: {', '.join(numeric_fields(base))}"
             )
-        value = _get(base, parameter)
+        value = cfg.get_field(base, parameter)
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise SweepError(f"parameter {parameter!r} is not a number (it is {value!r})")
         taken = {value}
@@ -246,32 +246,22 @@ def _deviations(
     return found
 
 
-def _get(config: object, dotted: str) -> object:
-    for part in dotted.split("."):
-        config = getattr(config, part)
-    return config
-
-
 def numeric_fields(config: ExperimentConfig) -> list[str]:
     """The dotted names of a configuration's numeric (int or float) fields."""
-    return [
-        n
-        for n in cfg.field_names(config)
-        if isinstance(_get(config, n), int | float) and not isinstance(_get(config, n), bool)
-    ]
+    values = {n: cfg.get_field(config, n) for n in cfg.field_names(config)}
+    return [n for n, v in values.items() if isinstance(v, int | float) and not isinstance(v, bool)]
 
 
 def default_parameters(config: ExperimentConfig) -> tuple[str, ...]:
     """The parameters ``mlac sensitivity`` deviates by default: each role's learning rate
-    where it learns by one, each LLR role's number of neighbours, and the critic's trace
-    decay (Table I's tuned quantities)."""
+    where it learns by one, the fields its kind tunes (``ApproximatorConfig.TUNED``: an
+    LLR's number of neighbours), and the critic's trace decay (Table I's tuned quantities)."""
     found = []
     for role in config.roles:
         approximator = getattr(config, role)
         if approximator.learning_rate > 0:
             found.append(f"{role}.learning_rate")
-        if approximator.kind == "llr":
-            found.append(f"{role}.neighbours")
+        found.extend(f"{role}.{name}" for name in approximator.TUNED)
     return (*found, "critic.lam")
 
 

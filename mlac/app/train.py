@@ -89,9 +89,11 @@ def train(
     A run resumes: each seed's result is written to the run folder's results store as it
     arrives (``seeds/seed-SS.npz``, ``mlac.app.store``), and a call with the same
     configuration on the same folder runs only the seeds not there (the others, diverged
-    ones included, are kept).  ``config.json`` is written first: until every seed has its
-    result it says ``"finished": false`` and names the ``"missing_seeds"``, and an
-    interrupted call says so on ``stream``.
+    ones included, are kept).  The folder's results are all the seeds of its store: a call
+    with other seeds adds them (``returns.csv`` and the curve hold every seed).
+    ``config.json`` is written first: until every seed has its result it says
+    ``"finished": false`` and names the ``"missing_seeds"``, and an interrupted call says so
+    on ``stream``.
 
     Args:
       config: The configuration; the fields its task implies are filled first
@@ -140,22 +142,24 @@ def train(
         for path in earlier if force else ():
             shutil.rmtree(path) if path.is_dir() else path.unlink()
         out.mkdir(parents=True, exist_ok=True)
-        found, paths = store.pending(out, {STORE: config}, max(seeds) + 1, stream)
-        jobs = [dataclasses.replace(j, agent=True) for j in found if j.seed in set(seeds)]
+        # The folder's results are every seed in its store: those of earlier calls too.
+        held = sorted(set(seeds) | _stored_seeds(out))
+        found, paths = store.pending(out, {STORE: config}, max(held) + 1, stream)
+        jobs = [dataclasses.replace(j, agent=True) for j in found if j.seed in set(held)]
         waiting = {job.seed for job in jobs}
         done = {
             s: read_experiment(_result(out, s), config.episodes, digest)
-            for s in seeds
+            for s in held
             if s not in waiting
         }
-        _write_config(out, config, seeds, done, 0.0)  # "finished": false until all ran
+        _write_config(out, config, held, done, 0.0)  # "finished": false until all ran
     except BaseException:
         if connected is not None:
             connected.close()
         raise
     if done and jobs:
         print(
-            f"mlac: resuming {out}: {len(done)} of {len(seeds)} seed(s) on disk, running "
+            f"mlac: resuming {out}: {len(done)} of {len(held)} seed(s) on disk, running "
             f"{len(jobs)}",
             file=stream,
         )
@@ -176,13 +180,13 @@ def train(
             done[seed] = (output.returns, output.wall_time, output.error)
         returns = {seed: done[seed][0] for seed in sorted(done)}
         errors = {seed: done[seed][2] for seed in sorted(done) if done[seed][2]}
-        missing = [seed for seed in seeds if seed not in done]
+        missing = [seed for seed in held if seed not in done]
         if returns:
             _write_outputs(out, config, returns, x_axis)
-            _write_config(out, config, seeds, done, wall)
+            _write_config(out, config, held, done, wall)
         if missing:
             print(
-                f"mlac: {out} is unfinished ({len(returns)} of {len(seeds)} seed(s) done; "
+                f"mlac: {out} is unfinished ({len(returns)} of {len(held)} seed(s) done; "
                 f'config.json says "finished": false); the same command runs the rest',
                 file=stream,
             )
@@ -194,6 +198,12 @@ def train(
 
         result.video = render_agent(first, first.with_suffix(".mp4")).path
     return result
+
+
+def _stored_seeds(out: Path) -> set[int]:
+    """The seeds with a result file in the run folder's store (valid or not)."""
+    names = (path.stem for path in (out / STORE).glob("seed-*.npz"))
+    return {int(name[5:]) for name in names if name[5:].isdigit()}
 
 
 def _result(out: Path, seed: int) -> Path:

@@ -35,9 +35,9 @@ The baselines are cached per task and seed: in memory, and on disk as one JSON f
 (atomic writes) under ``$MLAC_CACHE_DIR/yardsticks``, ``MLAC_CACHE_DIR`` defaulting to
 ``$XDG_CACHE_HOME/mlac``, else ``~/.cache/mlac``.  A task is keyed by a digest of the fields
 that define its environment (``env``, ``task_kwargs``, ``environment_kwargs``,
-``action_repeat``), the content of a ``mjcf:`` model file, the versions of MuJoCo and
-dm-control and ``BASELINE_VERSION``; a change of one of this package's own models needs the
-cache cleared (delete the folder).
+``action_repeat``), the content of the files that define the task (a ``mjcf:`` model file;
+this package's own domain module and model), the versions of MuJoCo and dm-control and
+``BASELINE_VERSION``.
 """
 
 from __future__ import annotations
@@ -111,12 +111,11 @@ class Task:
             "version": BASELINE_VERSION,
             "packages": _versions(),
         }
-        path = _model_file(self.env)
-        if path is not None:
+        for name, path in _definition_files(self.env).items():
             try:
-                data["model"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+                data[name] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
             except OSError:
-                data["model"] = None
+                data[name] = None
         text = json.dumps(data, sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -276,7 +275,7 @@ def suite_bound(config: object) -> float | None:
     if key not in _FACTS:
         environment = make_environment(task, 0)
         inner = getattr(environment, "environment", environment)  # through an action repeat
-        steps = getattr(inner, "_step_limit", math.inf)
+        steps = envs.model_info(inner).step_limit
         _FACTS[key] = float(round(steps)) if math.isfinite(steps) else None
     return _FACTS[key]
 
@@ -381,14 +380,29 @@ def _write(key: str, task: Task, policy: str, values: dict[int, float]) -> None:
         pass
 
 
-def _model_file(env: str) -> str | None:
+def _definition_files(env: str) -> dict[str, str]:
+    """The files that define a task besides its keywords: a ``mjcf:`` model file; for this
+    package's own domains, the domain's module and its MJCF model (so that editing either
+    invalidates the cache); none for a suite task (its package's version is in the key)."""
     if not isinstance(env, str):
-        return None
+        return {}
     if env.startswith("mjcf:"):
-        return os.path.expanduser(env[len("mjcf:") :])
+        return {"model": os.path.expanduser(env[len("mjcf:") :])}
     if env.endswith(".xml"):
-        return os.path.expanduser(env)
-    return None
+        return {"model": os.path.expanduser(env)}
+    import importlib
+
+    import envs
+
+    try:
+        name = envs.registry.parse(env)
+        if name.source != "envs":
+            return {}
+        module = importlib.import_module(f"envs.{name.domain}")
+    except (ValueError, ImportError):
+        return {}
+    model = Path(next(iter(envs.models.__path__))) / f"{name.domain}.xml"
+    return {"domain": module.__file__, "model": str(model)}
 
 
 @functools.lru_cache(maxsize=1)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -64,6 +64,10 @@ class ApproximatorConfig(Settings):
     kind: str = ""
     learning_rate: float = 0.1
     lam: float = 0.0
+
+    #: The kind's fields Table I tunes besides the learning rate (what ``mlac sensitivity``
+    #: deviates by default).
+    TUNED: ClassVar[tuple[str, ...]] = ()
 
     def check(self) -> None:
         self.need_finite("learning_rate", 0)

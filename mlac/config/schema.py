@@ -33,6 +33,7 @@ __all__ = [
     "blank",
     "field_names",
     "from_dict",
+    "get_field",
     "load_toml",
     "optional_role_default",
     "set_field",
@@ -351,6 +352,13 @@ def set_where_present(
         for key in having:
             configs[key] = set_field(configs[key], name, value)
     return configs
+
+
+def get_field(config: Any, dotted: str) -> Any:
+    """The value of the field named by a dotted name, e.g. ``critic.learning_rate``."""
+    for part in dotted.split("."):
+        config = getattr(config, part)
+    return config
 
 
 def field_names(config: Any, prefix: str = "") -> list[str]:

@@ -1,4 +1,4 @@
-"""Tests of the local linear regression approximator (mlac.approximators.llr.LLR)."""
+"""Tests of the local linear regression approximator (mlac.approximators.llr.fast.LLR)."""
 
 from __future__ import annotations
 

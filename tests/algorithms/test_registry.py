@@ -4,6 +4,10 @@ through the configuration, the reference episode, ``mlac train`` and ``mlac benc
 from __future__ import annotations
 
 import csv
+import importlib
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,16 +26,13 @@ PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
 
 @pytest.fixture
 def toys(monkeypatch):
-    """Registers the toy algorithm and approximator of ``tests/plugins`` for one test."""
+    """Registers the toy algorithm and approximator of ``tests/plugins`` for one test: the
+    plug-in module ``toy_plugins`` holds the one registry line of each."""
     monkeypatch.syspath_prepend(str(PLUGINS))
     monkeypatch.setattr(registry, "_ALGORITHMS", dict(registry._ALGORITHMS))
     monkeypatch.setattr(registry, "_APPROXIMATORS", dict(registry._APPROXIMATORS))
-    from toy_affine.settings import AffineConfig
-    from toy_sign_sac.settings import SignSACConfig
-
-    # The one line each that adds them:
-    registry.register_algorithm(registry.AlgorithmSpec(name="sign-sac", label="Sign-SAC", settings=SignSACConfig, roles=("critic", "actor"), agent="toy_sign_sac.agent:SignSAC", reference="toy_sign_sac.reference:SignSACReference"))  # noqa: E501  # fmt: skip
-    registry.register_approximator(registry.ApproximatorSpec(name="affine", label="Affine", settings=AffineConfig, fast="toy_affine.fast:Affine", reference="toy_affine.fast:Affine"))  # noqa: E501  # fmt: skip
+    monkeypatch.delitem(sys.modules, "toy_plugins", raising=False)
+    importlib.import_module("toy_plugins")
 
 
 def test_the_builtins_are_registered():
@@ -89,3 +90,20 @@ def test_the_toys_train_through_mlac_train_and_appear_in_mlac_bench(toys, tmp_pa
     assert main(["bench", "--quick"]) == 0
     printed = capsys.readouterr().out
     assert "sign-sac" in printed.lower() and "affine" in printed.lower()
+
+
+@pytest.mark.dask
+def test_a_plugin_named_in_mlac_plugins_runs_on_dask_workers(tmp_path):
+    """Worker processes register the plug-ins too (``MLAC_PLUGINS``): two seeds on a local
+    cluster of two workers give the in-process results."""
+    env = {**os.environ, "MLAC_PLUGINS": "toy_plugins", "PYTHONPATH": str(PLUGINS)}
+    argv = [sys.executable, "-m", "mlac.app.cli", "train", "--algo", "sign-sac"]
+    argv += ["--approx", "affine", "--episodes", "2", "--seeds", "2", "--quiet"]
+    for workers in ("1", "2"):
+        out = tmp_path / workers
+        run = subprocess.run([*argv, "--workers", workers, "--out", str(out)], env=env,
+                             capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert run.returncode == 0, run.stderr
+    assert (tmp_path / "1" / "returns.csv").read_text() == (
+        tmp_path / "2" / "returns.csv"
+    ).read_text()

@@ -210,14 +210,22 @@ def test_an_interrupted_train_says_it_is_unfinished_and_a_rerun_runs_only_the_re
     assert all((out / f"agent-seed{s}.npz").is_file() for s in range(3))
     ran.clear()
     assert main(argv) == 0 and ran == []  # finished: nothing to run
+    more = [*argv[:7], "--seed", "5", *argv[9:]]  # another seed adds to the folder's results
+    assert main(more) == 0 and ran == [5]
+    meta = json.loads((out / "config.json").read_text())
+    assert meta["finished"] is True and meta["seeds"] == [0, 1, 2, 5]
+    assert sorted({seed for seed, _ in read_returns(out)}) == [0, 1, 2, 5]
+    ran.clear()
     fresh = tmp_path / "fresh"
     assert main([*argv[:-3], "--out", str(fresh), "--quiet"]) == 0
-    assert read_returns(fresh) == read_returns(out)  # resumed, bit for bit the same
+    resumed = {k: v for k, v in read_returns(out).items() if k[0] < 3}
+    assert read_returns(fresh) == resumed  # resumed, bit for bit the same
     other = [*argv, "--set", "critic.learning_rate=0.5"]
     assert main(other) == 2  # another configuration is refused...
     assert "another configuration); use --force" in capsys.readouterr().err
     ran.clear()
     assert main([*other, "--force"]) == 0 and sorted(ran) == [0, 1, 2]  # ...or replaced
+    assert json.loads((out / "config.json").read_text())["seeds"] == [0, 1, 2]
 
 
 @pytest.mark.slow

@@ -9,6 +9,7 @@ from mlac.agents.base import Agent
 from mlac.agents.mlac.settings import MLACConfig
 from mlac.approximators.base import Approximator
 from mlac.errors import ConfigError
+from mlac.registry import AlgorithmSpec
 from mlac.rules import reward_gradient_source, saturation_limits
 from mlac.spec import TaskInfo
 
@@ -45,8 +46,9 @@ class MLAC(Agent):
         task: TaskInfo,
         approximators: dict[str, Approximator],
         rng: np.random.Generator,
+        spec: AlgorithmSpec | None = None,
     ) -> None:
-        super().__init__(settings, task, approximators, rng)
+        super().__init__(settings, task, approximators, rng, spec)
         self.actor = self.approximators["actor"]
         self.process = self.approximators["process"]
         self.actor_error = np.zeros(self._m)

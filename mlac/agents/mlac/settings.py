@@ -6,6 +6,8 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 from mlac.agents.settings import AgentConfig
+from mlac.errors import ConfigError
+from mlac.rules import reward_gradient_source
 
 
 @dataclass
@@ -57,6 +59,39 @@ class MLACConfig(AgentConfig):
         agent["zero_gradient_near_bounds"] = zero == "always" or (
             zero == "rbf" and process_kind == "rbf"
         )
+
+    def carry_over(self) -> None:
+        """On another task dr/du comes from wherever that task allows ("auto")."""
+        self.reward_gradient = "auto"
+
+    def resolve(self, config: Any, task: Any) -> None:
+        """The source of dr/du: the task's where it gives one, else a learned reward model
+        (the optional ``reward`` role, added with its default where it is missing)."""
+        from mlac.config.schema import optional_role_default
+
+        if self.gradient == "eq3":
+            if config.reward is not None:
+                raise ConfigError(
+                    "reward (a learned reward model) is used only with agent.gradient = "
+                    "'reward'; remove it or set agent.gradient = 'reward'"
+                )
+            return
+        has_gradient = task.reward_input_gradient is not None
+        self.reward_gradient = reward_gradient_source(self.reward_gradient, has_gradient)
+        if self.reward_gradient == "task":
+            if not has_gradient:
+                raise ConfigError(
+                    f"agent.reward_gradient = 'task', but {config.env} gives no reward "
+                    f"derivative dr/du; set agent.reward_gradient = 'learned' (a learned reward "
+                    f"model) or agent.gradient = 'eq3'"
+                )
+            if config.reward is not None:
+                raise ConfigError(
+                    "reward (a learned reward model) is used only with agent.reward_gradient "
+                    "= 'learned'; remove it or set agent.reward_gradient = 'learned'"
+                )
+        elif config.reward is None:
+            config.reward = optional_role_default(config, "reward")
 
     def check(self) -> None:
         super().check()

@@ -10,6 +10,7 @@ from mlac.agents.base import Agent
 from mlac.agents.rmac.settings import RMACConfig
 from mlac.angles import wrap_angle
 from mlac.approximators.base import Approximator
+from mlac.registry import AlgorithmSpec
 from mlac.rules import explores
 from mlac.spec import TaskInfo
 
@@ -38,8 +39,9 @@ class RMAC(Agent):
         task: TaskInfo,
         approximators: dict[str, Approximator],
         rng: np.random.Generator,
+        spec: AlgorithmSpec | None = None,
     ) -> None:
-        super().__init__(settings, task, approximators, rng)
+        super().__init__(settings, task, approximators, rng, spec)
         self.process = self.approximators["process"]
         self.reference = self.approximators["reference"]
         self.corners = np.array(list(itertools.product(*zip(self._low, self._high, strict=True))))

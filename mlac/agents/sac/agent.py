@@ -7,6 +7,7 @@ import numpy as np
 from mlac.agents.base import Agent
 from mlac.agents.sac.settings import SACConfig
 from mlac.approximators.base import Approximator
+from mlac.registry import AlgorithmSpec
 from mlac.spec import TaskInfo
 
 
@@ -26,8 +27,9 @@ class SAC(Agent):
         task: TaskInfo,
         approximators: dict[str, Approximator],
         rng: np.random.Generator,
+        spec: AlgorithmSpec | None = None,
     ) -> None:
-        super().__init__(settings, task, approximators, rng)
+        super().__init__(settings, task, approximators, rng, spec)
         self.actor = self.approximators["actor"]
         self._next_before_update = settings.update_order == "algorithm1"
 

@@ -21,7 +21,8 @@ EXPERIMENTS, EPISODES = 30, 600
 #: A difference of returns the paper calls "much" (and the bound of "slightly").
 MUCH = 200.0
 #: A finished experiment whose last-50 mean is below this failed: the swing-up's own level
-#: (``envs.pendulum.FAILURE_LEVELS``), which its yardsticks give (``mlac.app.yardsticks``).
+#: (``envs.pendulum.FAILURE_LEVELS``, the same number: tested), which its yardsticks give
+#: (``mlac.app.yardsticks``); written out here so that the CLI loads no MuJoCo to read it.
 FAIL_LEVEL = -1500.0
 #: A return of -1000: swung up and balancing (``envs.pendulum.SUCCESS_LEVELS``).
 SWUNG_UP = -1000.0

@@ -56,7 +56,6 @@ from mlac.approximators._angles import wrap_difference_scalar, wrap_scalar
 
 PI = math.pi
 
-#: Relative singular-value cut-off of the minimum-norm least-squares slope.
 #: Most sweeps of the one-sided Jacobi SVD (2-3 suffice for 2-3 inputs).
 MAX_SWEEPS = 60
 _EPS = 2.220446049250313e-16

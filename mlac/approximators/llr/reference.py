@@ -97,7 +97,7 @@ def strictly_inside_box(offsets: np.ndarray) -> bool:
 class ReferenceLLR:
     """Local linear regression over a memory of at most ``memory_size`` samples (Sec. IV-B).
 
-    The reference for ``mlac.approximators.llr.LLR``: the same constructor arguments, the same
+    The reference for ``mlac.approximators.llr.fast.LLR``: the same constructor arguments, the same
     results. Each memory row holds an input (angles wrapped to [-pi, pi)), an output, a
     redundancy score and an eligibility trace. A query at x (``query``):
 

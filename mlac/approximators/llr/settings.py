@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -48,6 +48,8 @@ class LLRConfig(ApproximatorConfig):
     score: Literal["distance", "residual"] = "distance"
     rcond: float = RCOND
     cache_size: int = 4
+
+    TUNED: ClassVar[tuple[str, ...]] = ("neighbours",)
 
     def check(self) -> None:
         super().check()

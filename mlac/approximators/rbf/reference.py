@@ -88,7 +88,7 @@ def feature_gradients(
 class ReferenceRBF:
     """y = theta^T phi(x) with the normalized RBFs of eqs. (6)-(7) on an equidistant grid.
 
-    The reference for ``mlac.approximators.rbf.RBF``: the same constructor arguments, the same
+    The reference for ``mlac.approximators.rbf.fast.RBF``: the same constructor arguments, the same
     results. Learning is the gradient step with accumulating eligibility traces,
     z <- trace_decay * z + phi(x), theta[:, o] += learning_rate * error[o] * z (eqs. (1b)-(1c),
     (2) and (5) of the paper, with ``error`` the TD error, delta * Delta u or the model's

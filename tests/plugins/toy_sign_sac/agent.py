@@ -12,8 +12,8 @@ class SignSAC(Agent):
 
     NAME = "sign-sac"  # its name in mlac.registry
 
-    def __init__(self, settings, task, approximators, rng) -> None:
-        super().__init__(settings, task, approximators, rng)
+    def __init__(self, settings, task, approximators, rng, spec=None) -> None:
+        super().__init__(settings, task, approximators, rng, spec)
         self.actor = self.approximators["actor"]
         self._sign = settings.actor_error == "sign"
 
