@@ -150,10 +150,10 @@ def _sensitivity(args: argparse.Namespace) -> int:
 
     fixed = sw.toml_overrides(args.config) if args.config else {}
     fixed |= dict(args.set or ())
-    base = sw.Sweep(args.algo, args.approx, args.tuning, fixed)
-    config = sw.base_config(base, args.episodes)
-    parameters = args.params or sw.default_parameters(config)
-    sweep = sw.Sweep(args.algo, args.approx, args.tuning, fixed, {}, parameters, args.factors)
+    sweep = sw.sensitivity(
+        args.algo, args.approx, args.tuning, fixed, args.episodes, args.params or (), args.factors
+    )
+    config = sw.base_config(sweep, args.episodes)
     out = Path(args.out or run_folder(config, args.tuning, "runs/sensitivity"))
     result = _run_points(args, sweep, out)
     _report_divergences(result)

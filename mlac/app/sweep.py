@@ -265,6 +265,23 @@ def default_parameters(config: ExperimentConfig) -> tuple[str, ...]:
     return (*found, "critic.lam")
 
 
+def sensitivity(
+    algo: str,
+    approx: str,
+    tuning: str,
+    fixed: dict[str, object],
+    episodes: int,
+    parameters: Sequence[str] = (),
+    factors: Sequence[float] = FACTORS,
+) -> Sweep:
+    """The one-at-a-time study (``mlac sensitivity``) around the configuration of a preset
+    with ``fixed`` overrides: each of ``parameters`` (default: ``default_parameters`` of
+    that configuration) times each of ``factors``, the others at their values."""
+    around = Sweep(algo, approx, tuning, fixed)
+    parameters = tuple(parameters) or default_parameters(base_config(around, episodes))
+    return Sweep(algo, approx, tuning, fixed, {}, parameters, tuple(factors))
+
+
 # ----------------------------------------------------------------------------- running
 
 

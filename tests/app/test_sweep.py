@@ -202,7 +202,7 @@ def test_sensitivity_deviates_one_parameter_at_a_time(tmp_path):
     assert lams == pytest.approx([0.325, 0.455, 0.91])  # x2 = 1.3 is not allowed: left out
     for p, c in found[1:]:  # the others stay at the base values
         other = "critic.lam" if p.parameter == "critic.neighbours" else "critic.neighbours"
-        assert sw._get(c, other) == sw._get(found[0][1], other)
+        assert cfg.get_field(c, other) == cfg.get_field(found[0][1], other)
     defaults = sw.default_parameters(found[0][1])
     assert defaults == (
         "critic.learning_rate",
