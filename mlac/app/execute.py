@@ -43,6 +43,7 @@ from tqdm import tqdm
 
 from mlac.app.experiment import run_experiment
 from mlac.app.results import config_hash, experiment_contents
+from mlac.app.tasks import Resolved
 from mlac.config import from_dict
 from mlac.errors import WorkersLost
 
@@ -110,7 +111,9 @@ def run_job(
     """Runs one learning experiment: the public job entry point of every executor.
 
     Args:
-      config: The resolved configuration as a dict (``to_dict``; as in ``config.json``).
+      config: The resolved configuration as a dict (``to_dict``; as in ``config.json``),
+        which runs as it is (``mlac.app.tasks.Resolved``: no environment built to resolve
+        it again).
       seed: The experiment's seed.
       agent: Also return the agent file's contents (the agent at the start of its final
         episode), unless the experiment diverged.
@@ -122,7 +125,7 @@ def run_job(
       The result file's contents, and the agent file's when asked for.  A diverged
       experiment is a result too: its episodes so far and why it stopped.
     """
-    experiment = from_dict(config)
+    experiment = from_dict(config)  # resolved by the caller: run as it is (no second pass)
     count = [0]
 
     def on_episode(episode) -> None:
@@ -131,7 +134,7 @@ def run_job(
             report(count[0], float(episode.episode_return))
 
     with compile_notice(compiling):
-        outcome = run_experiment(experiment, seed, on_episode)
+        outcome = run_experiment(Resolved(experiment), seed, on_episode)
     contents = experiment_contents(
         outcome.returns, seed, config_hash(experiment), outcome.wall_time, outcome.error
     )

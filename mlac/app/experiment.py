@@ -15,7 +15,7 @@ import numpy as np
 from dm_control.rl.control import PhysicsError
 
 from mlac.agents import Agent, DivergenceError, make_agent
-from mlac.app.tasks import make_environment, resolve_config, task_info
+from mlac.app.tasks import Resolved, make_environment, resolve, task_info
 from mlac.config import ExperimentConfig, from_dict, to_dict, upgrade
 from mlac.loop import EnvironmentLoop, EpisodeResult
 from mlac.spec import TaskInfo
@@ -72,7 +72,7 @@ def build_experiment(config: ExperimentConfig, seed: int) -> tuple[object, Agent
 
 
 def run_experiment(
-    config: ExperimentConfig,
+    config: ExperimentConfig | Resolved,
     seed: int,
     on_episode: Callable[[EpisodeResult], None] | None = None,
 ) -> ExperimentResult:
@@ -82,12 +82,13 @@ def run_experiment(
     task's random state both derive from ``np.random.SeedSequence(seed)``.
 
     Args:
-      config: The resolved configuration.
+      config: The configuration: a ``Resolved`` one runs as it is; any other is resolved
+        first (``mlac.app.tasks.resolve``).
       seed: The experiment's seed.
       on_episode: Called after every episode (progress).
     """
     start = time.perf_counter()
-    config = resolve_config(config)  # a resolved configuration stays as it is
+    config = resolve(config).config
     environment, agent = build_experiment(config, seed)
     returns: list[float] = []
     hooks = [lambda episode: returns.append(episode.episode_return)]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import dm_env
 import numpy as np
@@ -158,8 +159,28 @@ def configure(
     return resolve_config(config)  # which also makes a model file's path absolute
 
 
+@dataclass(frozen=True)
+class Resolved:
+    """A configuration resolved for its task, once (``resolve``): every field the task
+    implies is filled and a model file's path is absolute.  ``run_experiment`` and the jobs of
+    the execution layer run it as it is, building the environment only to run it.
+
+    Attributes:
+      config: The resolved configuration.
+    """
+
+    config: ExperimentConfig
+
+
+def resolve(config: ExperimentConfig | Resolved) -> Resolved:
+    """``config`` resolved (``resolve_config``); a ``Resolved`` is returned as it is."""
+    return config if isinstance(config, Resolved) else Resolved(resolve_config(config))
+
+
 def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
-    """``config`` with the fields its task implies filled where empty (``mlac.defaults``).
+    """``config`` with the fields its task implies filled where empty (``mlac.defaults``):
+    one environment is built (seed ``WARMUP_SEED``) for the task's sizes and ranges, and for a
+    warm-up where the task states no ranges.
 
     Raises:
       ConfigError: When a field does not fit the task (``mlac.defaults.resolve``).

@@ -87,10 +87,10 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
     import mlac.app.execute as execute
     from mlac.app.experiment import run_experiment
 
-    def flaky(config, seed, on_episode=None):
+    def flaky(resolved, seed, on_episode=None):  # a job's configuration is Resolved
         if seed == 1:
-            config.critic.learning_rate = 1e300
-        return run_experiment(config, seed, on_episode)
+            resolved.config.critic.learning_rate = 1e300
+        return run_experiment(resolved, seed, on_episode)
 
     monkeypatch.setattr(execute, "run_experiment", flaky)
     out = tmp_path / "run"

@@ -239,3 +239,20 @@ def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):
                 )
             killer.join()
             client.close()
+
+
+def test_a_job_runs_its_resolved_configuration_without_resolving_it_again(monkeypatch):
+    """Resolution is one pass: a job (a resolved configuration's dict) builds the environment
+    only to run; ``run_experiment`` resolves only what is not ``Resolved``."""
+    from mlac import config as cfg
+    from mlac.app import execute, experiment, tasks
+
+    config = tasks.resolve_config(cfg.set_field(cfg.preset("sac", "llr"), "episodes", 2))
+    calls = []
+    real = tasks.resolve_config
+    monkeypatch.setattr(tasks, "resolve_config", lambda c: calls.append(c) or real(c))
+    direct = execute.run_job(cfg.to_dict(config), 3)
+    assert calls == []
+    again = experiment.run_experiment(config, 3)  # an ExperimentConfig: resolved first
+    assert len(calls) == 1
+    assert direct.returns.tolist() == again.returns.tolist()
