@@ -129,6 +129,14 @@ def test_train_on_a_suite_task_draws_its_own_yardsticks(tmp_path, monkeypatch):
     train(config, [0, 1], tmp_path, workers=1, progress=False)
     assert (tmp_path / "curve.png").is_file()
     lines = drawn["yardsticks"]
+    # the same through the command line: mlac train --env dm_control:cartpole/balance
+    from mlac.app.cli import main
+
+    argv = ["train", "--algo", "sac", "--approx", "llr", "--env", BALANCE, "--episodes", "2"]
+    argv += ["--seeds", "2", "--workers", "1", "--set", "ranges.warmup_episodes=1"]
+    drawn.clear()
+    assert main([*argv, "--out", str(tmp_path / "cli"), "--quiet"]) == 0
+    assert drawn["yardsticks"] == lines
     nothing = ys.baseline(config, "zero", [0, 1]).mean()
     random = ys.baseline(config, "random", [0, 1]).mean()
     assert lines == {
