@@ -18,8 +18,10 @@ use, so ``import mlac.config`` stays light.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +40,7 @@ __all__ = [
     "approximator_of",
     "register_algorithm",
     "register_approximator",
+    "restored",
 ]
 
 
@@ -148,6 +151,20 @@ def register_approximator(spec: ApproximatorSpec) -> ApproximatorSpec:
     """Adds (or replaces) an approximator kind; returns its spec."""
     _APPROXIMATORS[spec.name] = spec
     return spec
+
+
+@contextlib.contextmanager
+def restored() -> Iterator[None]:
+    """Restores the registry as it is now when the block ends: for tests and scripts that
+    register (or replace) algorithms and approximators for a while."""
+    algorithms, approximators = dict(_ALGORITHMS), dict(_APPROXIMATORS)
+    try:
+        yield
+    finally:
+        _ALGORITHMS.clear()
+        _ALGORITHMS.update(algorithms)
+        _APPROXIMATORS.clear()
+        _APPROXIMATORS.update(approximators)
 
 
 def algorithm_names() -> tuple[str, ...]:

@@ -29,10 +29,10 @@ def toys(monkeypatch):
     """Registers the toy algorithm and approximator of ``tests/plugins`` for one test: the
     plug-in module ``toy_plugins`` holds the one registry line of each."""
     monkeypatch.syspath_prepend(str(PLUGINS))
-    monkeypatch.setattr(registry, "_ALGORITHMS", dict(registry._ALGORITHMS))
-    monkeypatch.setattr(registry, "_APPROXIMATORS", dict(registry._APPROXIMATORS))
     monkeypatch.delitem(sys.modules, "toy_plugins", raising=False)
-    importlib.import_module("toy_plugins")
+    with registry.restored():
+        importlib.import_module("toy_plugins")
+        yield
 
 
 def test_the_builtins_are_registered():

@@ -298,11 +298,10 @@ def toy_algorithm():
 
     from mlac import registry
 
-    spec = registry.register_algorithm(
-        replace(registry.algorithm("sac"), name="toy", label="TOY", cost=0.5)
-    )
-    yield spec
-    registry._ALGORITHMS.pop("toy")
+    with registry.restored():
+        yield registry.register_algorithm(
+            replace(registry.algorithm("sac"), name="toy", label="TOY", cost=0.5)
+        )
 
 
 def test_a_registered_algorithm_is_a_choice_of_the_cli_and_a_pair_of_the_bench(toy_algorithm):

@@ -162,10 +162,17 @@ def test_every_yardstick_has_a_line_style_of_its_own():
     assert len({str(s["ls"]) for s in given}) == 3
 
 
-def test_the_paper_study_is_its_own_object(monkeypatch):
+def test_the_paper_study_is_its_own_object():
+    with registry.restored():
+        _the_paper_study_is_its_own_object()
+    assert registry.algorithm_names() == ("sac", "mlac", "rmac")  # restored
+    assert registry.algorithm("sac").colour == "tab:blue"
+
+
+def _the_paper_study_is_its_own_object():
     # a newly registered algorithm does not silently enter the paper's study
     toy = dataclasses.replace(registry.algorithm("sac"), name="toy", label="TOY")
-    monkeypatch.setitem(registry._ALGORITHMS, "toy", toy)
+    registry.register_algorithm(toy)
     assert "toy" in registry.algorithm_names()
     names = reproduce.study_configs(["quick", "best"], 5)
     assert list(names) == list(paper.CONFIGURATIONS) == paper.names()
@@ -174,6 +181,6 @@ def test_the_paper_study_is_its_own_object(monkeypatch):
     from mlac.app import report
 
     recoloured = dataclasses.replace(registry.algorithm("sac"), colour="tab:olive")
-    monkeypatch.setitem(registry._ALGORITHMS, "sac", recoloured)
+    registry.register_algorithm(recoloured)
     assert report.style("sac", "rbf") == {"color": "tab:olive", "ls": "--"}
     assert paper.label_of("best_rmac_llr") == "RMAC-LLR"
