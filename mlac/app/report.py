@@ -20,9 +20,6 @@ from mlac.app.results import atomic_write_text
 
 __all__ = ["figures", "load_reference_runs", "metrics_table", "study_yardsticks", "write_report"]
 
-FIGURES = paper.FIGURES
-TUNING_TEXT = paper.TUNING_TEXT
-
 
 def style(algo: str, approx: str) -> dict[str, str]:
     """A curve's style in the figures: the algorithm's colour and the approximator's line
@@ -52,7 +49,7 @@ def figures(
     the greedy final episode as a marker of its own; the task's yardsticks (``sticks``)."""
     out = Path(out)
     paths = []
-    for fig, (tuning, shows) in FIGURES.items():
+    for fig, (tuning, shows) in paper.FIGURES.items():
         names = [n for n in returns if n.startswith(f"{tuning}_")]
         target = out / f"{fig}.png"
         if not names:
@@ -76,7 +73,7 @@ def figures(
             xlim = ((span[0] - 1) * minutes, span[1] * minutes)
             first_or_last = "first" if shows == "first50" else "last"
             part = f"{first_or_last} {span[1] - span[0] + 1} learning episodes"
-        title = f"{fig[3:]}: {TUNING_TEXT[tuning]}, {part}"
+        title = f"{fig[3:]}: {paper.TUNING_TEXT[tuning]}, {part}"
         paths.append(
             learning_curve(
                 curves,
@@ -417,7 +414,7 @@ def _failures_markdown(table, errors, level: float) -> list[str]:
 
 
 def _figures_markdown(out: Path, returns, greedy_final, sticks: ys.Yardsticks) -> list[str]:
-    shown = [k for k in FIGURES if (out / f"{k}.png").is_file()]
+    shown = [k for k in paper.FIGURES if (out / f"{k}.png").is_file()]
     if not shown:
         return []
     greedy = any(_greedy(greedy_final, n) for n in returns)
@@ -446,7 +443,7 @@ def _figures_markdown(out: Path, returns, greedy_final, sticks: ys.Yardsticks) -
         "",
     ]
     for k in shown:
-        tuning, shows = FIGURES[k]
+        tuning, shows = paper.FIGURES[k]
         what = {"all": "all episodes", "first50": "first 50", "last50": "last 50"}[shows]
-        lines += [f"{k}: {TUNING_TEXT[tuning]}, {what}.", "", f"![{k}]({k}.png)", ""]
+        lines += [f"{k}: {paper.TUNING_TEXT[tuning]}, {what}.", "", f"![{k}]({k}.png)", ""]
     return lines

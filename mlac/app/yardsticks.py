@@ -54,6 +54,8 @@ from typing import Any
 
 import numpy as np
 
+from mlac.app.results import atomic_write_text
+
 #: Bumped when what a baseline measures changes (the policies, the episode): old caches then
 #: miss instead of answering.
 BASELINE_VERSION = 1
@@ -263,7 +265,6 @@ def suite_bound(config: object) -> float | None:
     """The largest return of a ``dm_control:`` suite task's episode (its rewards lie in
     [0, 1] per control step: the number of control steps), else None."""
     import envs
-    from mlac.app.tasks import make_environment
 
     task = Task.of(config)
     try:
@@ -271,13 +272,8 @@ def suite_bound(config: object) -> float | None:
             return None
     except ValueError:
         return None
-    key = ("bound", task.key())
-    if key not in _FACTS:
-        environment = make_environment(task, 0)
-        inner = getattr(environment, "environment", environment)  # through an action repeat
-        steps = envs.model_info(inner).step_limit
-        _FACTS[key] = float(round(steps)) if math.isfinite(steps) else None
-    return _FACTS[key]
+    steps = _timing(task)[3]  # the suite's own control steps, through an action repeat
+    return float(round(steps)) if math.isfinite(steps) else None
 
 
 def episode_seconds(config: object) -> float:
@@ -292,8 +288,9 @@ def episode_steps(config: object) -> int:
     return int(_timing(Task.of(config))[1])
 
 
-def _timing(task: Task) -> tuple[float, float, float]:
-    """(the agent's step in seconds, its steps per episode, simulated seconds per episode)."""
+def _timing(task: Task) -> tuple[float, float, float, float]:
+    """(the agent's step in seconds, its steps per episode, simulated seconds per episode,
+    the inner environment's control steps per episode, an action repeat's counted each)."""
     import envs
     from mlac.app.tasks import make_environment
 
@@ -303,7 +300,12 @@ def _timing(task: Task) -> tuple[float, float, float]:
         info = envs.model_info(environment)
         inner = envs.model_info(getattr(environment, "environment", environment))
         seconds = float(inner.control_timestep * inner.step_limit)
-        _FACTS[key] = (float(info.control_timestep), float(info.step_limit), seconds)
+        _FACTS[key] = (
+            float(info.control_timestep),
+            float(info.step_limit),
+            seconds,
+            float(inner.step_limit),
+        )
     return _FACTS[key]
 
 
@@ -372,10 +374,8 @@ def _write(key: str, task: Task, policy: str, values: dict[int, float]) -> None:
         data["version"] = BASELINE_VERSION
         stored = data.setdefault(policy, {})
         stored.update({str(s): v for s, v in values.items()})
-        path = folder / f"{key}.json"
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(data, indent=1, sort_keys=True, default=repr) + "\n")
-        tmp.replace(path)
+        text = json.dumps(data, indent=1, sort_keys=True, default=repr) + "\n"
+        atomic_write_text(folder / f"{key}.json", text)
     except OSError:
         pass
 

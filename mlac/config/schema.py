@@ -49,11 +49,6 @@ def _default_approximator() -> ApproximatorConfig:
     return registry.approximator(registry.DEFAULT_APPROXIMATOR).settings()
 
 
-def _need(obj: Any, ok: bool, name: str, allowed: str) -> None:
-    if not ok:
-        raise FieldError(name, f"must be {allowed}, got {getattr(obj, name)!r}")
-
-
 @dataclass
 class InputRanges(Settings):
     """The range of each element of the flattened state, from which the approximators'
@@ -159,9 +154,9 @@ class ExperimentConfig(Settings):
 
     def check(self) -> None:
         """Raises ``FieldError`` for a top-level field out of its range."""
-        _need(self, self.episodes >= 1, "episodes", ">= 1")
-        _need(self, self.action_repeat >= 1, "action_repeat", ">= 1")
-        _need(self, isinstance(self.env, str) and self.env != "", "env", "an environment name")
+        self.need(self.episodes >= 1, "episodes", ">= 1")
+        self.need(self.action_repeat >= 1, "action_repeat", ">= 1")
+        self.need(isinstance(self.env, str) and self.env != "", "env", "an environment name")
 
 
 def blank(algo: str, approx: str = registry.DEFAULT_APPROXIMATOR) -> ExperimentConfig:
