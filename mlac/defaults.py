@@ -31,8 +31,9 @@ sizes                  left to ``resolve``: RBF centres and ranges, LLR distance
 
 ``resolve`` fills what a task implies and a configuration leaves empty: the input ranges
 (``config.ranges``), RBF centres (``DEFAULT_CENTRES`` per input, refused beyond the feature
-budget) and centre ranges, LLR distance weights 1 / span per input, and where MLAC takes
-dr/du from (the task's, or a learned reward model).  Every filled value is written into the
+budget) and centre ranges, LLR distance weights 1 / span per input, where MLAC takes
+dr/du from (the task's, or a learned reward model), and the colored exploration's sequence
+length (the agent's steps per episode).  Every filled value is written into the
 configuration, so ``config.json`` records it; every one can be set instead by its dotted name.
 """
 
@@ -106,7 +107,11 @@ def carry_over(
 
 
 def resolve(
-    config: ExperimentConfig, task: TaskInfo, low: Sequence[float], high: Sequence[float]
+    config: ExperimentConfig,
+    task: TaskInfo,
+    low: Sequence[float],
+    high: Sequence[float],
+    steps: float = math.inf,
 ) -> ExperimentConfig:
     """The configuration with every field a task implies filled where it is empty.
 
@@ -115,6 +120,8 @@ def resolve(
       task: The task as the agents see it (sizes, angles, action bounds, dr/du).
       low: The state's input ranges where ``config.ranges`` is empty, low side, finite.
       high: As ``low``, high side.
+      steps: The agent's steps per episode: the colored exploration's sequence length
+        where ``agent.exploration.length`` is 0 (one sequence per episode).
 
     Raises:
       ConfigError: When a given field does not fit the task, an RBF grid exceeds its
@@ -133,6 +140,9 @@ def resolve(
             f"{len(config.ranges.low)} and {len(config.ranges.high)}"
         )
     config.agent.resolve(config, task)  # the algorithm's own rule (AgentConfig.resolve)
+    explore = config.agent.exploration
+    if explore.kind == "colored" and explore.length == 0 and math.isfinite(steps):
+        explore.length = max(2, int(steps))
     state_low, state_high = np.array(config.ranges.low), np.array(config.ranges.high)
     with_action = (
         np.concatenate((state_low, task.action_low)),

@@ -14,6 +14,7 @@ from mlac.agents._kernels import process_sample
 from mlac.agents.settings import AgentConfig
 from mlac.approximators.base import Approximator
 from mlac.errors import DivergenceError
+from mlac.noise import ColoredNoise, sequence_length
 from mlac.rules import explores, greedy_learning, saturate, td_error
 from mlac.spec import TaskInfo, flatten_observation
 
@@ -21,29 +22,49 @@ __all__ = ["Agent", "DivergenceError", "Exploration"]
 
 
 class Exploration:
-    """Gaussian exploration Delta u ~ N(0, sigma^2), drawn fresh on the steps that explore.
+    """The exploration term Delta u, drawn fresh on the steps that explore: N(0, sigma^2)
+    independently ("white", the paper's), or sigma times 1/f^beta noise ("colored",
+    ``mlac.noise.ColoredNoise``, a fresh sequence each episode).
 
     Which steps explore is the agent's schedule (``Agent._explores``: every ``interval``
     steps, the authors' code); between them the term is exactly zero (the draw is not held).
-    Normals are taken from the generator in blocks (the same numbers, in the same order, as
-    one draw at a time, at a fraction of the cost).
+    White normals are taken from the generator in blocks (the same numbers, in the same
+    order, as one draw at a time, at a fraction of the cost).
     """
 
     BLOCK = 4096
 
-    def __init__(self, sigma: float, interval: int, action_dim: int, rng: np.random.Generator):
+    def __init__(
+        self,
+        sigma: float,
+        interval: int,
+        action_dim: int,
+        rng: np.random.Generator,
+        kind: str = "white",
+        beta: float = 1.0,
+        length: int = 0,
+    ):
         self.sigma = float(sigma)
         self.interval = int(interval)
+        self.kind = kind
         self._rng = rng
         self._m = action_dim
         self._block = np.empty(0)
         self._next = 0
+        self._colored = ColoredNoise(beta, action_dim, length, rng) if kind == "colored" else None
         self.zero = np.zeros(action_dim)  # returned (shared, not to be modified) between draws
+
+    def restart(self) -> None:
+        """A new episode: the colored kind's next draw starts a fresh sequence."""
+        if self._colored is not None:
+            self._colored.restart()
 
     def draw(self) -> np.ndarray:
         """A fresh exploration term (a new array; ``zero`` when sigma is 0)."""
         if self.sigma == 0.0:
             return self.zero
+        if self._colored is not None:
+            return self.sigma * self._colored.draw()
         if self._next + self._m > self._block.size:
             rest = self._block[self._next :]
             fresh = self._rng.standard_normal(self.BLOCK * self._m)
@@ -99,8 +120,15 @@ class Agent(ABC):
         self.critic = approximators["critic"]
         self.gamma = float(settings.gamma)
         self._reward_scale = float(settings.reward_scale)
+        explore = settings.exploration
         self.exploration = Exploration(
-            settings.exploration.sigma, settings.exploration.interval, task.action_dim, rng
+            explore.sigma,
+            explore.interval,
+            task.action_dim,
+            rng,
+            explore.kind,
+            explore.beta,
+            sequence_length(explore.length),
         )
         self.exploring = True
         self.greedy_learning = greedy_learning(spec.greedy_learning, settings.greedy_learning)
@@ -133,6 +161,7 @@ class Agent(ABC):
             approximator.reset_traces()
         self._k = 0
         self.episode += 1
+        self.exploration.restart()
         self._x_tm1 = self._state(timestep.observation)
         self._observed = False
         self._next_step = -1

@@ -18,20 +18,33 @@ STATE_ACTION_ROLES = ("process", "reward")
 
 @dataclass
 class ExplorationConfig(Settings):
-    """Gaussian exploration added to the policy action.
+    """Gaussian exploration added to the policy action (Algorithm 1, line 21).
 
     Attributes:
       sigma: Standard deviation of each draw.
       interval: A fresh draw every ``interval`` steps (k mod interval == 0) and zero in
         between (the authors' code: 3); 1 is the paper's Algorithm 1 literally.
+      kind: The draws' distribution over time: "white" (the paper's: independent draws) or
+        "colored" (``mlac.noise.ColoredNoise``: a sequence with power spectrum 1/f^beta, per
+        action element, a fresh one each episode, so that successive draws push the same way
+        for a while and reach rewards that lie seconds of pushing away).
+      beta: The colored kind's exponent: 0 white, 1 pink (Eberhard et al., ICLR 2023), 2 red.
+      length: The colored kind's draws per sequence (its longest correlation); 0: the agent's
+        steps per episode (filled in by ``mlac.app.tasks.resolve_config``).
     """
 
     sigma: float = 1.0
     interval: int = 3
+    kind: Literal["white", "colored"] = "white"
+    beta: float = 1.0
+    length: int = 0
 
     def check(self) -> None:
         self.need_finite("sigma", 0)
         self.need(self.interval >= 1, "interval", ">= 1")
+        self.need(self.kind in ("white", "colored"), "kind", '"white" or "colored"')
+        self.need_finite("beta", 0)
+        self.need(self.length == 0 or self.length >= 2, "length", "0 (an episode) or >= 2")
 
 
 @dataclass

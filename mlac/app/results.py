@@ -12,6 +12,15 @@ import numpy as np
 
 from mlac.config import SPEED_ONLY_FIELDS, ExperimentConfig, to_dict
 
+#: Fields added after results were committed, with their defaults: left out of the digest
+#: while at their default, so a configuration that does not use them keeps the digest it
+#: had before they existed (the committed study's results stay valid and resumable).
+LATER_FIELDS: dict[str, object] = {
+    "agent.exploration.kind": "white",
+    "agent.exploration.beta": 1.0,
+    "agent.exploration.length": 0,
+}
+
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Writes a text file so that readers see the old file or the new one, never a part."""
@@ -22,16 +31,24 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 def config_hash(config: ExperimentConfig) -> str:
     """A short digest of what determines a configuration's results: equal for configurations
-    that differ only in ``SPEED_ONLY_FIELDS`` (so results stay valid across such settings)."""
+    that differ only in ``SPEED_ONLY_FIELDS`` (so results stay valid across such settings),
+    and blind to ``LATER_FIELDS`` at their defaults."""
     text = json.dumps(_results_fields(to_dict(config)), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _results_fields(data: object) -> object:
-    """``data`` (nested dicts) without the speed-only fields."""
-    if isinstance(data, dict):
-        return {k: _results_fields(v) for k, v in data.items() if k not in SPEED_ONLY_FIELDS}
-    return data
+def _results_fields(data: object, prefix: str = "") -> object:
+    """``data`` (nested dicts) without the speed-only fields and the later fields at their
+    defaults."""
+    if not isinstance(data, dict):
+        return data
+    kept = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if key in SPEED_ONLY_FIELDS or (name in LATER_FIELDS and value == LATER_FIELDS[name]):
+            continue
+        kept[key] = _results_fields(value, f"{name}.")
+    return kept
 
 
 class CorruptResult(ValueError):

@@ -200,7 +200,7 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
             environment, task, config.ranges.warmup_episodes, config.ranges.margin
         )
         low[unknown], high[unknown] = seen_low[unknown], seen_high[unknown]
-    return defaults.resolve(config, task, low, high)
+    return defaults.resolve(config, task, low, high, info.step_limit)
 
 
 def warm_up_ranges(

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
+from mlac.noise import ColoredNoise
 from mlac.rules import process_target, saturate
 from mlac.spec import TaskInfo
 
@@ -32,11 +33,20 @@ class Function(Protocol):
     def reset_traces(self) -> None: ...
 
 
-def exploration(explored: bool, sigma: float, rng: np.random.Generator, m: int) -> np.ndarray:
-    """Algorithm 1, line 21: Delta u_k ~ N(0, sigma^2) on a step that ``explores``, and
-    exactly zero on the others (the draw is not held)."""
+def exploration(
+    explored: bool,
+    sigma: float,
+    rng: np.random.Generator,
+    m: int,
+    colored: ColoredNoise | None = None,
+) -> np.ndarray:
+    """Algorithm 1, line 21: Delta u_k ~ N(0, sigma^2) on a step that ``explores`` (white),
+    or sigma times the next value of the episode's ``colored`` sequence; exactly zero on the
+    other steps (the draw is not held)."""
     if not explored or sigma == 0.0:
         return np.zeros(m)
+    if colored is not None:
+        return sigma * colored.draw()
     return sigma * rng.standard_normal(m)
 
 

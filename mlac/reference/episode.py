@@ -7,6 +7,7 @@ import numpy as np
 
 from mlac import registry
 from mlac.agents.settings import AgentConfig
+from mlac.noise import ColoredNoise, sequence_length
 from mlac.reference.common import (
     Function,
     ReferenceStep,
@@ -59,6 +60,12 @@ def run_episode(
     learning = "all" if exploring else greedy_learning(code_rule, settings.greedy_learning)
     sigma, interval = settings.exploration.sigma, settings.exploration.interval
     low, high, m = task.action_low, task.action_high, task.action_dim
+    explore = settings.exploration  # the colored kind: a fresh sequence each episode
+    colored = (
+        ColoredNoise(explore.beta, m, sequence_length(explore.length), rng)
+        if explore.kind == "colored"
+        else None
+    )
     # Line 1: z_0 = 0 (the eligibility traces start every episode at zero).
     for function in approximators.values():
         function.reset_traces()
@@ -74,7 +81,7 @@ def run_episode(
     while not timestep.last():  # line 5
         # Lines 21-22 (3 for k = 0): exploration and the applied, saturated action.
         explored = exploring and explores(k, episode, interval, step.shifted_exploration)
-        du = exploration(explored, sigma, rng, m)
+        du = exploration(explored, sigma, rng, m, colored)
         u_pol, u = select_action(policy, du, low, high)
         # Line 6: measure x_{k+1} and r_{k+1}.
         timestep = environment.step(u)

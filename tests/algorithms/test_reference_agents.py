@@ -12,6 +12,7 @@ from mlac.agents import make_agent, make_approximators
 from mlac.agents.base import Exploration
 from mlac.app.experiment import make_environment, task_info
 from mlac.loop import EnvironmentLoop
+from mlac.noise import ColoredNoise
 from mlac.reference.common import Transition, exploration, select_action
 from mlac.reference.episode import reference_step, run_episode
 from mlac.rules import explores, greedy_learning, saturate
@@ -27,6 +28,7 @@ OPTIONS = {
         {"agent.update_order": "code"},
         {"agent.exploration.interval": 1},
         {"agent.greedy_learning": "models"},
+        {"agent.exploration.kind": "colored", "agent.exploration.interval": 1},
     ],
     "mlac": [
         {},
@@ -36,6 +38,7 @@ OPTIONS = {
         {"agent.zero_gradient_near_bounds": "flip"},
         {"agent.saturation_threshold": 0.6, "agent.zero_gradient_near_bounds": True},
         {"agent.exploration.interval": 1},
+        {"agent.exploration.kind": "colored", "agent.exploration.beta": 2.0},
         {"agent.greedy_learning": "all"},
         {"agent.reward_gradient": "learned", "reward.lam": 0.0},  # a learned reward model
         {"agent.reward_gradient": "learned", "reward.lam": 0.0, "agent.greedy_learning": "all"},
@@ -45,6 +48,7 @@ OPTIONS = {
         {"agent.inverse": "code"},
         {"agent.reference_error": "stale"},
         {"agent.exploration.interval": 1},
+        {"agent.exploration.kind": "colored", "agent.exploration.length": 40},
         {"agent.exploration_steps": "aligned", "agent.greedy_learning": "models"},
     ],
 }
@@ -187,6 +191,35 @@ def test_the_reference_exploration_draws_what_the_agents_draw(interval):
         np.testing.assert_array_equal(fast.draw() if explored else fast.zero, expected)
 
 
+@pytest.mark.parametrize("length", [100, 30])
+def test_the_reference_colored_exploration_draws_what_the_agents_draw(length):
+    """Episodes of 100 steps at interval 3 (34 draws each), a fresh sequence per episode:
+    the reference episode's noise (a new ``ColoredNoise`` per episode) is the fast agent's."""
+    fast = Exploration(0.7, 3, 2, np.random.default_rng(5), "colored", 1.0, length)
+    rng = np.random.default_rng(5)
+    for episode in range(20):
+        fast.restart()
+        colored = ColoredNoise(1.0, 2, length, rng)
+        for k in range(100):
+            explored = explores(k, episode, 3)
+            expected = exploration(explored, 0.7, rng, 2, colored)
+            np.testing.assert_array_equal(fast.draw() if explored else fast.zero, expected)
+
+
+def test_colored_noise_is_correlated_with_unit_variance_and_white_at_beta_0():
+    """Pink and red noise: unit variance, and neighbouring draws correlated (lag-1
+    autocorrelation near 1 for red, well above 0 for pink, about 0 for white)."""
+
+    def lag_one(beta: float) -> tuple[float, float]:
+        noise = ColoredNoise(beta, 1, 1000, np.random.default_rng(0))
+        x = np.array([noise.draw()[0] for _ in range(20_000)])
+        return float(x.std()), float(np.corrcoef(x[:-1], x[1:])[0, 1])
+
+    (std0, r0), (std1, r1), (_, r2) = lag_one(0.0), lag_one(1.0), lag_one(2.0)
+    assert abs(r0) < 0.03 and r1 > 0.3 and r2 > 0.9
+    assert 0.9 < std0 < 1.1 and 0.8 < std1 < 1.2
+
+
 def explored_steps(algo: str, options: dict, episodes: int = 3, greedy_last: bool = True):
     """The steps of each episode at which the fast agent's action carries exploration."""
     config = configuration(algo, "llr", options)
@@ -278,7 +311,20 @@ def test_the_greedy_learning_options(algo):
 def test_reference_episodes_from_scratch_give_the_fast_agents_returns(algo, approx):
     """Fresh approximators, the same exploration generator: the reference episodes of
     ``mlac.reference.episode`` and the fast agent's episodes give the same returns."""
-    config = configuration(algo, approx, {})
+    from_scratch(algo, approx, {})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", cfg.ALGORITHMS)
+def test_colored_exploration_from_scratch_gives_the_fast_agents_returns(algo):
+    """As above with pink noise on every step: the reference episode draws its own sequences
+    from the generator (``mlac.noise.ColoredNoise``) and lands on the same returns."""
+    pink = {"agent.exploration.kind": "colored", "agent.exploration.interval": 1}
+    from_scratch(algo, "llr", pink)
+
+
+def from_scratch(algo: str, approx: str, options: dict) -> None:
+    config = configuration(algo, approx, options)
     seed = 11
     env_fast, env_reference = make_environment(config, seed), make_environment(config, seed)
     task = task_info(env_fast)
