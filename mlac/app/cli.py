@@ -1,7 +1,7 @@
 """The ``mlac`` command line: arguments -> configuration -> one call into ``mlac.app``.
 
-Commands: ``train``, ``reproduce``, ``sweep``, ``sensitivity``, ``render``, ``bench``,
-``optimum`` and ``demo``.  The algorithm and approximator choices are the registry's
+Commands: ``train``, ``reproduce``, ``benchmark``, ``sweep``, ``sensitivity``, ``render``,
+``bench``, ``optimum`` and ``demo``.  The algorithm and approximator choices are the registry's
 (``mlac.registry``).  Errors are translated in one place, ``main``: the package raises a
 ``ValueError`` for what a user can fix (``ConfigError``, ``SweepError``, ``StudyError``,
 ``RunFolderError``, ``RenderError``, ``SchedulerUnreachable``, an environment that cannot be
@@ -106,6 +106,30 @@ def _reproduce(args: argparse.Namespace) -> int:
             f"{len(result.returns)} configuration(s) complete, {len(diverged)} experiment(s) "
             f"diverged; report: {report}"
         )
+    return 0
+
+
+def _benchmark(args: argparse.Namespace) -> int:
+    """Runs (or resumes) the benchmark over tasks and learners, then writes its report."""
+    from mlac.app.benchmark import report, run, tasks
+
+    chosen = tasks.parse_tasks(args.tasks)
+    learners = tasks.parse_learners(args.algos)
+    if args.steps is not None and args.steps < 1:
+        raise UsageError(f"--steps must be >= 1, got {args.steps}")
+    run.run_benchmark(
+        chosen,
+        learners,
+        args.out,
+        steps=args.steps,
+        experiments=args.experiments,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        force=args.force,
+        progress=not args.quiet,
+    )
+    command = " ".join(["mlac benchmark", *sys.argv[2:]]) if sys.argv[1:2] == ["benchmark"] else ""
+    print(f"report: {report.write_report(args.out, command or 'mlac benchmark')}")
     return 0
 
 
@@ -386,6 +410,40 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--quiet", action="store_true", help="no progress line")
     rep.set_defaults(func=_reproduce)
+
+    ben = sub.add_parser(
+        "benchmark", help="the learners over suite tasks and plants, beside baselines and peers"
+    )
+    from mlac.app.benchmark import tasks as bench_tasks
+
+    ben.add_argument(
+        "--tasks",
+        metavar="NAME,...|SET",
+        help="environment names, comma-separated, or a set: "
+        + ", ".join(bench_tasks.SETS)
+        + " (default: the default set, docs/benchmark.md)",
+    )
+    ben.add_argument(
+        "--algos",
+        metavar="ALGO-APPROX,...",
+        help="learners, comma-separated (default "
+        + ",".join(bench_tasks.DEFAULT_LEARNERS)
+        + "; any registered pair)",
+    )
+    ben.add_argument(
+        "--steps",
+        type=int,
+        help="budget in environment steps for every task (default: 100,000 on suite tasks, "
+        "the paper's 600 episodes on this package's)",
+    )
+    ben.add_argument("--experiments", type=_count, default=10, help="seeds per cell (10)")
+    ben.add_argument("--out", default="runs/benchmark", help="output folder (runs/benchmark)")
+    ben.add_argument(
+        "--force", action="store_true", help="recompute cells stored for other configurations"
+    )
+    _executor_options(ben)
+    ben.add_argument("--quiet", action="store_true", help="no progress bar")
+    ben.set_defaults(func=_benchmark)
 
     swp = sub.add_parser("sweep", help="learning experiments over a grid of parameters")
     swp.add_argument("--grid", metavar="FILE.toml", help="the grid file (algo, approx, [grid])")

@@ -65,6 +65,8 @@ class Job:
       seed: The experiment's seed.
       agent: Also return the agent file's contents (``mlac train``).
       cost: Relative expected run time: costlier jobs start first.
+      evaluation: Evaluation episodes after learning (``mlac.app.experiment.evaluate``;
+        ``mlac benchmark``: 10), whose returns the result file then holds.
     """
 
     key: str
@@ -72,6 +74,7 @@ class Job:
     seed: int
     agent: bool = False
     cost: float = 1.0
+    evaluation: int = 0
 
 
 @dataclass
@@ -107,6 +110,7 @@ def run_job(
     agent: bool = False,
     report: Callable[[int, float], None] | None = None,
     compiling: Callable[[], None] | None = None,
+    evaluation: int = 0,
 ) -> JobOutput:
     """Runs one learning experiment: the public job entry point of every executor.
 
@@ -120,6 +124,7 @@ def run_job(
       report: Called with (episodes done, latest return) after every episode.
       compiling: Called once when numba starts compiling a kernel (not when it loads one
         from its cache).
+      evaluation: Evaluation episodes after learning (their returns join the result).
 
     Returns:
       The result file's contents, and the agent file's when asked for.  A diverged
@@ -134,9 +139,15 @@ def run_job(
             report(count[0], float(episode.episode_return))
 
     with compile_notice(compiling):
-        outcome = run_experiment(Resolved(experiment), seed, on_episode)
+        outcome = run_experiment(Resolved(experiment), seed, on_episode, evaluation)
     contents = experiment_contents(
-        outcome.returns, seed, config_hash(experiment), outcome.wall_time, outcome.error
+        outcome.returns,
+        seed,
+        config_hash(experiment),
+        outcome.wall_time,
+        outcome.error,
+        outcome.evaluation if evaluation else None,
+        outcome.cpu_time,
     )
     saved = outcome.agent_file_bytes() if agent and outcome.error is None else None
     return JobOutput(contents, saved)
@@ -250,7 +261,12 @@ class InProcess(Executor):
             def report(done: int, latest: float, key: str = job.key) -> None:
                 progress.update(key, done, latest)
 
-            yield job, run_job(job.config, job.seed, job.agent, report, progress.compiling)
+            yield (
+                job,
+                run_job(
+                    job.config, job.seed, job.agent, report, progress.compiling, job.evaluation
+                ),
+            )
 
 
 class SchedulerUnreachable(ValueError):
@@ -324,6 +340,7 @@ class DaskExecutor(Executor):
                 job.agent,
                 job.key,
                 topic,
+                job.evaluation,
                 key=f"mlac-{job.key}-{uuid.uuid4().hex[:8]}",
                 pure=False,
                 priority=job.cost,
@@ -368,7 +385,9 @@ def _show(progress: Progress, message: tuple) -> None:
         progress.update(*message)
 
 
-def _dask_job(config: dict, seed: int, agent: bool, key: str, topic: str) -> JobOutput:
+def _dask_job(
+    config: dict, seed: int, agent: bool, key: str, topic: str, evaluation: int = 0
+) -> JobOutput:
     """``run_job`` on a Dask worker, its episodes reported to the client as events (every
     ``REPORT_INTERVAL_S`` seconds: the client's process also runs the local scheduler)."""
     from distributed import get_worker
@@ -382,7 +401,8 @@ def _dask_job(config: dict, seed: int, agent: bool, key: str, topic: str) -> Job
             last[0] = now
             worker.log_event(topic, (key, done, latest))
 
-    return run_job(config, seed, agent, report, lambda: worker.log_event(topic, ("compiling",)))
+    compiling = lambda: worker.log_event(topic, ("compiling",))  # noqa: E731
+    return run_job(config, seed, agent, report, compiling, evaluation)
 
 
 def executor(jobs: int, workers: int | None = None, scheduler: str | None = None) -> Executor:

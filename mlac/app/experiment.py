@@ -7,7 +7,7 @@ import json
 import time
 import zipfile
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
@@ -36,6 +36,9 @@ class ExperimentResult:
       final_state: The agent's arrays (``Agent.state_dict``) at the start of the last
         episode, the one ``returns[-1]`` scores (the greedy final episode); None when the
         experiment stopped before it.
+      evaluation: The returns of the evaluation episodes after the last learning episode
+        (``evaluate``; empty when none were asked for or the experiment diverged).
+      cpu_time: CPU seconds of this process it took (learning and evaluation).
     """
 
     config: ExperimentConfig
@@ -45,6 +48,8 @@ class ExperimentResult:
     agent: Agent
     error: str | None = None
     final_state: dict[str, np.ndarray] | None = None
+    evaluation: np.ndarray = field(default_factory=lambda: np.empty(0))
+    cpu_time: float = float("nan")
 
     def save_agent(self, path: str | Path) -> Path:
         """Writes the agent as it was at the start of the final episode (after the last one
@@ -75,8 +80,10 @@ def run_experiment(
     config: ExperimentConfig | Resolved,
     seed: int,
     on_episode: Callable[[EpisodeResult], None] | None = None,
+    evaluation: int = 0,
 ) -> ExperimentResult:
-    """Runs ``config.episodes`` episodes of a freshly initialised agent.
+    """Runs ``config.episodes`` episodes of a freshly initialised agent, then ``evaluation``
+    evaluation episodes (``evaluate``).
 
     The result is a pure function of (config, seed): the exploration generator and the
     task's random state both derive from ``np.random.SeedSequence(seed)``.
@@ -85,9 +92,10 @@ def run_experiment(
       config: The configuration: a ``Resolved`` one runs as it is; any other is resolved
         first (``mlac.app.tasks.resolve``).
       seed: The experiment's seed.
-      on_episode: Called after every episode (progress).
+      on_episode: Called after every learning episode (progress).
+      evaluation: Evaluation episodes after learning (none by default).
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     config = resolve(config).config
     environment, agent = build_experiment(config, seed)
     returns: list[float] = []
@@ -103,8 +111,28 @@ def run_experiment(
     except DIVERGENCE as e:  # only a divergence; any other error stops the run with its message
         error = f"seed {seed} diverged in episode {len(returns) + 1}: {type(e).__name__}: {e}"
         final_state = None
-    wall = time.perf_counter() - start
-    return ExperimentResult(config, seed, np.array(returns), wall, agent, error, final_state)
+    evaluated = np.empty(0)
+    if evaluation and error is None:
+        try:
+            evaluated = evaluate(agent, config, seed, evaluation)
+        except DIVERGENCE as e:
+            error = f"seed {seed} diverged in an evaluation episode: {type(e).__name__}: {e}"
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return ExperimentResult(
+        config, seed, np.array(returns), wall, agent, error, final_state, evaluated, cpu
+    )
+
+
+def evaluate(actor, config: ExperimentConfig, seed: int, episodes: int) -> np.ndarray:
+    """The returns of ``episodes`` evaluation episodes of ``actor`` (an agent, or a baseline
+    of ``mlac.app.baselines``): greedy (no exploration) and learning nothing, from fresh
+    initial states of the experiment's evaluation environment (``make_environment`` with
+    ``evaluation``: the same initial states for every learner and baseline on a seed)."""
+    environment = make_environment(config, seed, evaluation=True)
+    loop = EnvironmentLoop(environment, actor)
+    return np.array(
+        [loop.run_episode(greedy=True, learn=False).episode_return for _ in range(episodes)]
+    )
 
 
 #: What ends one experiment as a result (its episodes so far and why), not the whole run: the

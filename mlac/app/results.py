@@ -61,16 +61,24 @@ def experiment_contents(
     digest: str,
     wall_time: float,
     error: str | None = None,
+    evaluation: np.ndarray | None = None,
+    cpu_time: float | None = None,
 ) -> dict[str, np.ndarray]:
     """The arrays of one experiment's result file: its returns, seed, configuration digest,
-    wall time and, for a diverged experiment, why it stopped (else "")."""
-    return {
+    wall time and, for a diverged experiment, why it stopped (else ""); the returns of its
+    evaluation episodes and its CPU seconds where given."""
+    contents = {
         "returns": np.asarray(returns, np.float64),
         "seed": np.array(seed),
         "config_hash": np.array(digest),
         "wall_time": np.array(wall_time),
         "error": np.array(error or ""),
     }
+    if evaluation is not None:
+        contents["evaluation"] = np.asarray(evaluation, np.float64)
+    if cpu_time is not None:
+        contents["cpu_time"] = np.array(cpu_time)
+    return contents
 
 
 def write_result(path: Path, contents: dict[str, np.ndarray]) -> None:

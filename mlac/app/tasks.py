@@ -31,13 +31,17 @@ PAPER_REWARD_MAGNITUDE = 5 * math.pi**2
 WARMUP_HOLD_S = 0.5
 
 
-def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
+def make_environment(
+    config: ExperimentConfig, seed: int, evaluation: bool = False
+) -> dm_env.Environment:
     """The experiment's environment (the application layer: this is where ``envs`` enters);
-    its random state (initial states) derives from ``seed``."""
+    its random state (initial states) derives from ``seed``: the learning episodes' stream,
+    or with ``evaluation`` the evaluation episodes' (``evaluation_seed``), so that every
+    learner and baseline is evaluated from the same initial states on a seed."""
     import envs
 
     task_kwargs = dict(config.task_kwargs)
-    task_kwargs.setdefault("random", task_seed(seed))
+    task_kwargs.setdefault("random", evaluation_seed(seed) if evaluation else task_seed(seed))
     try:
         environment = envs.make(config.env, task_kwargs, dict(config.environment_kwargs))
     except TypeError as e:  # a keyword's value of the wrong type, deep in dm-control
@@ -50,6 +54,11 @@ def make_environment(config: ExperimentConfig, seed: int) -> dm_env.Environment:
 def task_seed(seed: int) -> int:
     """The seed of an experiment's task (its second stream; the agent has the first)."""
     return int(np.random.SeedSequence(seed).spawn(2)[1].generate_state(1)[0])
+
+
+def evaluation_seed(seed: int) -> int:
+    """The seed of an experiment's evaluation episodes' task (its third stream)."""
+    return int(np.random.SeedSequence(seed).spawn(3)[2].generate_state(1)[0])
 
 
 def task_info(environment: dm_env.Environment) -> TaskInfo:

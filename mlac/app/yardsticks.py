@@ -288,6 +288,12 @@ def episode_steps(config: object) -> int:
     return int(_timing(Task.of(config))[1])
 
 
+def environment_steps(config: object) -> int:
+    """The environment's control steps per episode, each step an action repeat holds counted
+    (the suite's 1000; the budget unit of ``mlac benchmark``)."""
+    return int(_timing(Task.of(config))[3])
+
+
 def _timing(task: Task) -> tuple[float, float, float, float]:
     """(the agent's step in seconds, its steps per episode, simulated seconds per episode,
     the inner environment's control steps per episode, an action repeat's counted each)."""
