@@ -49,9 +49,10 @@ target_entropy, target_update_interval, net_arch), ``task_seed`` and ``evaluatio
 ``torch_threads``, ``versions`` (python, stable_baselines3, torch, gymnasium, mujoco,
 dm_control, numpy), ``date`` (UTC, ISO 8601), ``hostname`` and ``cpu``.
 
-The script sets ``MUJOCO_GL=disable`` before ``envs`` is imported: it renders nothing, and
-Mesa's EGL or OSMesa loads an LLVM that crashes the import of Triton, which torch's optimizers
-import (a segmentation fault where a CUDA build of torch has Triton).
+``main`` sets ``MUJOCO_GL=disable`` before ``envs`` is imported: the script renders nothing,
+and Mesa's EGL or OSMesa loads an LLVM that crashes the import of Triton, which torch's
+optimizers import (a segmentation fault where a CUDA build of torch has Triton).  A program
+that imports ``envs`` itself before torch's optimizers needs the same.
 
 Exit status: 0; 1 when a plan's experiment failed or there is nothing to summarize; 2 for a
 missing extra or a bad argument (one message on stderr, nothing written).
@@ -73,8 +74,6 @@ import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
-
-os.environ["MUJOCO_GL"] = "disable"  # before envs and dm_control (the docstring)
 
 #: The side-by-side plan: task -> environment steps of learning.
 PLAN = {
@@ -415,6 +414,7 @@ def parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    os.environ["MUJOCO_GL"] = "disable"  # before envs imports dm_control (the docstring)
     try:
         args = parser().parse_args(argv)
         command = {"run": command_run, "plan": command_plan, "summary": command_summary}

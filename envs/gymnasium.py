@@ -29,6 +29,12 @@ cart-pole) and fails its step-determinism check ("Deterministic step observation
 equivalent for the same seed and action") on tasks with random initial states (the dm-control
 suite's), by this design.
 
+With a CUDA build of torch (which brings Triton), a program that learns on this view with
+torch must either set ``MUJOCO_GL=disable`` before it imports ``envs`` (physics needs no
+OpenGL) or import ``torch._dynamo`` before ``envs``: the EGL and OSMesa libraries of Mesa load
+an LLVM (``libLLVM-15``) that makes a later import of Triton -- by torch's optimizers --
+crash with a segmentation fault (seen with torch 2.14.1, Triton 3.8.0).
+
 This module is the only one of ``envs`` that imports Gymnasium (the optional ``peer`` extra);
 ``import envs`` does not import it.
 """

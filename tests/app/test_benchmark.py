@@ -1,0 +1,237 @@
+"""``mlac benchmark``: the task set and learners, bad input refused before anything is
+written, the evaluation protocol, the results store (resumable, refusing changed cells) and
+the report's statistics."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mlac import config as cfg
+from mlac.app.benchmark import published, report, run, tasks
+from mlac.app.cli import main
+from mlac.app.experiment import run_experiment
+from mlac.app.results import config_hash
+from mlac.app.tasks import resolve_config
+
+BALANCE = "dm_control:cartpole/balance"
+
+UNBOUNDED = """<mujoco model="free-slider">
+  <worldbody>
+    <body name="slider">
+      <joint name="slide" type="slide" axis="1 0 0" damping="1"/>
+      <geom type="box" size=".1 .1 .1" mass="1"/>
+    </body>
+  </worldbody>
+  <actuator><motor joint="slide" ctrllimited="false"/></actuator>
+</mujoco>
+"""
+
+
+# ----------------------------------------------------------------------------- the task set
+
+
+def test_the_default_set_is_the_issues_and_the_named_sets_partition_it():
+    names = [t.env for t in tasks.DEFAULT]
+    assert names[:2] == ["pendulum/swingup", "cartpole/swingup"]
+    assert set(names[2:]) == {
+        f"dm_control:{n}"
+        for n in (
+            "pendulum/swingup",
+            "cartpole/balance",
+            "cartpole/balance_sparse",
+            "cartpole/swingup",
+            "acrobot/swingup",
+            "point_mass/easy",
+            "reacher/easy",
+            "ball_in_cup/catch",
+        )
+    }
+    assert set(tasks.SETS["paper"]) | set(tasks.SETS["suite"]) == set(tasks.DEFAULT)
+    assert tasks.parse_tasks("suite") == tasks.SETS["suite"]
+    assert tasks.parse_tasks(None) == tasks.DEFAULT
+
+
+def test_tasks_and_learners_by_name_and_their_errors():
+    chosen = tasks.parse_tasks(f"{BALANCE}, pendulum/swingup,{BALANCE}")
+    assert [t.env for t in chosen] == [BALANCE, "pendulum/swingup"]  # once each, in order
+    assert chosen[1].steps is None  # the paper's 600 episodes
+    assert tasks.parse_learners("sac-llr,mlac-rbf") == ("sac-llr", "mlac-rbf")
+    with pytest.raises(ValueError, match=r"unknown learner 'mlac-xyz'; allowed: .*mlac-llr"):
+        tasks.parse_learners("mlac-xyz")
+    with pytest.raises(ValueError, match=r"unknown task 'dm_control:cartpole/fly'.*known tasks"):
+        tasks.parse_tasks("dm_control:cartpole/fly")
+
+
+@pytest.mark.slow
+def test_budgets_are_counted_in_environment_steps():
+    suite = tasks.configuration(tasks.BenchmarkTask(BALANCE), "mlac-llr")
+    assert suite.action_repeat == 3 and suite.episodes == 100  # 1000 steps each, repeat held
+    assert tasks.budget_of(suite) == 100_000
+    short = tasks.configuration(tasks.BenchmarkTask(BALANCE), "sac-llr", steps=2999)
+    assert short.episodes == 2
+    paper = tasks.configuration(tasks.parse_tasks("pendulum/swingup")[0], "mlac-llr")
+    assert paper.episodes == 600 and tasks.budget_of(paper) == 60_000
+    table_i = resolve_config(cfg.preset("mlac", "llr", "best"))
+    assert config_hash(paper) == config_hash(table_i)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--tasks", "dm_control:nope/nope"], "unknown task"),
+        (["--tasks", "default,pendulum/swingup"], "unknown task 'default'"),
+        (["--algos", "mlac-llr,deep-sac"], "allowed: sac-rbf"),
+        (["--tasks", BALANCE, "--steps", "999"], "shorter than one episode"),
+        (["--tasks", BALANCE, "--steps", "0"], "--steps must be >= 1"),
+    ],
+)
+def test_bad_input_is_one_message_exit_2_and_nothing_written(tmp_path, capsys, argv, message):
+    out = tmp_path / "bench"
+    assert main(["benchmark", *argv, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_an_unbounded_action_spec_is_refused(tmp_path, capsys):
+    model = tmp_path / "slider.xml"
+    model.write_text(UNBOUNDED)
+    out = tmp_path / "bench"
+    assert main(["benchmark", "--tasks", f"mjcf:{model}", "--out", str(out), "--quiet"]) == 2
+    assert "bounded" in capsys.readouterr().err
+    assert not out.exists()
+
+
+# ----------------------------------------------------------------------------- evaluation
+
+
+@pytest.mark.slow
+def test_evaluation_leaves_learning_alone_and_is_a_pure_function_of_the_seed():
+    config = cfg.preset("sac", "llr", "quick")
+    config.episodes = 3
+    plain = run_experiment(config, 4)
+    first = run_experiment(config, 4, evaluation=3)
+    again = run_experiment(config, 4, evaluation=3)
+    np.testing.assert_array_equal(plain.returns, first.returns)
+    assert plain.evaluation.size == 0 and first.evaluation.shape == (3,)
+    np.testing.assert_array_equal(first.evaluation, again.evaluation)
+    # greedy, learning nothing, from the pendulum's one initial state: three equal episodes
+    assert np.ptp(first.evaluation) == 0
+    assert first.evaluation[0] == pytest.approx(first.returns[-1], abs=1e3)
+    assert math.isfinite(first.cpu_time) and first.cpu_time > 0
+
+
+# ----------------------------------------------------------------------------- a small run
+
+
+@pytest.mark.slow
+def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys):
+    out = tmp_path / "bench"
+    argv = ["benchmark", "--tasks", BALANCE, "--steps", "2000", "--experiments", "2"]
+    argv += ["--algos", "sac-llr", "--workers", "1", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    assert "BENCHMARK.md" in capsys.readouterr().out
+    files = sorted(out.glob("dm_control-cartpole-balance/sac-llr/seed-*.npz"))
+    assert [f.name for f in files] == ["seed-00.npz", "seed-01.npz"]
+    with np.load(files[0]) as data:
+        assert data["returns"].shape == (2,) and data["evaluation"].shape == (10,)
+    baselines = json.loads((out / "dm_control-cartpole-balance" / "baselines.json").read_text())
+    assert set(baselines["nothing"]) == {"0", "1"} and len(baselines["random"]["1"]) == 10
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert {r["learner"] for r in rows} == {"sac-llr", "nothing", "random"}
+    text = (out / "BENCHMARK.md").read_text()
+    assert "| SAC-LLR | 2 |" in text and "| doing nothing | 2 |" in text
+    assert "SAC 998.7" in text  # the published level beside the results
+    for figure in ("curves.png", "aggregate.png", "profiles.png"):
+        assert (out / figure).stat().st_size > 1000
+    # a rerun runs nothing and leaves the results as they were
+    stamps = {f: f.stat().st_mtime_ns for f in files}
+    assert main(argv) == 0
+    assert {f: f.stat().st_mtime_ns for f in files} == stamps
+    # a changed configuration of a stored cell is refused without --force ...
+    changed = [*argv, "--experiments", "1"]
+    assert main(changed) == 0  # fewer seeds of the same cells: fine
+    cells = run.stored_cells(out)
+    assert [(c.task.env, c.learner) for c in cells] == [(BALANCE, "sac-llr")]
+
+
+def test_a_stored_cell_of_another_configuration_is_refused_unless_forced(tmp_path):
+    out = tmp_path / "bench"
+    cell = run.Cell(tasks.BenchmarkTask(BALANCE, 1000), "sac-llr", cfg.preset("sac", "llr"))
+    other = cfg.set_field(cell.config, "agent.gamma", 0.9)
+    run._claim(out, [cell], force=False)
+    (out / cell.folder).mkdir(parents=True)
+    (out / cell.folder / "seed-00.npz").write_bytes(b"old")
+    changed = run.Cell(cell.task, cell.learner, other)
+    with pytest.raises(run.BenchmarkError, match=r"other configurations for .* sac-llr"):
+        run._claim(out, [changed], force=False)
+    run._claim(out, [changed], force=True)
+    assert not (out / cell.folder / "seed-00.npz").exists()
+    entry = json.loads((out / run.MANIFEST).read_text())["tasks"]["dm_control-cartpole-balance"]
+    assert entry["learners"]["sac-llr"]["hash"] == config_hash(other)
+
+
+def test_a_folder_of_something_else_is_refused(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    cell = run.Cell(tasks.BenchmarkTask(BALANCE, 1000), "sac-llr", cfg.preset("sac", "llr"))
+    with pytest.raises(run.BenchmarkError, match="not a benchmark's"):
+        run._claim(tmp_path, [cell], force=False)
+
+
+# ----------------------------------------------------------------------------- statistics
+
+
+def _task_results(scores: dict[str, list[float]], env: str = BALANCE) -> report.TaskResults:
+    found = report.TaskResults(tasks.BenchmarkTask(env), 100_000)
+    for learner, values in scores.items():
+        if learner in report.BASELINE_LABELS:
+            found.baselines[learner] = np.array(values)
+            continue
+        found.learners[learner] = [
+            run.Experiment(np.zeros(3), np.full(10, v), 1.0, None) for v in values
+        ]
+    found.reference = (published.best_100k(env), "published")
+    found.failure = (500.0, "a level")
+    return found
+
+
+def test_normalized_scores_put_random_at_0_and_the_best_published_level_at_1():
+    best = published.best_100k(BALANCE)
+    assert best == 998.7
+    results = _task_results(
+        {"mlac-llr": [best, 300.0], "nothing": [700.0, 700.0], "random": [300.0, 300.0]}
+    )
+    np.testing.assert_allclose(report.normalized(results, "mlac-llr"), [1.0, 0.0])
+    np.testing.assert_allclose(report.normalized(results, "random"), [0.0, 0.0])
+
+
+def test_task_rows_count_failures_and_pair_the_differences_by_seed():
+    results = _task_results(
+        {"sac-llr": [600.0, 400.0, 800.0], "nothing": [500.0, 390.0, 790.0], "random": [0, 0, 0]}
+    )
+    rows = {r["row"]: r for r in report.task_rows(results)}
+    assert rows["sac-llr"]["failures"] == 1  # 400 < 500
+    diff, ci = rows["sac-llr"]["vs_nothing"]
+    assert diff == pytest.approx(40.0)
+    assert ci.low > 0  # paired: every seed is 10 to 100 above doing nothing
+    assert rows["sac-llr"]["median"] == 600.0
+
+
+def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level():
+    a = _task_results({"mlac-llr": [900.0] * 3, "nothing": [700.0] * 3, "random": [300.0] * 3})
+    b = _task_results(
+        {"mlac-llr": [0.0] * 3, "nothing": [0.0] * 3, "random": [0.0] * 3}, "cartpole/swingup"
+    )
+    b.reference = None
+    matrices, used = report.aggregate_scores([a, b])
+    assert used == [BALANCE]
+    assert matrices["MLAC-LLR"].shape == (3, 1)
+    points, intervals, names = report.aggregates(matrices)
+    assert names[0] == "IQM"
+    assert points["random actions"][0] == pytest.approx(0.0)
+    assert intervals["MLAC-LLR"].shape == (2, 4)
