@@ -17,6 +17,7 @@ __all__ = [
     "GREEDY_LEARNING",
     "explores",
     "greedy_learning",
+    "learned_reward",
     "near_bounds",
     "process_target",
     "reward_gradient_source",
@@ -34,6 +35,12 @@ def saturate(u: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """u clipped to the action bounds [low, high] (two ufuncs: ``np.clip``'s wrapper costs
     microseconds per call)."""
     return np.minimum(np.maximum(u, low), high)
+
+
+def learned_reward(r: float, scale: float, shift: float) -> float:
+    """The reward the agent learns from: c (r - b), c = ``agent.reward_scale``, b =
+    ``agent.reward_shift`` (returns are reported in the task's own r)."""
+    return (r - shift) * scale
 
 
 def td_error(r_t: float, discount_t: float, gamma: float, v_tm1: float, v_t: float) -> float:

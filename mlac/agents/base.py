@@ -15,7 +15,7 @@ from mlac.agents.settings import AgentConfig
 from mlac.approximators.base import Approximator
 from mlac.errors import DivergenceError
 from mlac.noise import ColoredNoise, sequence_length
-from mlac.rules import explores, greedy_learning, saturate, td_error
+from mlac.rules import explores, greedy_learning, learned_reward, saturate, td_error
 from mlac.spec import TaskInfo, flatten_observation
 
 __all__ = ["Agent", "DivergenceError", "Exploration"]
@@ -120,6 +120,7 @@ class Agent(ABC):
         self.critic = approximators["critic"]
         self.gamma = float(settings.gamma)
         self._reward_scale = float(settings.reward_scale)
+        self._reward_shift = float(settings.reward_shift)
         explore = settings.exploration
         self.exploration = Exploration(
             explore.sigma,
@@ -196,7 +197,8 @@ class Agent(ABC):
             self._u = action.copy()
         else:
             self._u = self._saturate(np.asarray(action, np.float64).reshape(-1))
-        self._r = float(next_timestep.reward) * self._reward_scale
+        reward = float(next_timestep.reward)
+        self._r = learned_reward(reward, self._reward_scale, self._reward_shift)
         self._discount = 1.0 if next_timestep.discount is None else float(next_timestep.discount)
         self._x_t = self._state(next_timestep.observation)
         self._observed = True

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -66,6 +67,13 @@ class AgentConfig(Settings):
         a learned reward model, a known dr/du); returns are reported unscaled.  1 on the
         paper's tasks; ``mlac.defaults.carry_over`` gives other tasks the pendulum's reward
         span, so that TD errors, values and actor steps keep Table I's scale.
+      reward_shift: b: the agent learns from c (r - b) (``mlac.rules.learned_reward``).  0
+        on the paper's tasks, whose best reward per step is 0 (a cost); a task whose rewards
+        lie in [0, b] (the suite's: b = the action repeat) is shifted by ``mlac.defaults``
+        to the same shape, so that the critic's initial value 0 is optimistic there too (as
+        on the pendulum) and a TD error's sign says better or worse than expected.  On a
+        task without terminal states a constant shift leaves every policy's ranking as it
+        is; where an episode can terminate it would change it (leave it 0 there).
     """
 
     gamma: float = 0.97
@@ -73,6 +81,7 @@ class AgentConfig(Settings):
     greedy_final_episode: bool = True
     greedy_learning: Literal["code", "all", "models", "none"] = "code"
     reward_scale: float = 1.0
+    reward_shift: float = 0.0
 
     #: Agent fields of earlier versions -> their names now (``mlac.config.migrate``).
     RENAMED: ClassVar[dict[str, str]] = {}
@@ -99,3 +108,4 @@ class AgentConfig(Settings):
     def check(self) -> None:
         self.need(0 <= self.gamma < 1, "gamma", "in [0, 1)")
         self.need_finite("reward_scale", 0, strict=True)
+        self.need(math.isfinite(self.reward_shift), "reward_shift", "a finite number")

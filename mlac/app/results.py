@@ -19,6 +19,7 @@ LATER_FIELDS: dict[str, object] = {
     "agent.exploration.kind": "white",
     "agent.exploration.beta": 1.0,
     "agent.exploration.length": 0,
+    "agent.reward_shift": 0.0,
 }
 
 

@@ -87,7 +87,7 @@ class Transition(NamedTuple):
       u_pol_tm1: The saturated policy action selected at x_k (before exploration).
       u_tm1: u_k, the applied (saturated) action.
       du_tm1: Delta u_k, the exploration term added at x_k (unclipped).
-      r_t: r_{k+1}, as the agent learns it (the task's reward times ``reward_scale``).
+      r_t: r_{k+1}, as the agent learns it (``mlac.rules.learned_reward``: c (r - b)).
       discount_t: 0 at a termination, else 1.
       x_t: x_{k+1}.
       first_step: Whether k = 0.

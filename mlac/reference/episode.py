@@ -15,7 +15,7 @@ from mlac.reference.common import (
     exploration,
     select_action,
 )
-from mlac.rules import explores, greedy_learning, saturate
+from mlac.rules import explores, greedy_learning, learned_reward, saturate
 from mlac.spec import TaskInfo, flatten_observation
 
 
@@ -88,7 +88,7 @@ def run_episode(
         x_t = flatten_observation(timestep.observation)
         r_t = float(timestep.reward)
         episode_return += r_t
-        r_t *= settings.reward_scale  # what the agent learns from
+        r_t = learned_reward(r_t, settings.reward_scale, settings.reward_shift)  # c (r - b)
         discount_t = 1.0 if timestep.discount is None else float(timestep.discount)
         # Lines 7-20: learn, and choose u_{k+1}.
         if learning == "none":  # only lines 9 / 12-13: the next action

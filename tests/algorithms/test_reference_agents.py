@@ -15,7 +15,7 @@ from mlac.loop import EnvironmentLoop
 from mlac.noise import ColoredNoise
 from mlac.reference.common import Transition, exploration, select_action
 from mlac.reference.episode import reference_step, run_episode
-from mlac.rules import explores, greedy_learning, saturate
+from mlac.rules import explores, greedy_learning, learned_reward, saturate
 from mlac.spec import flatten_observation
 
 TOLERANCE = {"rtol": 1e-9, "atol": 1e-9}
@@ -29,6 +29,7 @@ OPTIONS = {
         {"agent.exploration.interval": 1},
         {"agent.greedy_learning": "models"},
         {"agent.exploration.kind": "colored", "agent.exploration.interval": 1},
+        {"agent.reward_shift": -30.0},
     ],
     "mlac": [
         {},
@@ -39,6 +40,7 @@ OPTIONS = {
         {"agent.saturation_threshold": 0.6, "agent.zero_gradient_near_bounds": True},
         {"agent.exploration.interval": 1},
         {"agent.exploration.kind": "colored", "agent.exploration.beta": 2.0},
+        {"agent.reward_scale": 0.3, "agent.reward_shift": 20.0},
         {"agent.greedy_learning": "all"},
         {"agent.reward_gradient": "learned", "reward.lam": 0.0},  # a learned reward model
         {"agent.reward_gradient": "learned", "reward.lam": 0.0, "agent.greedy_learning": "all"},
@@ -131,7 +133,7 @@ def lockstep_episode(agent, reference: dict, env, config, exploring: bool) -> in
         agent.observe(action, timestep)
         agent.update()
         x_t = flatten_observation(timestep.observation)
-        r_t = timestep.reward * settings.reward_scale
+        r_t = learned_reward(timestep.reward, settings.reward_scale, settings.reward_shift)
         discount_t = timestep.discount
         if learning == "none":  # nothing learns: the parameters stay, the next action as is
             assert_same_parameters(agent.approximators, reference)

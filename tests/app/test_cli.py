@@ -87,7 +87,7 @@ def test_diverging_seed_is_reported_and_the_others_written(tmp_path, monkeypatch
     import mlac.app.execute as execute
     from mlac.app.experiment import run_experiment
 
-    def flaky(resolved, seed, on_episode=None):  # a job's configuration is Resolved
+    def flaky(resolved, seed, on_episode=None, evaluation=0):  # a job's configuration is Resolved
         if seed == 1:
             resolved.config.critic.learning_rate = 1e300
         return run_experiment(resolved, seed, on_episode)
@@ -174,7 +174,7 @@ def _interrupt_seed(monkeypatch, interrupted_seed, ran):
     import mlac.app.execute as execute
     from mlac.app.experiment import run_experiment
 
-    def run(config, seed, on_episode=None):
+    def run(config, seed, on_episode=None, evaluation=0):
         ran.append(seed)
         if seed == interrupted_seed:
             raise KeyboardInterrupt

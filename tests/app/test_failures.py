@@ -17,7 +17,7 @@ from mlac.loop import EnvironmentLoop
 def failing_in(monkeypatch, seed: int, episode: int, error: Exception) -> None:
     """Makes ``reproduce``'s experiments of ``seed`` raise ``error`` after ``episode``."""
 
-    def experiment(config, s, on_episode=None):
+    def experiment(config, s, on_episode=None, evaluation=0):
         def hook(result):
             if on_episode:
                 on_episode(result)
@@ -134,7 +134,7 @@ def test_train_keeps_the_finished_seeds_when_one_fails(tmp_path, monkeypatch):
     import mlac.app.train as train_module
     from mlac import config as cfg
 
-    def experiment(config, seed, on_episode=None):
+    def experiment(config, seed, on_episode=None, evaluation=0):
         if seed == 1:
             raise KeyError("a programming error")
         return run_experiment(config, seed, on_episode)
