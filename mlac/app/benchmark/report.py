@@ -35,11 +35,12 @@ from mlac.app.benchmark import published
 from mlac.app.benchmark.run import (
     Cell,
     Experiment,
+    agent_path,
     read_baselines,
     read_cell,
     stored_cells,
 )
-from mlac.app.benchmark.tasks import BenchmarkTask, budget_of
+from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, budget_of
 from mlac.app.results import atomic_write_text
 
 __all__ = ["TaskResults", "collect", "write_report"]
@@ -78,6 +79,7 @@ class TaskResults:
     peer: list[dict] = field(default_factory=list)
     failure: tuple[float, str] = (math.nan, "")
     reference: tuple[float, str] | None = None
+    holds: dict[str, tuple[int, int]] = field(default_factory=dict)
 
     def scores(self, learner: str) -> np.ndarray:
         """The experiments' results (mean evaluation returns; NaN for a diverged one)."""
@@ -105,6 +107,8 @@ def collect(out: str | Path) -> list[TaskResults]:
         task = results[env]
         task.learners[cell.learner] = read_cell(out, cell)
         task.cells[cell.learner] = cell
+        if env in HOLDS:
+            task.holds[cell.learner] = holds(out, cell, len(task.learners[cell.learner]))
     for task in results.values():
         task.baselines = read_baselines(out, task.task.env)
         task.peer = read_peer(out / PEER, task.task.env)
@@ -129,6 +133,30 @@ def collect(out: str | Path) -> list[TaskResults]:
     return list(results.values())
 
 
+def holds(out: Path, cell: Cell, experiments: int) -> tuple[int, int]:
+    """(held, tested): the experiments whose greedy final episode passes the task's
+    ``Hold`` test, replayed from their agent files (``replay_final_episode``); experiments
+    without an agent file are not tested."""
+    from mlac.app.experiment import replay_final_episode
+
+    test = HOLDS[cell.task.env]
+    held = tested = 0
+    for seed in range(experiments):
+        path = agent_path(out / cell.folder / f"seed-{seed:02d}.npz")
+        if not path.is_file():
+            continue
+        values: list[float] = []
+
+        def record(_agent, _action, timestep, values=values) -> None:
+            values.append(abs(float(np.ravel(timestep.observation[test.element])[0])))
+
+        _, _, environment = replay_final_episode(path, step_hooks=[record])
+        last = max(1, round(test.seconds / environment.control_timestep()))
+        held += max(values[-last:]) < test.limit
+        tested += 1
+    return held, tested
+
+
 def read_peer(folder: Path, env: str) -> list[dict]:
     """The peer's records of a task, by seed (``benchmarks/peer_sac.py`` writes them)."""
     from mlac.app.benchmark.tasks import slug
@@ -140,6 +168,19 @@ def read_peer(folder: Path, env: str) -> list[dict]:
         except (OSError, ValueError):
             continue
     return records
+
+
+def _peer_budget(task: TaskResults) -> str:
+    """ " (N steps)" where the peer's budget is not the task's."""
+    budgets = sorted({int(r["steps"]) for r in task.peer})
+    if budgets == [task.steps] or not budgets:
+        return ""
+    return " (" + ", ".join(f"{b:,}" for b in budgets) + " steps)"
+
+
+def peer_cpu(record: dict) -> float:
+    """A peer experiment's CPU seconds, learning and evaluation."""
+    return float(sum(record["cpu_seconds"].values()))
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -180,7 +221,7 @@ def task_rows(task: TaskResults) -> list[dict[str, object]]:
         iqm, iqm_ci = stats.bootstrap_interval(scores, stats.iqm)
         record: dict[str, object] = {
             "row": row,
-            "label": label(row),
+            "label": label(row) + _peer_budget(task) * (row == PEER),
             "n": int(scores.size),
             "mean": mean,
             "mean_ci": mean_ci,
@@ -196,10 +237,11 @@ def task_rows(task: TaskResults) -> list[dict[str, object]]:
             cpu = np.array([e.cpu_time for e in experiments])
             record["cpu_s"] = float(np.mean(cpu)) if cpu.size else math.nan
         elif row == PEER:
-            cpu = np.array([float(r["cpu_seconds"]) for r in task.peer])
+            cpu = np.array([peer_cpu(r) for r in task.peer])
             record["cpu_s"] = float(np.mean(cpu)) if cpu.size else math.nan
         if "cpu_s" in record and math.isfinite(record["cpu_s"]):
-            record["steps_per_cpu_s"] = task.steps / record["cpu_s"]
+            steps = task.peer[0]["steps"] if row == PEER else task.steps
+            record["steps_per_cpu_s"] = steps / record["cpu_s"]
         rows.append(record)
     return rows
 
@@ -366,7 +408,7 @@ def write_csv(results: Sequence[TaskResults], path: Path) -> None:
                          task.steps, _g(rate), e.error or ""]
                     )  # fmt: skip
             for r in task.peer:
-                cpu = float(r["cpu_seconds"])
+                cpu = peer_cpu(r)
                 w.writerow(
                     [task.task.env, PEER, r["seed"], _g(r["evaluation_mean"]), "", _g(cpu),
                      r["steps"], _g(float(r["steps"]) / cpu), ""]
@@ -425,6 +467,15 @@ def _task_section(task: TaskResults) -> list[str]:
         "(paired) | vs random (paired) | CPU s / experiment | env steps / CPU s |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    test = HOLDS.get(env)
+    if test is not None:
+        lines.insert(
+            -2,
+            f"Greedy final episodes that hold ({test.element} within {test.limit:g} of 0 for "
+            f"the last {test.seconds:g} s), replayed from the agent files: "
+            + ", ".join(f"{label(k)} {h} of {n}" for k, (h, n) in task.holds.items())
+            + ".\n",
+        )
     for r in task_rows(task):
         failures = "–" if r["failures"] is None else f"{r['failures']} of {r['n']}"
         diffs = [interval_text(*r[f"vs_{n}"]) if f"vs_{n}" in r else "" for n in BASELINE_LABELS]

@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.app.benchmark.tasks import BenchmarkTask, budget_of, configuration
+from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, budget_of, configuration
 from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
+from mlac.app.experiment import write_agent_file
 from mlac.app.results import atomic_write_text, config_hash, write_result
 from mlac.config import ExperimentConfig, to_dict
 
@@ -120,7 +121,10 @@ def run_benchmark(
         raise
 
     def write(job: Job, output: JobOutput) -> None:
-        write_result(paths[job.key], output.result)
+        path = paths[job.key]
+        if output.agent is not None:  # first the agent, then the result that marks it done
+            write_agent_file(agent_path(path), output.agent)
+        write_result(path, output.result)
 
     start = time.perf_counter()
     used = run_jobs(jobs, write, workers, scheduler, progress, stream, connected)
@@ -194,9 +198,15 @@ def _pending(
                     print(f"mlac: recomputing {e}", file=stream)
             key = f"{cell.folder.as_posix()}/{path.stem}"
             cost = cell.config.episodes * (2.0 if cell.learner.startswith("mlac") else 1.0)
-            jobs.append(Job(key, data, seed, cost=cost, evaluation=EVALUATION_EPISODES))
+            keep = cell.task.env in HOLDS  # the greedy final episode is replayed and tested
+            jobs.append(Job(key, data, seed, keep, cost, EVALUATION_EPISODES))
             paths[key] = path
     return jobs, paths
+
+
+def agent_path(result: Path) -> Path:
+    """The agent file beside a result file: ``seed-SS.npz`` -> ``agent-seed-SS.npz``."""
+    return result.with_name(f"agent-{result.name}")
 
 
 def _record(out: Path, jobs: int, used, wall: float) -> None:

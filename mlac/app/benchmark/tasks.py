@@ -24,10 +24,12 @@ from mlac.app.tasks import PAPER_TASKS, configure
 
 __all__ = [
     "DEFAULT",
+    "HOLDS",
     "SETS",
     "SUITE_STEPS",
     "TUNING",
     "BenchmarkTask",
+    "Hold",
     "configuration",
     "learners",
     "parse_learners",
@@ -44,6 +46,22 @@ PAPER_EPISODES = 600
 TUNING = {"paper": "best", "other": "quick"}
 #: The learners of a benchmark by default.
 DEFAULT_LEARNERS = ("mlac-llr", "sac-llr", "rmac-llr")
+
+
+@dataclass(frozen=True)
+class Hold:
+    """A task's test of its greedy final episode: the observation ``element``'s absolute
+    value stays below ``limit`` over the episode's last ``seconds`` (the cart-pole: the
+    pole within 0.2 rad of upright for the last second)."""
+
+    element: str
+    limit: float
+    seconds: float
+
+
+#: The tasks whose greedy final episodes the report tests (``Hold``); their experiments also
+#: keep their agent files (``agent-seed-SS.npz``), from which the episode is replayed.
+HOLDS: dict[str, Hold] = {"cartpole/swingup": Hold("angle", 0.2, 1.0)}
 
 
 @dataclass(frozen=True)
