@@ -277,18 +277,32 @@ def step_costs(
     return {name: value * 1e6 for name, value in best.items()}
 
 
+def environments(env: str | None) -> list[str]:
+    """The environments ``--env`` names: one name, comma-separated names, or a benchmark
+    task set (``mlac.app.benchmark.tasks.SETS``: every task of ``mlac benchmark``)."""
+    if env is None:
+        return []
+    from mlac.app.benchmark.tasks import SETS
+
+    if env in SETS:
+        return [t.env for t in SETS[env]]
+    return [name.strip() for name in env.split(",") if name.strip()]
+
+
 def run(json_output: bool = False, quick: bool = False, env: str | None = None) -> dict[str, float]:
     """Measures and prints all costs (a table, or one JSON object of name -> microseconds):
     the approximators, every registered agent on the pendulum (with its cost hint), every
-    algorithm with LLR on the cart-pole, and on ``env`` when given."""
+    algorithm with LLR on the cart-pole, and on each environment of ``env`` when given
+    (``environments``: e.g. ``suite``, the benchmark's suite tasks)."""
     import json
 
     warmup, rounds = (3, 3) if quick else (25, 20)
     costs = approximator_costs(quick=quick)
     costs.update(step_costs(warmup_episodes=warmup, rounds=rounds))
     costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env="cartpole/swingup"))
-    if env is not None and env != "cartpole/swingup":
-        costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env=env))
+    for name in environments(env):
+        if name not in ("cartpole/swingup", "pendulum/swingup"):
+            costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env=name))
     if json_output:
         print(json.dumps({k: round(v, 3) for k, v in costs.items()}))
     else:

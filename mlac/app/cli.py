@@ -506,7 +506,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="one JSON object: name -> us")
     bench.add_argument("--quick", action="store_true", help="shorter runs, fewer sizes")
     bench.add_argument(
-        "--env", help="also time the agents' steps on this environment (as train --env)"
+        "--env",
+        help="also time the agents' steps on these environments (as train --env): a name, "
+        "comma-separated names, or a benchmark set (default, paper, suite)",
     )
     bench.set_defaults(func=_bench)
 

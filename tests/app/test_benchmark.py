@@ -235,3 +235,11 @@ def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level():
     assert names[0] == "IQM"
     assert points["random actions"][0] == pytest.approx(0.0)
     assert intervals["MLAC-LLR"].shape == (2, 4)
+
+
+def test_mlac_bench_times_a_benchmark_set_or_a_list_of_environments():
+    from mlac.app.bench import environments
+
+    assert environments("suite") == [t.env for t in tasks.SETS["suite"]]
+    assert environments(f"{BALANCE}, pendulum/swingup") == [BALANCE, "pendulum/swingup"]
+    assert environments(None) == []
