@@ -75,10 +75,11 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-#: The side-by-side plan: task -> environment steps of learning.
+#: The side-by-side plan: task -> environment steps of learning (the benchmark's budgets:
+#: this package's tasks 600 episodes of 100 steps, the suite's 100,000).
 PLAN = {
     "pendulum/swingup": 60_000,
-    "cartpole/swingup": 100_000,
+    "cartpole/swingup": 60_000,
     "dm_control:pendulum/swingup": 100_000,
     "dm_control:cartpole/swingup": 100_000,
 }

@@ -33,7 +33,7 @@ sizes                  left to ``resolve``: RBF centres and ranges, LLR distance
 (``config.ranges``), RBF centres (``DEFAULT_CENTRES`` per input, refused beyond the feature
 budget) and centre ranges, LLR distance weights 1 / span per input, where MLAC takes
 dr/du from (the task's, or a learned reward model), and the colored exploration's sequence
-length (the agent's steps per episode).  Every filled value is written into the
+length (its draws per episode).  Every filled value is written into the
 configuration, so ``config.json`` records it; every one can be set instead by its dotted name.
 """
 
@@ -120,8 +120,8 @@ def resolve(
       task: The task as the agents see it (sizes, angles, action bounds, dr/du).
       low: The state's input ranges where ``config.ranges`` is empty, low side, finite.
       high: As ``low``, high side.
-      steps: The agent's steps per episode: the colored exploration's sequence length
-        where ``agent.exploration.length`` is 0 (one sequence per episode).
+      steps: The agent's steps per episode: the colored exploration's sequence length is
+        its draws per episode (steps / interval) where ``agent.exploration.length`` is 0.
 
     Raises:
       ConfigError: When a given field does not fit the task, an RBF grid exceeds its
@@ -142,7 +142,7 @@ def resolve(
     config.agent.resolve(config, task)  # the algorithm's own rule (AgentConfig.resolve)
     explore = config.agent.exploration
     if explore.kind == "colored" and explore.length == 0 and math.isfinite(steps):
-        explore.length = max(2, int(steps))
+        explore.length = max(2, math.ceil(steps / explore.interval))  # draws per episode
     state_low, state_high = np.array(config.ranges.low), np.array(config.ranges.high)
     with_action = (
         np.concatenate((state_low, task.action_low)),

@@ -91,7 +91,7 @@ def test_the_plan_is_seed_major_and_skips_finished_experiments(peer, tmp_path):
     tasks = list(peer["PLAN"])
     assert peer["PLAN"] == {
         "pendulum/swingup": 60_000,
-        "cartpole/swingup": 100_000,
+        "cartpole/swingup": 60_000,
         "dm_control:pendulum/swingup": 100_000,
         "dm_control:cartpole/swingup": 100_000,
     }

@@ -30,8 +30,8 @@ class ExplorationConfig(Settings):
         action element, a fresh one each episode, so that successive draws push the same way
         for a while and reach rewards that lie seconds of pushing away).
       beta: The colored kind's exponent: 0 white, 1 pink (Eberhard et al., ICLR 2023), 2 red.
-      length: The colored kind's draws per sequence (its longest correlation); 0: the agent's
-        steps per episode (filled in by ``mlac.app.tasks.resolve_config``).
+      length: The colored kind's draws per sequence (its longest correlation); 0: the draws
+        of one episode, its steps / interval (filled in by ``mlac.app.tasks.resolve_config``).
     """
 
     sigma: float = 1.0

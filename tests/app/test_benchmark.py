@@ -122,8 +122,43 @@ def test_evaluation_leaves_learning_alone_and_is_a_pure_function_of_the_seed():
     np.testing.assert_array_equal(first.evaluation, again.evaluation)
     # greedy, learning nothing, from the pendulum's one initial state: three equal episodes
     assert np.ptp(first.evaluation) == 0
-    assert first.evaluation[0] == pytest.approx(first.returns[-1], abs=1e3)
     assert math.isfinite(first.cpu_time) and first.cpu_time > 0
+
+
+def test_learners_and_baselines_are_evaluated_from_the_same_fresh_initial_states():
+    """On a task with random initial states: the evaluation environment of a seed starts every
+    actor at the same states, episode by episode, and they are not the learning episodes'."""
+    from mlac.app import experiment
+    from mlac.app.baselines import FixedPolicy
+    from mlac.app.tasks import make_environment, task_info
+    from mlac.loop import EnvironmentLoop
+
+    config = tasks.configuration(tasks.BenchmarkTask(BALANCE), "sac-llr", steps=1000)
+    info = task_info(make_environment(config, 0))
+
+    def first_states(actor, evaluation=True) -> list[float]:
+        environment = make_environment(config, 3, evaluation=evaluation)
+        starts = []
+        loop = EnvironmentLoop(environment, actor)
+        original = environment.reset
+
+        def reset():
+            timestep = original()
+            starts.append(float(timestep.observation["position"][0]))
+            return timestep
+
+        environment.reset = reset
+        for _ in range(3):
+            loop.run_episode(greedy=True, learn=False)
+        return starts
+
+    _, agent = experiment.build_experiment(config, 3)
+    zero = FixedPolicy("zero", info.action_low, info.action_high, 3)
+    random = FixedPolicy("random", info.action_low, info.action_high, 3)
+    starts = first_states(agent)
+    assert starts == first_states(zero) == first_states(random)
+    assert len(set(starts)) == 3  # fresh states, episode after episode
+    assert starts != first_states(zero, evaluation=False)
 
 
 # ----------------------------------------------------------------------------- a small run
@@ -153,11 +188,14 @@ def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys):
     stamps = {f: f.stat().st_mtime_ns for f in files}
     assert main(argv) == 0
     assert {f: f.stat().st_mtime_ns for f in files} == stamps
-    # a changed configuration of a stored cell is refused without --force ...
-    changed = [*argv, "--experiments", "1"]
-    assert main(changed) == 0  # fewer seeds of the same cells: fine
+    assert main([*argv, "--experiments", "1"]) == 0  # fewer seeds of the same cells: fine
     cells = run.stored_cells(out)
     assert [(c.task.env, c.learner) for c in cells] == [(BALANCE, "sac-llr")]
+    # another budget is another configuration of the stored cell: refused without --force
+    longer = [a if a != "2000" else "3000" for a in argv]
+    assert main(longer) == 2
+    assert "other configurations" in capsys.readouterr().err
+    assert {f: f.stat().st_mtime_ns for f in files} == stamps  # nothing touched
 
 
 def test_a_stored_cell_of_another_configuration_is_refused_unless_forced(tmp_path):
@@ -222,6 +260,19 @@ def test_task_rows_count_failures_and_pair_the_differences_by_seed():
     assert rows["sac-llr"]["median"] == 600.0
 
 
+def test_a_diverged_experiment_scores_the_random_level_and_counts_as_a_failure():
+    results = _task_results(
+        {"sac-llr": [900.0, 800.0, 700.0], "nothing": [600.0] * 3, "random": [100.0] * 3}
+    )
+    results.learners["sac-llr"][1] = run.Experiment(np.zeros(2), np.empty(0), 1.0, "diverged")
+    np.testing.assert_allclose(results.scores("sac-llr"), [900.0, 100.0, 700.0])
+    row = next(r for r in report.task_rows(results) if r["row"] == "sac-llr")
+    assert row["n"] == 3 and row["diverged"] == 1 and row["failures"] == 1
+    assert row["mean"] == pytest.approx(1700 / 3)
+    matrices, _ = report.aggregate_scores([results])
+    assert np.isfinite(matrices["SAC-LLR"]).all()
+
+
 def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level():
     a = _task_results({"mlac-llr": [900.0] * 3, "nothing": [700.0] * 3, "random": [300.0] * 3})
     b = _task_results(
@@ -235,6 +286,11 @@ def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level():
     assert names[0] == "IQM"
     assert points["random actions"][0] == pytest.approx(0.0)
     assert intervals["MLAC-LLR"].shape == (2, 4)
+    expected = (900.0 - 300.0) / (published.best_100k(BALANCE) - 300.0)
+    assert points["MLAC-LLR"][0] == pytest.approx(expected)  # IQM of equal runs
+    # a row's interval does not depend on the other rows (one seeded generator each)
+    _, alone_ci, _ = report.aggregates({"MLAC-LLR": matrices["MLAC-LLR"]})
+    np.testing.assert_array_equal(alone_ci["MLAC-LLR"], intervals["MLAC-LLR"])
 
 
 def test_mlac_bench_times_a_benchmark_set_or_a_list_of_environments():

@@ -33,6 +33,7 @@ from mlac import registry
 from mlac.app import stats, yardsticks
 from mlac.app.benchmark import published
 from mlac.app.benchmark.run import (
+    EVALUATION_EPISODES,
     Cell,
     Experiment,
     agent_path,
@@ -40,7 +41,7 @@ from mlac.app.benchmark.run import (
     read_cell,
     stored_cells,
 )
-from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, budget_of
+from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, budget_of, learners
 from mlac.app.results import atomic_write_text
 
 __all__ = ["TaskResults", "collect", "write_report"]
@@ -54,6 +55,8 @@ PEER = "peer-sac"
 PEER_LABEL = "SB3 SAC (here)"
 #: Bootstrap resamples of the aggregate (rliable's stratified bootstrap).
 AGGREGATE_REPS = 5000
+#: What a diverged experiment scores, in words (``TaskResults.scores``).
+DIVERGED = "a diverged experiment scores the random actions' mean and counts as a failure"
 
 
 @dataclass
@@ -82,12 +85,20 @@ class TaskResults:
     holds: dict[str, tuple[int, int]] = field(default_factory=dict)
 
     def scores(self, learner: str) -> np.ndarray:
-        """The experiments' results (mean evaluation returns; NaN for a diverged one)."""
+        """The experiments' results (mean evaluation returns).  A diverged experiment has
+        none: it scores the random actions' mean (``DIVERGED``), everywhere alike, and is
+        counted in ``diverged``."""
         if learner in BASELINE_LABELS:
             return self.baselines.get(learner, np.empty(0))
         if learner == PEER:
             return np.array([float(r["evaluation_mean"]) for r in self.peer])
-        return np.array([e.score for e in self.learners.get(learner, [])])
+        random = self.baselines.get("random", np.empty(0))
+        fallback = float(np.mean(random)) if random.size else math.nan
+        return np.array([fallback if e.error else e.score for e in self.learners.get(learner, [])])
+
+    def diverged(self, learner: str) -> int:
+        """The experiments of a learner that diverged."""
+        return sum(1 for e in self.learners.get(learner, []) if e.error)
 
     @property
     def rows(self) -> list[str]:
@@ -110,7 +121,7 @@ def collect(out: str | Path) -> list[TaskResults]:
         if env in HOLDS:
             task.holds[cell.learner] = holds(out, cell, len(task.learners[cell.learner]))
     for task in results.values():
-        task.baselines = read_baselines(out, task.task.env)
+        task.baselines = read_baselines(out / task.task.slug)
         task.peer = read_peer(out / PEER, task.task.env)
         config = next(iter(task.cells.values())).config
         nothing = task.baselines.get("nothing", np.empty(0))
@@ -135,14 +146,18 @@ def collect(out: str | Path) -> list[TaskResults]:
 
 def holds(out: Path, cell: Cell, experiments: int) -> tuple[int, int]:
     """(held, tested): the experiments whose greedy final episode passes the task's
-    ``Hold`` test, replayed from their agent files (``replay_final_episode``); experiments
-    without an agent file are not tested."""
+    ``Hold`` test, replayed from their agent files (``replay_final_episode``); a diverged
+    experiment is tested and does not hold; one without an agent file (of an earlier
+    version) is not tested."""
     from mlac.app.experiment import replay_final_episode
 
     test = HOLDS[cell.task.env]
     held = tested = 0
-    for seed in range(experiments):
+    for seed, experiment in enumerate(read_cell(out, cell)[:experiments]):
         path = agent_path(out / cell.folder / f"seed-{seed:02d}.npz")
+        if experiment.error:  # diverged: tested, and not held
+            tested += 1
+            continue
         if not path.is_file():
             continue
         values: list[float] = []
@@ -157,16 +172,28 @@ def holds(out: Path, cell: Cell, experiments: int) -> tuple[int, int]:
     return held, tested
 
 
-def read_peer(folder: Path, env: str) -> list[dict]:
-    """The peer's records of a task, by seed (``benchmarks/peer_sac.py`` writes them)."""
+#: The fields of a peer's record the report reads.
+PEER_FIELDS = ("seed", "steps", "evaluation_mean", "cpu_seconds")
+
+
+def read_peer(folder: Path, env: str, stream=None) -> list[dict]:
+    """The peer's records of a task, by seed (``benchmarks/peer_sac.py`` writes them); an
+    unreadable or incomplete record is reported on ``stream`` and left out."""
+    import sys
+
     from mlac.app.benchmark.tasks import slug
 
     records = []
     for path in sorted((folder / slug(env)).glob("seed-*.json")):
         try:
-            records.append(json.loads(path.read_text()))
-        except (OSError, ValueError):
+            record = json.loads(path.read_text())
+            if not all(k in record for k in PEER_FIELDS):
+                raise ValueError(f"it lacks one of {', '.join(PEER_FIELDS)}")
+            peer_cpu(record)
+        except (OSError, ValueError, TypeError, AttributeError) as e:
+            print(f"mlac: {path} is left out of the report ({e})", file=stream or sys.stderr)
             continue
+        records.append(record)
     return records
 
 
@@ -192,8 +219,10 @@ def label(row: str) -> str:
         return BASELINE_LABELS[row]
     if row == PEER:
         return PEER_LABEL
-    algo, approx = row.split("-", 1)
-    return f"{registry.algorithm(algo).label}-{registry.approximator(approx).label}"
+    pair = learners().get(row)
+    if pair is None:  # a learner no longer registered
+        return row
+    return f"{registry.algorithm(pair[0]).label}-{registry.approximator(pair[1]).label}"
 
 
 def interval_text(point: float, ci) -> str:
@@ -228,11 +257,13 @@ def task_rows(task: TaskResults) -> list[dict[str, object]]:
             "median": float(np.median(finite)) if finite.size else math.nan,
             "iqm": iqm,
             "iqm_ci": iqm_ci,
-            "failures": int(np.sum(~(scores >= level))) if math.isfinite(level) else None,
+            "failures": failures(task, row, scores, level),
         }
         if row not in BASELINE_LABELS and row != PEER:
+            record["diverged"] = task.diverged(row)
             for name in BASELINE_LABELS:
-                record[f"vs_{name}"] = paired_difference(scores, task.baselines.get(name))
+                baseline = task.baselines.get(name, np.empty(0))
+                record[f"vs_{name}"] = paired_difference(scores, baseline)
             experiments = task.learners[row]
             cpu = np.array([e.cpu_time for e in experiments])
             record["cpu_s"] = float(np.mean(cpu)) if cpu.size else math.nan
@@ -244,6 +275,17 @@ def task_rows(task: TaskResults) -> list[dict[str, object]]:
             record["steps_per_cpu_s"] = steps / record["cpu_s"]
         rows.append(record)
     return rows
+
+
+def failures(task: TaskResults, row: str, scores: np.ndarray, level: float) -> int | None:
+    """Results below the failure level, a diverged experiment always one (None without a
+    level)."""
+    if not math.isfinite(level):
+        return None
+    below = ~(scores >= level)
+    if row in task.learners:
+        below |= np.array([e.error is not None for e in task.learners[row]], dtype=bool)
+    return int(below.sum())
 
 
 def normalized(task: TaskResults, row: str) -> np.ndarray:
@@ -264,7 +306,7 @@ def aggregate_scores(results: Sequence[TaskResults]) -> tuple[dict[str, np.ndarr
     used = [t for t in results if t.reference is not None and all(t.scores(r).size for r in rows)]
     matrices = {}
     for row in rows:
-        columns = [np.nan_to_num(normalized(t, row), nan=0.0) for t in used]
+        columns = [normalized(t, row) for t in used]
         if not columns:
             continue
         n = min(c.size for c in columns)
@@ -273,9 +315,8 @@ def aggregate_scores(results: Sequence[TaskResults]) -> tuple[dict[str, np.ndarr
 
 
 def _order(learner: str) -> tuple[int, str]:
-    algo = learner.split("-", 1)[0]
-    names = registry.algorithm_names()
-    return (names.index(algo) if algo in names else len(names), learner)
+    names = list(learners())
+    return (names.index(learner) if learner in names else len(names), learner)
 
 
 def aggregates(matrices: dict[str, np.ndarray]) -> tuple[dict, dict, list[str]]:
@@ -296,11 +337,17 @@ def aggregates(matrices: dict[str, np.ndarray]) -> tuple[dict, dict, list[str]]:
             ]
         )
 
-    with warnings.catch_warnings():  # arch's notice that random_state is deprecated
-        warnings.simplefilter("ignore", FutureWarning)
-        points, intervals = rly.get_interval_estimates(
-            matrices, functions, reps=AGGREGATE_REPS, random_state=np.random.RandomState(0)
-        )
+    points, intervals = {}, {}
+    for name, matrix in matrices.items():  # one seeded generator each: rows are independent
+        with warnings.catch_warnings():  # arch's notice that random_state is deprecated
+            warnings.simplefilter("ignore", FutureWarning)
+            point, interval = rly.get_interval_estimates(
+                {name: matrix},
+                functions,
+                reps=AGGREGATE_REPS,
+                random_state=np.random.RandomState(0),
+            )
+        points[name], intervals[name] = point[name], interval[name]
     return points, intervals, names
 
 
@@ -362,8 +409,8 @@ def plot_curves(results: Sequence[TaskResults], path: Path) -> None:
             curves = np.array(full)
             x = np.arange(1, curves.shape[1] + 1) * (task.steps / curves.shape[1])
             mean, low, high = stats.bootstrap_band(curves)
-            algo = learner.split("-", 1)[0]
-            colour = registry.algorithm(algo).colour if algo in registry.algorithm_names() else None
+            algo = learners().get(learner, (None, None))[0]
+            colour = registry.algorithm(algo).colour if algo else None
             ax.plot(x, mean, lw=1.0, color=colour, label=label(learner))
             ax.fill_between(x, low, high, color=colour, alpha=0.2, lw=0)
         for name, values in task.baselines.items():
@@ -432,12 +479,14 @@ def write_report(out: str | Path, command: str = "mlac benchmark") -> Path:
         "# Benchmark: the paper's learners on suite tasks and plants",
         "",
         f"Written by `{command}` on {dt.date.today().isoformat()} ({platform.machine()}, "
-        f"{_cpu_name()}). Each experiment's result is the mean return of 10 evaluation "
-        "episodes (greedy, learning nothing, from fresh initial states of an evaluation "
-        "environment seeded per experiment, the same for every learner and baseline on a "
-        "seed) after its budget of environment steps. Intervals: 95 % bootstrap (BCa, "
-        "10,000 resamples); differences from the baselines are paired by seed. Failures: "
-        "results below the task's failure level (`mlac.app.yardsticks`). Defaults only: no "
+        f"{_cpu_name()}). Each experiment's result is the mean return of "
+        f"{EVALUATION_EPISODES} evaluation episodes (greedy, learning nothing, from fresh "
+        "initial states of an evaluation environment seeded per experiment, the same for "
+        "every learner and baseline on a seed) after its budget of environment steps. "
+        f"Intervals: {stats.LEVEL:.0%} bootstrap ({stats.METHOD}, {stats.RESAMPLES:,} "
+        "resamples); differences from the baselines are paired by seed. Failures: results "
+        f"below the task's failure level (`mlac.app.yardsticks`); {DIVERGED}. CPU seconds "
+        "per experiment: learning and evaluation, in one worker process. Defaults only: no "
         "per-task settings.",
         "",
     ]
@@ -478,6 +527,8 @@ def _task_section(task: TaskResults) -> list[str]:
         )
     for r in task_rows(task):
         failures = "–" if r["failures"] is None else f"{r['failures']} of {r['n']}"
+        if r.get("diverged"):
+            failures += f" ({r['diverged']} diverged)"
         diffs = [interval_text(*r[f"vs_{n}"]) if f"vs_{n}" in r else "" for n in BASELINE_LABELS]
         cpu = f"{r['cpu_s']:.0f}" if "cpu_s" in r and math.isfinite(r["cpu_s"]) else ""
         rate = f"{r['steps_per_cpu_s']:.0f}" if "steps_per_cpu_s" in r else ""

@@ -9,7 +9,12 @@ Layout of the output folder (``runs/benchmark`` by default)::
                                       returns, CPU and wall seconds (written atomically)
     TASK/baselines.json               doing nothing and random actions: evaluation returns
                                       per seed
+    TASK/LEARNER/agent-seed-SS.npz    the agent at its greedy final episode, for a task whose
+                                      final episodes the report tests (``tasks.HOLDS``)
     BENCHMARK.md, results.csv, *.png  the report (``mlac.app.benchmark.report``)
+
+The manifest also records the evaluation episodes per experiment and the last run (its
+experiments, executor, workers and wall time).
 
 A rerun runs only what is missing (a killed run loses only its unfinished experiments) and
 adds tasks, learners and seeds to a folder; a cell whose configuration changed (a revised
@@ -29,7 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, budget_of, configuration
+from mlac import registry
+from mlac.app.benchmark.tasks import (
+    HOLDS,
+    BenchmarkTask,
+    budget_of,
+    configuration,
+    learner_pair,
+)
 from mlac.app.execute import DaskExecutor, Job, JobOutput, run_jobs
 from mlac.app.experiment import write_agent_file
 from mlac.app.results import atomic_write_text, config_hash, write_result
@@ -132,7 +144,7 @@ def run_benchmark(
         _record(out, len(jobs), used, time.perf_counter() - start)
     for task in dict.fromkeys(c.task for c in found):
         first = next(c for c in found if c.task == task)
-        measure_baselines(out, first.config, range(experiments))
+        measure_baselines(out / task.slug, first.config, range(experiments))
     return found
 
 
@@ -142,11 +154,7 @@ def _claim(out: Path, found: list[Cell], force: bool) -> None:
     manifest = out / MANIFEST
     data: dict = {"kind": "benchmark", "tasks": {}}
     if manifest.is_file():
-        try:
-            data = json.loads(manifest.read_text())
-            assert data.get("kind") == "benchmark"
-        except (OSError, ValueError, AssertionError):
-            raise BenchmarkError(f"{manifest} is not a benchmark's manifest") from None
+        data = _read_manifest(out)
     elif out.is_dir() and any(out.iterdir()) and not force:
         raise BenchmarkError(
             f"{out} holds files that are not a benchmark's ({next(out.iterdir()).name}, ...); "
@@ -161,8 +169,8 @@ def _claim(out: Path, found: list[Cell], force: bool) -> None:
     if changed and not force:
         names = ", ".join(f"{c.task.env} {c.learner}" for c in changed)
         raise BenchmarkError(
-            f"{out} holds results of other configurations for {names} (a default changed?); "
-            f"use another --out, or --force to recompute those cells"
+            f"{out} holds results of other configurations for {names} (another budget, or "
+            f"a changed default); use another --out, or --force to recompute those cells"
         )
     for cell in changed:
         shutil.rmtree(out / cell.folder, ignore_errors=True)
@@ -178,6 +186,26 @@ def _claim(out: Path, found: list[Cell], force: bool) -> None:
     atomic_write_text(manifest, json.dumps(data, indent=1) + "\n")
 
 
+def _read_manifest(out: Path) -> dict:
+    """The manifest of a benchmark folder, checked.
+
+    Raises:
+      BenchmarkError: When it is unreadable or not a benchmark's.
+    """
+    manifest = out / MANIFEST
+    try:
+        data = json.loads(manifest.read_text())
+    except (OSError, ValueError) as e:
+        raise BenchmarkError(f"{manifest} is not a readable benchmark manifest ({e})") from None
+    if not (
+        isinstance(data, dict)
+        and data.get("kind") == "benchmark"
+        and isinstance(data.get("tasks"), dict)
+    ):
+        raise BenchmarkError(f"{manifest} is not a benchmark's manifest")
+    return data
+
+
 def _pending(
     out: Path, found: list[Cell], experiments: int, stream
 ) -> tuple[list[Job], dict[str, Path]]:
@@ -185,20 +213,23 @@ def _pending(
     for cell in found:
         folder = out / cell.folder
         folder.mkdir(parents=True, exist_ok=True)
-        for stale in folder.glob(".*.tmp.npz"):  # left by a killed run
+        for stale in [*folder.glob(".*.tmp.npz"), *folder.glob("*.tmp.npz")]:  # a killed run's
             stale.unlink()
         data = to_dict(cell.config)
+        keep = cell.task.env in HOLDS  # the greedy final episode is replayed and tested
+        algo, _ = learner_pair(cell.learner)
+        cost = registry.algorithm(algo).cost * budget_of(cell.config) / cell.config.action_repeat
         for seed in range(experiments):
             path = folder / f"seed-{seed:02d}.npz"
             if path.exists():
                 try:
-                    read_experiment(path, cell.config.episodes, cell.digest)
-                    continue
+                    stored = read_experiment(path, cell.config.episodes, cell.digest)
+                    if not keep or stored.error or agent_path(path).is_file():
+                        continue
+                    print(f"mlac: recomputing {path}: its agent file is missing", file=stream)
                 except ValueError as e:
                     print(f"mlac: recomputing {e}", file=stream)
             key = f"{cell.folder.as_posix()}/{path.stem}"
-            cost = cell.config.episodes * (2.0 if cell.learner.startswith("mlac") else 1.0)
-            keep = cell.task.env in HOLDS  # the greedy final episode is replayed and tested
             jobs.append(Job(key, data, seed, keep, cost, EVALUATION_EPISODES))
             paths[key] = path
     return jobs, paths
@@ -286,12 +317,7 @@ def stored_cells(out: str | Path) -> list[Cell]:
     from mlac.config import from_dict
 
     out = Path(out)
-    try:
-        data = json.loads((out / MANIFEST).read_text())
-    except (OSError, ValueError) as e:
-        raise BenchmarkError(
-            f"{out / MANIFEST} is not a readable benchmark manifest ({e})"
-        ) from None
+    data = _read_manifest(out)
     order = {t.slug: i for i, t in enumerate(DEFAULT)}
     found = []
     for _, task in sorted(data["tasks"].items(), key=lambda kv: order.get(kv[0], 99)):
@@ -304,17 +330,17 @@ def stored_cells(out: str | Path) -> list[Cell]:
 # ----------------------------------------------------------------------------- baselines
 
 
-def measure_baselines(out: Path, config: ExperimentConfig, seeds) -> dict[str, dict[int, list]]:
+def measure_baselines(folder: Path, config: ExperimentConfig, seeds) -> dict[str, dict[int, list]]:
     """Doing nothing and random actions on ``config``'s task: the evaluation returns of each
     seed (``mlac.app.experiment.evaluate``, the learners' evaluation episodes, from the same
-    initial states), stored in ``TASK/baselines.json`` and reused where it holds them."""
+    initial states), stored in the task's ``folder`` as ``baselines.json`` and reused where it
+    holds them."""
     from mlac.app.baselines import FixedPolicy
-    from mlac.app.benchmark.tasks import slug
     from mlac.app.experiment import evaluate
     from mlac.app.tasks import make_environment, task_info
     from mlac.app.yardsticks import Task
 
-    path = out / slug(config.env) / BASELINES
+    path = folder / BASELINES
     key = Task.of(config).key()
     data = {}
     if path.is_file():
@@ -329,7 +355,7 @@ def measure_baselines(out: Path, config: ExperimentConfig, seeds) -> dict[str, d
     for name, policy in BASELINE_POLICIES.items():
         stored = data.setdefault(name, {})
         for seed in seeds:
-            if str(seed) not in stored:
+            if len(stored.get(str(seed), ())) != EVALUATION_EPISODES:
                 actor = FixedPolicy(policy, task.action_low, task.action_high, seed)
                 stored[str(seed)] = evaluate(actor, config, seed, EVALUATION_EPISODES).tolist()
                 changed = True
@@ -339,12 +365,11 @@ def measure_baselines(out: Path, config: ExperimentConfig, seeds) -> dict[str, d
     return {n: {int(s): v for s, v in data[n].items()} for n in BASELINE_POLICIES}
 
 
-def read_baselines(out: Path, env: str) -> dict[str, np.ndarray]:
-    """The stored baselines of a task: name -> mean evaluation return per seed (0, 1, ...)."""
-    from mlac.app.benchmark.tasks import slug
-
+def read_baselines(folder: Path) -> dict[str, np.ndarray]:
+    """The stored baselines of a task's folder: name -> mean evaluation return per seed
+    (0, 1, ...)."""
     try:
-        data = json.loads((out / slug(env) / BASELINES).read_text())
+        data = json.loads((folder / BASELINES).read_text())
     except (OSError, ValueError):
         return {}
     found = {}

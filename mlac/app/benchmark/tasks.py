@@ -31,6 +31,7 @@ __all__ = [
     "BenchmarkTask",
     "Hold",
     "configuration",
+    "learner_pair",
     "learners",
     "parse_learners",
     "parse_tasks",
@@ -127,8 +128,7 @@ def parse_tasks(text: str | None) -> tuple[BenchmarkTask, ...]:
             continue
         if name not in known:
             try:
-                envs.registry.parse(name)
-                if not name.startswith("mjcf:"):
+                if envs.registry.parse(name).source != "mjcf":
                     valid = envs.names()
                     if name not in valid:
                         raise ValueError(f"not a known task; known tasks: {', '.join(valid)}")
@@ -142,11 +142,22 @@ def parse_tasks(text: str | None) -> tuple[BenchmarkTask, ...]:
     return tuple(dict.fromkeys(tasks))
 
 
-def learners() -> tuple[str, ...]:
-    """Every registered (algorithm, approximator) pair, ``ALGO-APPROX``."""
-    return tuple(
-        f"{a}-{k}" for a in registry.algorithm_names() for k in registry.approximator_names()
-    )
+def learners() -> dict[str, tuple[str, str]]:
+    """Every registered (algorithm, approximator) pair by its name ``ALGO-APPROX``."""
+    kinds = registry.approximator_names()
+    return {f"{a}-{k}": (a, k) for a in registry.algorithm_names() for k in kinds}
+
+
+def learner_pair(learner: str) -> tuple[str, str]:
+    """(algorithm, approximator) of a learner's name.
+
+    Raises:
+      ValueError: For a name no registered pair has.
+    """
+    found = learners()
+    if learner not in found:
+        raise ValueError(f"unknown learner {learner!r}; allowed: {', '.join(found)}")
+    return found[learner]
 
 
 def parse_learners(text: str | None) -> tuple[str, ...]:
@@ -178,7 +189,7 @@ def configuration(
       ValueError: For a budget shorter than one episode, an unbounded action spec, or an
         environment that cannot be built.
     """
-    algo, approx = learner.split("-", 1)
+    algo, approx = learner_pair(learner)
     tuning = TUNING["paper" if task.env in PAPER_TASKS else "other"]
 
     def with_env(config: cfg.ExperimentConfig) -> cfg.ExperimentConfig:
