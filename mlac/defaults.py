@@ -42,6 +42,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,9 +52,12 @@ from mlac.errors import ConfigError
 from mlac.spec import TaskInfo
 
 __all__ = [
+    "ISSUE_20",
     "PAPER_ACTION_HALF_RANGE",
     "PAPER_STEPS",
     "PAPER_TIMESTEP",
+    "RULES",
+    "Rules",
     "action_repeat",
     "carry_over",
     "resolve",
@@ -69,12 +73,44 @@ def action_repeat(control_timestep: float) -> int:
     return max(1, round(PAPER_TIMESTEP / control_timestep))
 
 
+@dataclass(frozen=True)
+class Rules:
+    """The carry-over rules where there is more than one (``docs/other-plants.md`` gives the
+    measurements that chose the defaults, ``RULES``; ``ISSUE_20`` are the rules before).
+
+    Attributes:
+      horizon: gamma's time constant tau = -Ts / ln(gamma): "seconds", the pendulum's
+        0.985 s on any task; "episode", the same share of the episode as on the pendulum
+        (0.985 s of its 3 s: ``HORIZON_SHARE``), at least the pendulum's 0.985 s, so that
+        a task whose reward lies seconds away sees it.
+      exploration: "white": Table I's N(0, sigma^2) every 3rd step, sigma the same share of
+        the action range and the same power per second; "colored": 1/f^``beta`` noise
+        (``agent.exploration.kind = "colored"``) on every step, sigma the whole half-range,
+        which moves a plant for seconds in one direction and so reaches rewards that white
+        noise averages away.
+      beta: The colored rule's exponent (2: red, Brownian-like).
+    """
+
+    horizon: str = "episode"
+    exploration: str = "colored"
+    beta: float = 2.0
+
+
+#: The rules of ``carry_over`` by default.
+RULES = Rules()
+#: The rules of the carry-over before the benchmark (issue 20): the benchmark's "before".
+ISSUE_20 = Rules(horizon="seconds", exploration="white")
+#: The pendulum's time constant as a share of its episode: 0.985 s of 3 s.
+HORIZON_SHARE = -PAPER_TIMESTEP / math.log(0.97) / (PAPER_TIMESTEP * PAPER_STEPS)
+
+
 def carry_over(
     config: ExperimentConfig,
     task: TaskInfo,
     control_timestep: float,
     steps: float,
     reward_scale: float = 1.0,
+    rules: Rules = RULES,
 ) -> ExperimentConfig:
     """The (pendulum) configuration moved to a task of another time step, episode length,
     action range and reward scale (the module docstring's table); size fields are emptied
@@ -87,15 +123,24 @@ def carry_over(
         action repeat).
       steps: The agent's steps per episode (inf: treated as the paper's 100).
       reward_scale: The factor c the agent's rewards are multiplied by.
+      rules: The rules where there is a choice (``Rules``).
     """
     config = copy.deepcopy(config)
     config.agent.reward_scale = float(reward_scale)
     ts_ratio = control_timestep / PAPER_TIMESTEP
     agent = config.agent
     agent.gamma = agent.gamma**ts_ratio
+    if rules.horizon == "episode" and math.isfinite(steps):
+        tau = -control_timestep / math.log(agent.gamma)  # the pendulum's 0.985 s
+        tau = max(tau, HORIZON_SHARE * steps * control_timestep)
+        agent.gamma = math.exp(-control_timestep / tau)
     half_range = float(np.mean(0.5 * (task.action_high - task.action_low)))
-    sigma = agent.exploration.sigma * half_range / PAPER_ACTION_HALF_RANGE / math.sqrt(ts_ratio)
-    agent.exploration.sigma = min(sigma, half_range)
+    if rules.exploration == "colored":
+        agent.exploration.kind, agent.exploration.beta = "colored", float(rules.beta)
+        agent.exploration.sigma, agent.exploration.interval = half_range, 1
+    else:
+        share = agent.exploration.sigma * half_range / PAPER_ACTION_HALF_RANGE
+        agent.exploration.sigma = min(share / math.sqrt(ts_ratio), half_range)
     agent.carry_over()  # the algorithm's own rule (AgentConfig.carry_over)
     episode_ratio = steps / PAPER_STEPS if math.isfinite(steps) else 1.0
     n, m = task.state_dim, task.action_dim

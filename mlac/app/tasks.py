@@ -76,12 +76,13 @@ def preset_for(
     task_kwargs: dict | None = None,
     environment_kwargs: dict | None = None,
     action_repeat: int | None = None,
+    rules: defaults.Rules = defaults.RULES,
 ) -> ExperimentConfig:
     """The Table I preset on the paper's tasks; on any other environment, the preset carried
-    over (``mlac.defaults.carry_over``): an action repeat that brings the agent's step
-    nearest the paper's 0.03 s (``defaults.action_repeat``), then that step's gamma and
-    exploration, the episode length's memories, the action range and the reward scale.
-    ``action_repeat`` given: that repeat, and the rest carried over to its step.
+    over (``mlac.defaults.carry_over``, by ``rules``): an action repeat that brings the
+    agent's step nearest the paper's 0.03 s (``defaults.action_repeat``), then that step's
+    gamma and exploration, the episode length's memories, the action range and the reward
+    scale.  ``action_repeat`` given: that repeat, and the rest carried over to its step.
 
     Raises:
       ConfigError: For an unknown algorithm, approximator or tuning.
@@ -101,7 +102,7 @@ def preset_for(
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
     scale = reward_scale(environment, task, env, config.action_repeat)
-    return defaults.carry_over(config, task, info.control_timestep, info.step_limit, scale)
+    return defaults.carry_over(config, task, info.control_timestep, info.step_limit, scale, rules)
 
 
 def reward_scale(
@@ -135,6 +136,7 @@ def configure(
     approx: str,
     tuning: str,
     overrides: Callable[[ExperimentConfig], ExperimentConfig] = lambda config: config,
+    rules: defaults.Rules = defaults.RULES,
 ) -> ExperimentConfig:
     """The resolved configuration of a preset with a user's ``overrides`` (a TOML file,
     ``--set``...): applied to the paper's preset, which names the environment, then -- on
@@ -163,6 +165,7 @@ def configure(
             config.task_kwargs,
             config.environment_kwargs,
             action_repeat=repeat,
+            rules=rules,
         )
         config = overrides(carried)
     return resolve_config(config)  # which also makes a model file's path absolute

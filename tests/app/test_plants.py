@@ -113,9 +113,10 @@ def test_unknown_environment_keywords_get_one_clear_error():
 
 
 def test_carry_over_keeps_the_horizon_the_exploration_power_and_the_episodes_remembered():
+    """The rules before the benchmark (``defaults.ISSUE_20``)."""
     preset = cfg.preset("mlac", "llr")
     task = TaskInfo(np.array([-1.0]), np.array([1.0]), np.zeros(5, np.bool_))
-    carried = defaults.carry_over(preset, task, control_timestep=0.01, steps=1000, reward_scale=2)
+    carried = defaults.carry_over(preset, task, 0.01, 1000, 2, defaults.ISSUE_20)
     assert carried.agent.reward_scale == 2
     assert carried.agent.gamma == pytest.approx(0.97 ** (1 / 3))
     time_constant = -0.03 / math.log(0.97)
@@ -126,6 +127,21 @@ def test_carry_over_keeps_the_horizon_the_exploration_power_and_the_episodes_rem
     assert carried.critic.memory_size == 20_000 and carried.process.memory_size == 1000
     assert carried.process.neighbours == 2 * (5 + 1 + 1)  # 6 inputs
     assert carried.critic.distance_weights == () and carried.agent.reward_gradient == "auto"
+
+
+def test_the_default_rules_scale_the_horizon_with_the_episode_and_explore_with_red_noise():
+    preset = cfg.preset("mlac", "llr")
+    task = TaskInfo(np.array([-1.0, -2.0]), np.array([1.0, 2.0]), np.zeros(5, np.bool_))
+    long = defaults.carry_over(preset, task, control_timestep=0.03, steps=1000)  # 30 s
+    # gamma's time constant: the pendulum's share of its episode (0.985 s of 3 s) of 30 s
+    tau = -0.03 / math.log(long.agent.gamma)
+    assert tau == pytest.approx(defaults.HORIZON_SHARE * 30.0)
+    assert defaults.HORIZON_SHARE == pytest.approx(-0.03 / math.log(0.97) / 3.0)
+    short = defaults.carry_over(preset, task, control_timestep=0.03, steps=50)  # 1.5 s
+    assert short.agent.gamma == pytest.approx(0.97)  # never shorter than the pendulum's
+    explore = long.agent.exploration
+    assert (explore.kind, explore.beta, explore.interval) == ("colored", 2.0, 1)
+    assert explore.sigma == pytest.approx(1.5)  # the mean half-range of the inputs
 
 
 def test_the_reward_scale_brings_a_task_to_the_pendulums_scale():
@@ -454,7 +470,8 @@ def test_an_action_repeat_holds_the_action_and_sums_the_rewards():
 def test_the_carried_over_action_repeat_brings_the_step_nearest_the_papers():
     assert defaults.action_repeat(0.01) == 3 and defaults.action_repeat(0.05) == 1
     config = preset_for("mlac", "llr", env="dm_control:cartpole/balance")
-    assert config.action_repeat == 3 and config.agent.gamma == pytest.approx(0.97)
+    tau = -0.03 / math.log(config.agent.gamma)  # a third of the 10 s episode
+    assert config.action_repeat == 3 and tau == pytest.approx(defaults.HORIZON_SHARE * 10.02)
     assert config.critic.memory_size == round(2000 * 334 / 100)
     result = run_experiment(cfg.set_field(short(config, 0.3), "episodes", 2), 0)
     assert len(result.returns) == 2 and np.isfinite(result.returns).all()
@@ -491,10 +508,11 @@ def test_a_repeat_the_user_sets_is_kept_and_the_rest_carried_over_to_its_step():
         config = cfg.set_field(config, "env", "dm_control:cartpole/swingup")
         return config if repeat is None else cfg.set_field(config, "action_repeat", repeat)
 
-    carried = configure("mlac", "llr", "quick", overrides)
+    before = defaults.ISSUE_20  # the horizon in seconds: gamma follows the step alone
+    carried = configure("mlac", "llr", "quick", overrides, before)
     assert carried.action_repeat == 3 and carried.agent.gamma == pytest.approx(0.97)
     assert carried.agent.reward_scale == pytest.approx(5 * math.pi**2 / 3, rel=1e-3)
-    every_step = configure("mlac", "llr", "quick", lambda c: overrides(c, 1))
+    every_step = configure("mlac", "llr", "quick", lambda c: overrides(c, 1), before)
     assert every_step.action_repeat == 1 and every_step.agent.gamma == pytest.approx(
         0.97 ** (1 / 3)
     )

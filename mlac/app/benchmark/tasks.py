@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from mlac import config as cfg
-from mlac import registry
+from mlac import defaults, registry
 from mlac.app.tasks import PAPER_TASKS, configure
 
 __all__ = [
@@ -180,10 +180,15 @@ def parse_learners(text: str | None) -> tuple[str, ...]:
 
 
 def configuration(
-    task: BenchmarkTask, learner: str, steps: int | None = None, overrides=None
+    task: BenchmarkTask,
+    learner: str,
+    steps: int | None = None,
+    overrides=None,
+    rules: defaults.Rules = defaults.RULES,
 ) -> cfg.ExperimentConfig:
     """The resolved configuration of ``learner`` on ``task`` for a budget of ``steps``
-    environment steps (default: the task's): whole episodes, as many as fit.
+    environment steps (default: the task's): whole episodes, as many as fit; elsewhere than
+    the paper's tasks carried over by ``rules`` (``mlac.defaults``).
 
     Raises:
       ValueError: For a budget shorter than one episode, an unbounded action spec, or an
@@ -196,7 +201,7 @@ def configuration(
         config = cfg.set_field(config, "env", task.env)
         return overrides(config) if overrides else config
 
-    config = configure(algo, approx, tuning, with_env)
+    config = configure(algo, approx, tuning, with_env, rules)
     per_episode = episode_steps(config)
     budget = steps if steps is not None else task.steps
     if budget is None:
