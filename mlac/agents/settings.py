@@ -67,13 +67,14 @@ class AgentConfig(Settings):
         a learned reward model, a known dr/du); returns are reported unscaled.  1 on the
         paper's tasks; ``mlac.defaults.carry_over`` gives other tasks the pendulum's reward
         span, so that TD errors, values and actor steps keep Table I's scale.
-      reward_shift: b: the agent learns from c (r - b) (``mlac.rules.learned_reward``).  0
-        on the paper's tasks, whose best reward per step is 0 (a cost); a task whose rewards
-        lie in [0, b] (the suite's: b = the action repeat) is shifted by ``mlac.defaults``
-        to the same shape, so that the critic's initial value 0 is optimistic there too (as
-        on the pendulum) and a TD error's sign says better or worse than expected.  On a
-        task without terminal states a constant shift leaves every policy's ranking as it
-        is; where an episode can terminate it would change it (leave it 0 there).
+      reward_shift: b: the agent learns from c (r - b) (``mlac.rules.learned_reward``); 0
+        by default, and on the paper's tasks, whose best reward per step is 0 (a cost).  On
+        a task whose rewards lie in [0, b] (the suite's: b = the action repeat) a shift of b
+        gives them the pendulum's shape, and the critic's initial value 0 becomes optimistic
+        as on the pendulum; the carry-over does not set it: on the suite's pendulum and
+        cart-pole it measured worse (issue 21's probes).  On a task without terminal states
+        a constant shift leaves every policy's ranking as it is; where an episode can
+        terminate it changes it.
     """
 
     gamma: float = 0.97
