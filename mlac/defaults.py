@@ -75,31 +75,37 @@ def action_repeat(control_timestep: float) -> int:
 
 @dataclass(frozen=True)
 class Rules:
-    """The carry-over rules where there is more than one (``docs/other-plants.md`` gives the
-    measurements that chose the defaults, ``RULES``; ``ISSUE_20`` are the rules before).
+    """The carry-over rules where there is a choice (``docs/other-plants.md`` gives the
+    measurements that chose ``RULES``; ``ISSUE_20`` are the rules before the benchmark).
+
+    A task's reward is **sparse** when at least ``sparse_share`` of the steps of a warm-up
+    of random actions give the same reward (``mlac.app.tasks.reward_sparsity``: the suite's
+    pendulum swing-up, point mass, reacher, ball-in-cup, sparse cart-pole balance and
+    acrobot; not the paper's pendulum, this package's cart-pole or the suite's dense
+    cart-pole tasks).  A task with a dense reward gets the paper's rules: the pendulum's
+    horizon in seconds (tau = 0.985 s) and white exploration, sigma the same share of the
+    action range and the same power per second, every 3rd step.
 
     Attributes:
-      horizon: gamma's time constant tau = -Ts / ln(gamma): "seconds", the pendulum's
-        0.985 s on any task; "episode", the same share of the episode as on the pendulum
-        (0.985 s of its 3 s: ``HORIZON_SHARE``), at least the pendulum's 0.985 s, so that
-        a task whose reward lies seconds away sees it.
-      exploration: "white": Table I's N(0, sigma^2) every 3rd step, sigma the same share of
-        the action range and the same power per second; "colored": 1/f^``beta`` noise
-        (``agent.exploration.kind = "colored"``) on every step, sigma the whole half-range,
-        which moves a plant for seconds in one direction and so reaches rewards that white
-        noise averages away.
-      beta: The colored rule's exponent (2: red, Brownian-like).
+      sparse: What a task with a sparse reward gets: "red", exploration by 1/f^``beta``
+        noise (``agent.exploration.kind = "colored"``) on every step over the whole
+        half-range, which pushes the plant the same way for seconds and so meets a reward
+        that white draws average away, and gamma's time constant the pendulum's share of its
+        episode (0.985 s of 3 s, ``HORIZON_SHARE``; at least 0.985 s), so that a reward
+        seconds away is within the horizon; or "paper", the dense task's rules.
+      beta: The red rule's exponent (2: red, Brownian-like; 1 would be pink).
+      sparse_share: The share of equal warm-up rewards from which a reward is sparse.
     """
 
-    horizon: str = "episode"
-    exploration: str = "colored"
+    sparse: str = "red"
     beta: float = 2.0
+    sparse_share: float = 0.5
 
 
 #: The rules of ``carry_over`` by default.
 RULES = Rules()
 #: The rules of the carry-over before the benchmark (issue 20): the benchmark's "before".
-ISSUE_20 = Rules(horizon="seconds", exploration="white")
+ISSUE_20 = Rules(sparse="paper")
 #: The pendulum's time constant as a share of its episode: 0.985 s of 3 s.
 HORIZON_SHARE = -PAPER_TIMESTEP / math.log(0.97) / (PAPER_TIMESTEP * PAPER_STEPS)
 
@@ -111,6 +117,7 @@ def carry_over(
     steps: float,
     reward_scale: float = 1.0,
     rules: Rules = RULES,
+    sparsity: float = 0.0,
 ) -> ExperimentConfig:
     """The (pendulum) configuration moved to a task of another time step, episode length,
     action range and reward scale (the module docstring's table); size fields are emptied
@@ -124,18 +131,21 @@ def carry_over(
       steps: The agent's steps per episode (inf: treated as the paper's 100).
       reward_scale: The factor c the agent's rewards are multiplied by.
       rules: The rules where there is a choice (``Rules``).
+      sparsity: The share of equal rewards in a warm-up (``Rules``: sparse from
+        ``rules.sparse_share``).
     """
     config = copy.deepcopy(config)
     config.agent.reward_scale = float(reward_scale)
     ts_ratio = control_timestep / PAPER_TIMESTEP
     agent = config.agent
     agent.gamma = agent.gamma**ts_ratio
-    if rules.horizon == "episode" and math.isfinite(steps):
+    red = rules.sparse == "red" and sparsity >= rules.sparse_share
+    if red and math.isfinite(steps):
         tau = -control_timestep / math.log(agent.gamma)  # the pendulum's 0.985 s
         tau = max(tau, HORIZON_SHARE * steps * control_timestep)
         agent.gamma = math.exp(-control_timestep / tau)
     half_range = float(np.mean(0.5 * (task.action_high - task.action_low)))
-    if rules.exploration == "colored":
+    if red:
         agent.exploration.kind, agent.exploration.beta = "colored", float(rules.beta)
         agent.exploration.sigma, agent.exploration.interval = half_range, 1
     else:

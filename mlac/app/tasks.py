@@ -102,7 +102,22 @@ def preset_for(
     info = _model_info(environment)
     task = TaskInfo.from_model_info(info)
     scale = reward_scale(environment, task, env, config.action_repeat)
-    return defaults.carry_over(config, task, info.control_timestep, info.step_limit, scale, rules)
+    sparsity = reward_sparsity(environment, task) if rules.sparse != "paper" else 0.0
+    return defaults.carry_over(
+        config, task, info.control_timestep, info.step_limit, scale, rules, sparsity
+    )
+
+
+def reward_sparsity(environment: dm_env.Environment, task: TaskInfo) -> float:
+    """The share of a warm-up's steps (``warm_up``, 5 episodes of random corner actions)
+    whose reward is the most frequent one, to 9 decimals: about 1 where a task rewards
+    only near its goal (the suite's pendulum swing-up: 0 almost everywhere), about 0 for a
+    smooth reward (a quadratic cost, the suite's cart-pole swing-up)."""
+    _, rewards = warm_up(environment, task, 5)
+    if rewards.size == 0:
+        return 0.0
+    _, counts = np.unique(np.round(rewards, 9), return_counts=True)
+    return float(counts.max() / rewards.size)
 
 
 def reward_scale(

@@ -129,19 +129,40 @@ def test_carry_over_keeps_the_horizon_the_exploration_power_and_the_episodes_rem
     assert carried.critic.distance_weights == () and carried.agent.reward_gradient == "auto"
 
 
-def test_the_default_rules_scale_the_horizon_with_the_episode_and_explore_with_red_noise():
+def test_a_sparse_reward_gets_a_horizon_of_a_third_of_the_episode_and_red_noise():
     preset = cfg.preset("mlac", "llr")
     task = TaskInfo(np.array([-1.0, -2.0]), np.array([1.0, 2.0]), np.zeros(5, np.bool_))
-    long = defaults.carry_over(preset, task, control_timestep=0.03, steps=1000)  # 30 s
+    long = defaults.carry_over(preset, task, 0.03, 1000, sparsity=0.9)  # 30 s episodes
     # gamma's time constant: the pendulum's share of its episode (0.985 s of 3 s) of 30 s
     tau = -0.03 / math.log(long.agent.gamma)
     assert tau == pytest.approx(defaults.HORIZON_SHARE * 30.0)
     assert defaults.HORIZON_SHARE == pytest.approx(-0.03 / math.log(0.97) / 3.0)
-    short = defaults.carry_over(preset, task, control_timestep=0.03, steps=50)  # 1.5 s
+    short = defaults.carry_over(preset, task, 0.03, 50, sparsity=0.9)  # 1.5 s
     assert short.agent.gamma == pytest.approx(0.97)  # never shorter than the pendulum's
     explore = long.agent.exploration
     assert (explore.kind, explore.beta, explore.interval) == ("colored", 2.0, 1)
     assert explore.sigma == pytest.approx(1.5)  # the mean half-range of the inputs
+    # a dense reward (or the rules before the benchmark) keeps the paper's rules
+    for dense in (
+        defaults.carry_over(preset, task, 0.03, 1000, sparsity=0.2),
+        defaults.carry_over(preset, task, 0.03, 1000, 1.0, defaults.ISSUE_20, sparsity=0.9),
+    ):
+        assert dense.agent.gamma == pytest.approx(0.97)
+        assert dense.agent.exploration.kind == "white" and dense.agent.exploration.interval == 3
+
+
+@pytest.mark.slow
+def test_reward_sparsity_tells_the_sparse_suite_tasks_from_the_dense_ones():
+    from mlac.app.tasks import make_environment, reward_sparsity
+
+    def sparsity(env: str) -> float:
+        config = cfg.set_field(cfg.preset("sac", "llr"), "env", env)
+        environment = make_environment(config, 0)
+        return reward_sparsity(environment, task_info(environment))
+
+    assert sparsity("dm_control:pendulum/swingup") > 0.9
+    assert sparsity("dm_control:cartpole/swingup") < 0.1
+    assert sparsity("cartpole/swingup") < 0.1  # a quadratic cost
 
 
 def test_the_reward_scale_brings_a_task_to_the_pendulums_scale():
@@ -469,9 +490,8 @@ def test_an_action_repeat_holds_the_action_and_sums_the_rewards():
 
 def test_the_carried_over_action_repeat_brings_the_step_nearest_the_papers():
     assert defaults.action_repeat(0.01) == 3 and defaults.action_repeat(0.05) == 1
-    config = preset_for("mlac", "llr", env="dm_control:cartpole/balance")
-    tau = -0.03 / math.log(config.agent.gamma)  # a third of the 10 s episode
-    assert config.action_repeat == 3 and tau == pytest.approx(defaults.HORIZON_SHARE * 10.02)
+    config = preset_for("mlac", "llr", env="dm_control:cartpole/balance")  # a dense reward
+    assert config.action_repeat == 3 and config.agent.gamma == pytest.approx(0.97)
     assert config.critic.memory_size == round(2000 * 334 / 100)
     result = run_experiment(cfg.set_field(short(config, 0.3), "episodes", 2), 0)
     assert len(result.returns) == 2 and np.isfinite(result.returns).all()
