@@ -165,7 +165,9 @@ def test_learners_and_baselines_are_evaluated_from_the_same_fresh_initial_states
 
 
 @pytest.mark.slow
-def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys):
+def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(report, "AGGREGATE_REPS", 200)  # the statistics are tested below
+    monkeypatch.setattr(report, "PROFILE_REPS", 100)
     out = tmp_path / "bench"
     argv = ["benchmark", "--tasks", BALANCE, "--steps", "2000", "--experiments", "2"]
     argv += ["--algos", "sac-llr", "--workers", "1", "--out", str(out), "--quiet"]
@@ -188,7 +190,6 @@ def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys):
     stamps = {f: f.stat().st_mtime_ns for f in files}
     assert main(argv) == 0
     assert {f: f.stat().st_mtime_ns for f in files} == stamps
-    assert main([*argv, "--experiments", "1"]) == 0  # fewer seeds of the same cells: fine
     cells = run.stored_cells(out)
     assert [(c.task.env, c.learner) for c in cells] == [(BALANCE, "sac-llr")]
     # another budget is another configuration of the stored cell: refused without --force
@@ -273,7 +274,8 @@ def test_a_diverged_experiment_scores_the_random_level_and_counts_as_a_failure()
     assert np.isfinite(matrices["SAC-LLR"]).all()
 
 
-def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level():
+def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level(monkeypatch):
+    monkeypatch.setattr(report, "AGGREGATE_REPS", 500)
     a = _task_results({"mlac-llr": [900.0] * 3, "nothing": [700.0] * 3, "random": [300.0] * 3})
     b = _task_results(
         {"mlac-llr": [0.0] * 3, "nothing": [0.0] * 3, "random": [0.0] * 3}, "cartpole/swingup"

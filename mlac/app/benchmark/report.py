@@ -55,6 +55,8 @@ PEER = "peer-sac"
 PEER_LABEL = "SB3 SAC (here)"
 #: Bootstrap resamples of the aggregate (rliable's stratified bootstrap).
 AGGREGATE_REPS = 5000
+#: Bootstrap resamples of the performance profiles' bands.
+PROFILE_REPS = 1000
 #: What a diverged experiment scores, in words (``TaskResults.scores``).
 DIVERGED = "a diverged experiment scores the random actions' mean and counts as a failure"
 
@@ -380,7 +382,7 @@ def plot_profiles(matrices, path: Path) -> None:
     np.random.seed(0)  # noqa: NPY002 - rliable's profile bootstrap draws from numpy's global one
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
-        profiles, cis = rly.create_performance_profile(matrices, taus, reps=1000)
+        profiles, cis = rly.create_performance_profile(matrices, taus, reps=PROFILE_REPS)
     fig, ax = plt.subplots(figsize=(6.5, 4))
     plot_utils.plot_performance_profiles(
         profiles, taus, performance_profile_cis=cis, ax=ax, xlabel="normalized score (τ)"
