@@ -293,6 +293,9 @@ def test_the_aggregate_uses_rliable_on_the_tasks_with_a_reference_level(monkeypa
     # a row's interval does not depend on the other rows (one seeded generator each)
     _, alone_ci, _ = report.aggregates({"MLAC-LLR": matrices["MLAC-LLR"]})
     np.testing.assert_array_equal(alone_ci["MLAC-LLR"], intervals["MLAC-LLR"])
+    _, again, _ = report.aggregates(matrices)  # seeded: the same intervals every time
+    for name in matrices:
+        np.testing.assert_array_equal(again[name], intervals[name])
 
 
 def test_mlac_bench_times_a_benchmark_set_or_a_list_of_environments():

@@ -301,11 +301,15 @@ def normalized(task: TaskResults, row: str) -> np.ndarray:
 
 def aggregate_scores(results: Sequence[TaskResults]) -> tuple[dict[str, np.ndarray], list[str]]:
     """(learner -> (runs, tasks) normalized scores, the tasks used): the tasks with a
-    reference level where every learner has results, and the runs (seeds 0..n-1) every
-    used task has for it (rliable's matrices are rectangular)."""
-    learners = sorted({r for t in results for r in t.learners}, key=_order)
-    rows = [*learners, *BASELINE_LABELS]
-    used = [t for t in results if t.reference is not None and all(t.scores(r).size for r in rows)]
+    reference level and both baselines, the learners with results on every one of them (a
+    learner run on fewer tasks is left out: ``aggregate_left_out``), and the runs (seeds
+    0..n-1) every used task has for it (rliable's matrices are rectangular)."""
+    used = [
+        t
+        for t in results
+        if t.reference is not None and all(t.scores(b).size for b in BASELINE_LABELS)
+    ]
+    rows = [*aggregate_learners(results, used), *BASELINE_LABELS]
     matrices = {}
     for row in rows:
         columns = [normalized(t, row) for t in used]
@@ -314,6 +318,20 @@ def aggregate_scores(results: Sequence[TaskResults]) -> tuple[dict[str, np.ndarr
         n = min(c.size for c in columns)
         matrices[label(row)] = np.stack([c[:n] for c in columns], axis=1)
     return matrices, [t.task.env for t in used]
+
+
+def aggregate_learners(results: Sequence[TaskResults], used: Sequence[TaskResults]) -> list[str]:
+    """The learners with results on every task of the aggregate, in registry order."""
+    every = sorted({r for t in results for r in t.learners}, key=_order)
+    return [r for r in every if all(t.scores(r).size for t in used)]
+
+
+def aggregate_left_out(results: Sequence[TaskResults], used: Sequence[str]) -> list[str]:
+    """The learners run on some task but not on every task of the aggregate."""
+    tasks = [t for t in results if t.task.env in used]
+    every = sorted({r for t in results for r in t.learners}, key=_order)
+    kept = aggregate_learners(results, tasks)
+    return [label(r) for r in every if r not in kept]
 
 
 def _order(learner: str) -> tuple[int, str]:
@@ -341,6 +359,7 @@ def aggregates(matrices: dict[str, np.ndarray]) -> tuple[dict, dict, list[str]]:
 
     points, intervals = {}, {}
     for name, matrix in matrices.items():  # one seeded generator each: rows are independent
+        np.random.seed(0)  # noqa: NPY002 - arch draws from numpy's global generator too
         with warnings.catch_warnings():  # arch's notice that random_state is deprecated
             warnings.simplefilter("ignore", FutureWarning)
             point, interval = rly.get_interval_estimates(
@@ -556,7 +575,16 @@ def _aggregate_section(out, results, matrices, used) -> list[str]:
         f"(stratified bootstrap, {AGGREGATE_REPS} resamples) over {len(used)} tasks: "
         + ", ".join(f"`{t}`" for t in used)
         + "."
-        + (f" Left out (no reference level or rows missing): {', '.join(left)}." if left else ""),
+        + (
+            f" Left out (no reference level or baselines missing): {', '.join(left)}."
+            if left
+            else ""
+        )
+        + (
+            f" Learners not run on every one of them, left out: {', '.join(absent)}."
+            if (absent := aggregate_left_out(results, used))
+            else ""
+        ),
         "",
         "| learner | runs per task | " + " | ".join(names) + " |",
         "|---|---|" + "---|" * len(names),
