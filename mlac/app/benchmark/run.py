@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac import registry
+from mlac.app import store
 from mlac.app.benchmark.tasks import (
     HOLDS,
     BenchmarkTask,
@@ -141,7 +142,7 @@ def run_benchmark(
     start = time.perf_counter()
     used = run_jobs(jobs, write, workers, scheduler, progress, stream, connected)
     if jobs:
-        _record(out, len(jobs), used, time.perf_counter() - start)
+        store.record_run(out / MANIFEST, len(jobs), used, time.perf_counter() - start)
     for task in dict.fromkeys(c.task for c in found):
         first = next(c for c in found if c.task == task)
         measure_baselines(out / task.slug, first.config, range(experiments))
