@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from mlac import registry
-from mlac.app import store
+from mlac.app import results, store
 from mlac.app.benchmark.tasks import (
     HOLDS,
     BenchmarkTask,
@@ -284,20 +284,15 @@ def read_experiment(path: Path, episodes: int, digest: str) -> Experiment:
     Raises:
       ValueError: When it is unreadable, of another configuration or incomplete.
     """
+    returns, _, error = results.read_experiment(path, episodes, digest)  # the study's checks
     try:
         with np.load(path, allow_pickle=False) as data:
-            returns = np.asarray(data["returns"], np.float64)
-            found = str(data["config_hash"])
             evaluation = np.asarray(data["evaluation"], np.float64)
             cpu = float(data["cpu_time"])
-            error = str(data["error"]) or None
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         raise ValueError(f"{path}: unreadable ({e})") from None
-    if found != digest:
-        raise ValueError(f"{path}: written for another configuration")
-    complete = returns.shape == (episodes,) and evaluation.size == EVALUATION_EPISODES
-    if not (complete or error) or not np.isfinite(returns).all():
-        raise ValueError(f"{path}: incomplete ({returns.size} of {episodes} episodes)")
+    if error is None and evaluation.size != EVALUATION_EPISODES:
+        raise ValueError(f"{path}: incomplete ({evaluation.size} evaluation episodes)")
     return Experiment(returns, evaluation, cpu, error)
 
 
