@@ -1,12 +1,12 @@
 """The ``mlac`` command line: arguments -> configuration -> one call into ``mlac.app``.
 
-Commands: ``train``, ``reproduce``, ``benchmark``, ``sweep``, ``sensitivity``, ``render``,
+Commands: ``train``, ``reproduce``, ``benchmark``, ``tune``, ``sweep``, ``sensitivity``, ``render``,
 ``bench``, ``optimum`` and ``demo``.  The algorithm and approximator choices are the registry's
 (``mlac.registry``).  Errors are translated in one place, ``main``: the package raises a
 ``ValueError`` for what a user can fix (``ConfigError``, ``SweepError``, ``StudyError``,
-``RunFolderError``, ``RenderError``, ``SchedulerUnreachable``, an environment that cannot be
-built), printed as one line with exit status 2; ``WorkersLost`` exits 1; Ctrl-C and SIGTERM
-exit 130, the runners keeping every result finished before.
+``RunFolderError``, ``RenderError``, ``TuneError``, ``SpaceError``, ``SchedulerUnreachable``,
+an environment that cannot be built), printed as one line with exit status 2; ``WorkersLost``
+exits 1; Ctrl-C and SIGTERM exit 130, the runners keeping every result finished before.
 """
 
 from __future__ import annotations
@@ -130,6 +130,68 @@ def _benchmark(args: argparse.Namespace) -> int:
     )
     command = " ".join(["mlac benchmark", *sys.argv[2:]]) if sys.argv[1:2] == ["benchmark"] else ""
     print(f"report: {report.write_report(args.out, command or 'mlac benchmark')}")
+    return 0
+
+
+def _tune(args: argparse.Namespace) -> int:
+    """Runs (or resumes) an Optuna tuning and its confirmation, then writes its report."""
+    from pathlib import Path
+
+    from envs import registry
+    from mlac import config as cfg
+    from mlac import toml
+    from mlac.app.tasks import configure
+    from mlac.app.train import env_folder
+    from mlac.app.tune import report, search, space
+
+    start: dict[str, object] = toml.flat(toml.read(args.config)) if args.config else {}
+    start |= dict(args.set or ())
+    env = f"{registry.MJCF_PREFIX}{args.model}" if args.model else args.env
+    if env is not None:
+        start["env"] = env
+    if args.episodes is not None:
+        start["episodes"] = args.episodes
+
+    def make(values: dict) -> cfg.ExperimentConfig:
+        merged = toml.nested({**start, **values})
+        return configure(
+            args.algo, args.approx, args.tuning, lambda config: cfg.from_dict(merged, config)
+        )
+
+    base = make({})
+    request = search.Request(
+        label=f"{args.algo.upper()}-{args.approx.upper()} ({args.tuning}) on {base.env}",
+        base=base,
+        start=start,
+        make=make,
+        space=space.load(args.space, base),
+        trials=args.trials,
+        experiments=args.experiments,
+        criterion=args.criterion,
+        sampler=args.sampler,
+        prune=args.prune,
+        confirm=args.confirm,
+        seed=args.seed,
+    )
+    out = Path(args.out or Path("runs/tuning") / f"{env_folder(base.env)}-{args.algo}-"
+               f"{args.approx}")  # fmt: skip
+    result = search.tune(
+        request, out, args.storage, args.study, args.workers, args.scheduler, not args.quiet
+    )
+    command = " ".join(["mlac tune", *sys.argv[2:]]) if sys.argv[1:2] == ["tune"] else ""
+    path = report.write_report(result, out, command or "mlac tune")
+    c = result.confirmation
+    confirmed = ""
+    if c is not None:
+        confirmed = (
+            f"; confirmed on {len(c.seeds)} fresh seeds: best {c.best.mean():.1f}, start "
+            f"{c.start.mean():.1f}, paired difference {(c.best - c.start).mean():+.1f}"
+        )
+    print(
+        f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; best trial "
+        f"{result.study.best_trial.number} ({result.study.best_value:.1f}){confirmed}; "
+        f"report: {path}"
+    )
     return 0
 
 
@@ -312,6 +374,11 @@ def _names(text: str) -> tuple[str, ...]:
     return tuple(p.strip() for p in text.split(",") if p.strip())
 
 
+def search_criteria() -> tuple[str, ...]:
+    """``mlac tune``'s criteria (``mlac.app.tune.search.CRITERIA``, without importing it)."""
+    return ("first50", "last50", "final", "evaluation")
+
+
 def _preset_options(parser: argparse.ArgumentParser, tuning: str) -> None:
     """``--algo``, ``--approx`` and ``--tuning``: the preset, by the registry's names."""
     from mlac import registry
@@ -444,6 +511,43 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_options(ben)
     ben.add_argument("--quiet", action="store_true", help="no progress bar")
     ben.set_defaults(func=_benchmark)
+
+    tun = sub.add_parser("tune", help="automatic tuning with Optuna, confirmed on fresh seeds")
+    _preset_options(tun, "quick")
+    where = tun.add_mutually_exclusive_group()
+    where.add_argument("--env", help="environment (as for train; default pendulum/swingup)")
+    where.add_argument("--model", metavar="FILE.xml", help="an MJCF plant (the generic task)")
+    tun.add_argument("--config", help="TOML file of the starting configuration's fields")
+    _set_option(tun, "set a field of the starting configuration by its dotted name")
+    tun.add_argument("--episodes", type=_count, help="episodes per experiment (default 600)")
+    tun.add_argument(
+        "--space", required=True, metavar="SPACE.toml", help="the search space (docs/tuning.md)"
+    )
+    tun.add_argument("--trials", type=_count, default=20, help="trials of the study (20)")
+    tun.add_argument("--experiments", type=_count, default=5, help="seeds per trial (5)")
+    tun.add_argument(
+        "--criterion",
+        default="last50",
+        choices=search_criteria(),
+        help="a trial's value: mean return of the first or last 50 learning episodes, the "
+        "greedy final episode, or 10 greedy evaluation episodes after learning (last50)",
+    )
+    tun.add_argument("--sampler", default="tpe", choices=["tpe", "cmaes", "random"])
+    tun.add_argument("--prune", action="store_true", help="prune trials (median pruner)")
+    tun.add_argument(
+        "--storage",
+        metavar="URL",
+        help="the study's database, an SQLAlchemy URL (default sqlite:///OUT/tuning.db)",
+    )
+    tun.add_argument("--study", default="mlac-tune", help="the study's name (mlac-tune)")
+    tun.add_argument(
+        "--confirm", type=_seed, default=30, help="fresh seeds of the confirmation (30; 0: none)"
+    )
+    tun.add_argument("--seed", type=_seed, default=0, help="the sampler's seed (0)")
+    _executor_options(tun)
+    tun.add_argument("--out", help="output folder (default runs/tuning/ENV-ALGO-APPROX)")
+    tun.add_argument("--quiet", action="store_true", help="no progress bar")
+    tun.set_defaults(func=_tune)
 
     swp = sub.add_parser("sweep", help="learning experiments over a grid of parameters")
     swp.add_argument("--grid", metavar="FILE.toml", help="the grid file (algo, approx, [grid])")

@@ -31,6 +31,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import queue
 import sys
 import threading
 import time
@@ -67,6 +68,8 @@ class Job:
       cost: Relative expected run time: costlier jobs start first.
       evaluation: Evaluation episodes after learning (``mlac.app.experiment.evaluate``;
         ``mlac benchmark``: 10), whose returns the result file then holds.
+      block: Report the returns of every ``block`` episodes as they finish (a ``Block``
+        event of a ``Stream``: ``mlac tune``'s pruning); 0 reports none.
     """
 
     key: str
@@ -75,6 +78,7 @@ class Job:
     agent: bool = False
     cost: float = 1.0
     evaluation: int = 0
+    block: int = 0
 
 
 @dataclass
@@ -111,6 +115,8 @@ def run_job(
     report: Callable[[int, float], None] | None = None,
     compiling: Callable[[], None] | None = None,
     evaluation: int = 0,
+    block: int = 0,
+    on_block: Callable[[int, tuple[float, ...]], None] | None = None,
 ) -> JobOutput:
     """Runs one learning experiment: the public job entry point of every executor.
 
@@ -125,18 +131,26 @@ def run_job(
       compiling: Called once when numba starts compiling a kernel (not when it loads one
         from its cache).
       evaluation: Evaluation episodes after learning (their returns join the result).
+      block, on_block: Called with (episodes done, the returns of the last ``block``
+        episodes) after every ``block`` episodes and after the last (fewer returns then).
+        An exception it raises ends the experiment (``Stream.cancel``).
 
     Returns:
       The result file's contents, and the agent file's when asked for.  A diverged
       experiment is a result too: its episodes so far and why it stopped.
     """
     experiment = from_dict(config)  # resolved by the caller: run as it is (no second pass)
-    count = [0]
+    count, recent = [0], []
 
     def on_episode(episode) -> None:
         count[0] += 1
         if report is not None:
             report(count[0], float(episode.episode_return))
+        if on_block is not None and block > 0:
+            recent.append(float(episode.episode_return))
+            if len(recent) == block or count[0] == experiment.episodes:
+                on_block(count[0], tuple(recent))
+                recent.clear()
 
     with compile_notice(compiling):
         outcome = run_experiment(Resolved(experiment), seed, on_episode, evaluation)
@@ -386,23 +400,46 @@ def _show(progress: Progress, message: tuple) -> None:
 
 
 def _dask_job(
-    config: dict, seed: int, agent: bool, key: str, topic: str, evaluation: int = 0
+    config: dict,
+    seed: int,
+    agent: bool,
+    key: str,
+    topic: str,
+    evaluation: int = 0,
+    block: int = 0,
 ) -> JobOutput:
     """``run_job`` on a Dask worker, its episodes reported to the client as events (every
-    ``REPORT_INTERVAL_S`` seconds: the client's process also runs the local scheduler)."""
+    ``REPORT_INTERVAL_S`` seconds: the client's process also runs the local scheduler).  A
+    job whose future was cancelled (``Stream.cancel``) ends at its next report: Dask does
+    not stop a running task, so the job asks its worker whether its task is still wanted."""
     from distributed import get_worker
+    from distributed.worker import thread_state
 
     worker, last = get_worker(), [0.0]
-    episodes = config["episodes"]
+    episodes, task = config["episodes"], getattr(thread_state, "key", None)
 
     def report(done: int, latest: float) -> None:
         now = time.monotonic()
         if now - last[0] >= REPORT_INTERVAL_S or done == episodes:
             last[0] = now
+            if block and _cancelled(worker, task):
+                raise Cancelled(key)
             worker.log_event(topic, (key, done, latest))
 
+    def on_block(done: int, returns: tuple) -> None:
+        worker.log_event(topic, ("block", key, done, returns))
+
     compiling = lambda: worker.log_event(topic, ("compiling",))  # noqa: E731
-    return run_job(config, seed, agent, report, compiling, evaluation)
+    return run_job(config, seed, agent, report, compiling, evaluation, block, on_block)
+
+
+def _cancelled(worker, task) -> bool:
+    """Whether the worker's task ``task`` was cancelled (released by the client)."""
+    state = getattr(worker, "state", None)
+    if task is None or state is None:
+        return False
+    found = state.tasks.get(task)
+    return found is None or found.state in ("cancelled", "released", "forgotten")
 
 
 def executor(jobs: int, workers: int | None = None, scheduler: str | None = None) -> Executor:
@@ -445,3 +482,223 @@ def run_jobs(
     finally:
         bar.close()
     return chosen
+
+
+# ----------------------------------------------------------------------------- streams
+
+
+@dataclass(frozen=True)
+class Block:
+    """A job's returns of its latest ``Job.block`` episodes (a ``Stream``'s event).
+
+    Attributes:
+      key: The job's key.
+      done: Its episodes done.
+      returns: The returns of the episodes since its previous block.
+    """
+
+    key: str
+    done: int
+    returns: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Done:
+    """A job that ended (a ``Stream``'s event): its output, or None when it was cancelled."""
+
+    job: Job
+    output: JobOutput | None
+
+
+class Cancelled(Exception):
+    """Raised in a job's report when the job was cancelled: the experiment ends there."""
+
+
+class Stream:
+    """Jobs submitted one at a time while earlier ones run, and their events (``Block``,
+    ``Done``) as they come: the interface of a runner that chooses what to run next from what
+    has finished (``mlac tune``).  Opened by ``stream``; ``close`` cancels what is left.
+
+    Attributes:
+      workers: The jobs that run at once.
+      pending: Submitted jobs whose ``Done`` has not been taken yet.
+    """
+
+    workers: int = 1
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.pending = 0
+        self._events: queue.Queue = queue.Queue()
+
+    def submit(self, job: Job) -> None:
+        raise NotImplementedError
+
+    def cancel(self, keys: Sequence[str]) -> None:
+        """Cancels the jobs ``keys`` (a running one ends at its next episode); each still
+        gives its ``Done``, with output None unless it had finished."""
+        raise NotImplementedError
+
+    def get(self, timeout: float | None = None) -> Block | Done | None:
+        """The next event (None after ``timeout`` seconds without one).
+
+        Raises:
+          WorkersLost: When the workers of a job died time after time.
+          Exception: The error of a job that failed (not a divergence: that is a result).
+        """
+        try:
+            event = self._events.get(timeout=timeout)
+        except queue.Empty:
+            return None
+        event = self._take(event)
+        if isinstance(event, Done):
+            self.pending -= 1
+        return event
+
+    def _take(self, event):
+        if isinstance(event, BaseException):
+            raise event
+        return event
+
+    def close(self) -> None:
+        """Cancels the jobs left and releases the processes."""
+
+    def __enter__(self) -> Stream:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class _ThreadStream(Stream):
+    """The jobs one after another in a thread of this process (``InProcess``)."""
+
+    def __init__(self, progress: Progress) -> None:
+        super().__init__(progress)
+        self._jobs: queue.Queue = queue.Queue()
+        self._cancelled: set[str] = set()
+        self._closing = False
+        self._thread = threading.Thread(target=self._work, daemon=True, name="mlac-jobs")
+        self._thread.start()
+
+    def submit(self, job: Job) -> None:
+        self.pending += 1
+        self._jobs.put(job)
+
+    def cancel(self, keys: Sequence[str]) -> None:
+        self._cancelled.update(keys)
+
+    def _stopped(self, key: str) -> bool:
+        return self._closing or key in self._cancelled
+
+    def _work(self) -> None:
+        while (job := self._jobs.get()) is not None:
+            if self._stopped(job.key):
+                self._events.put(Done(job, None))
+                continue
+
+            def report(done: int, latest: float, key: str = job.key) -> None:
+                if self._stopped(key):
+                    raise Cancelled(key)
+                self.progress.update(key, done, latest)
+
+            def on_block(done: int, returns: tuple, key: str = job.key) -> None:
+                self._events.put(Block(key, done, returns))
+
+            try:
+                output = run_job(
+                    job.config, job.seed, job.agent, report, self.progress.compiling,
+                    job.evaluation, job.block, on_block,
+                )  # fmt: skip
+            except Cancelled:
+                output = None
+            except BaseException as e:  # handed to the consumer, which raises it
+                self._events.put(e)
+                continue
+            self._events.put(Done(job, output))
+
+    def close(self) -> None:
+        self._closing = True
+        self._jobs.put(None)
+
+
+class _DaskStream(Stream):
+    """The jobs as Dask tasks of a client (``DaskExecutor``)."""
+
+    def __init__(self, client, workers: int, progress: Progress) -> None:
+        super().__init__(progress)
+        self.client, self.workers = client, max(1, workers)
+        self._topic = f"{_TOPIC}-{uuid.uuid4().hex}"
+        self._futures: dict[str, tuple[Job, object]] = {}
+        client.subscribe_topic(self._topic, self._on_event)
+
+    def _on_event(self, event) -> None:
+        message = event[1]
+        if message[0] == "block" and len(message) == 4:
+            self._events.put(Block(*message[1:]))
+        else:
+            _show(self.progress, message)
+
+    def submit(self, job: Job) -> None:
+        future = self.client.submit(
+            _dask_job, job.config, job.seed, job.agent, job.key, self._topic, job.evaluation,
+            job.block, key=f"mlac-{job.key}-{uuid.uuid4().hex[:8]}", pure=False,
+            priority=job.cost,
+        )  # fmt: skip
+        self._futures[job.key] = (job, future)
+        self.pending += 1
+        future.add_done_callback(lambda _, key=job.key: self._events.put(key))
+
+    def cancel(self, keys: Sequence[str]) -> None:
+        futures = [self._futures[k][1] for k in keys if k in self._futures]
+        if futures:
+            self.client.cancel(futures)
+
+    def _take(self, event):
+        if not isinstance(event, str):
+            return super()._take(event)
+        from distributed import KilledWorker
+
+        job, future = self._futures.pop(event)
+        if future.cancelled():
+            return Done(job, None)
+        try:
+            output = future.result()
+        except KilledWorker as e:
+            raise WorkersLost(
+                f"the workers running experiment {job.key} died, time after time (out of "
+                f"memory?); the experiments finished before are kept, and a rerun resumes "
+                f"from them ({e})"
+            ) from None
+        future.release()
+        return Done(job, output)
+
+    def close(self) -> None:
+        self.cancel(list(self._futures))
+        self.client.unsubscribe_topic(self._topic)
+
+
+@contextlib.contextmanager
+def stream(
+    workers: int | None = None,
+    scheduler: str | None = None,
+    total: int = 0,
+    progress: bool = True,
+    out=None,
+    connected: Executor | None = None,
+) -> Iterator[Stream]:
+    """A ``Stream`` on the executor ``executor`` picks for ``workers`` (default: one per
+    core) or ``scheduler`` (or ``connected``, one opened before), with a progress bar over
+    ``total`` episodes; closed, with its executor, on leaving."""
+    chosen = connected or executor(workers or os.cpu_count() or 1, workers, scheduler)
+    bar = Progress(total, out, enabled=progress and total > 0)
+    try:
+        with chosen:
+            if isinstance(chosen, DaskExecutor):
+                opened: Stream = _DaskStream(chosen.client, chosen.workers, bar)
+            else:
+                opened = _ThreadStream(bar)
+            with opened:
+                yield opened
+    finally:
+        bar.close()

@@ -1,0 +1,281 @@
+"""A search space of ``mlac tune``: dotted configuration fields and the values each may take,
+read from TOML, checked against the configuration schema, and handed to Optuna as
+distributions.
+
+The space file names fields by their dotted names (quoted, or as nested tables)::
+
+    "critic.learning_rate" = { low = 0.05, high = 1.0, log = true }
+    "critic.memory_size" = { low = 500, high = 20000, log = true, int = true }
+    "critic.distance_weights" = { each = { low = 0.01, high = 1.0, log = true } }
+    "agent.exploration.kind" = ["white", "colored"]
+
+- ``{ low, high }``: a number in [low, high]; ``log = true`` samples it on a log scale,
+  ``int = true`` makes it an integer, ``step`` a grid of that spacing;
+- ``[a, b, ...]``: one of these values (numbers, strings or true/false);
+- ``{ each = {...} }``: a list field (a role's ``distance_weights``, say), each of its
+  components drawn on its own from the inner range (as many as the field has in the
+  starting configuration).
+
+Every field must exist in the starting configuration and every value the space can give
+must be one the field allows: both ends of a range, and every choice, are set on the
+starting configuration and checked before anything runs (``load``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mlac import config as cfg
+from mlac import toml
+from mlac.config import ConfigError, ExperimentConfig
+
+#: The keys of a range; ``each`` makes a list field's components ranges of their own.
+RANGE_KEYS = frozenset({"low", "high", "log", "int", "step"})
+
+
+class SpaceError(ValueError):
+    """A malformed search space, or one naming a field or value the configuration does not
+    allow."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """Numbers in [low, high], on a log scale if ``log``, integers if ``integer``."""
+
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+    step: float | None = None
+
+    def distribution(self):
+        import optuna
+
+        if self.integer:
+            return optuna.distributions.IntDistribution(
+                int(self.low), int(self.high), log=self.log, step=int(self.step or 1)
+            )
+        return optuna.distributions.FloatDistribution(
+            self.low, self.high, log=self.log, step=self.step
+        )
+
+    def ends(self) -> tuple[Any, Any]:
+        cast = int if self.integer else float
+        return cast(self.low), cast(self.high)
+
+    def holds(self, value: Any) -> bool:
+        return (
+            isinstance(value, int | float)
+            and not isinstance(value, bool)
+            and self.low <= value <= self.high
+        )
+
+    def to_json(self) -> dict:
+        return {"low": self.low, "high": self.high, "log": self.log, "int": self.integer,
+                "step": self.step}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of ``values``."""
+
+    values: tuple[Any, ...]
+
+    def distribution(self):
+        import optuna
+
+        return optuna.distributions.CategoricalDistribution(self.values)
+
+    def ends(self) -> tuple[Any, ...]:
+        return self.values
+
+    def holds(self, value: Any) -> bool:
+        return any(type(value) is type(v) and value == v for v in self.values)
+
+    def to_json(self) -> dict:
+        return {"choices": list(self.values)}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One field of the space.
+
+    Attributes:
+      field: Its dotted name.
+      domain: Its values (``Range`` or ``Choice``).
+      count: For a list field drawn component by component (``each``): its length; else 0.
+    """
+
+    field: str
+    domain: Range | Choice
+    count: int = 0
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The names of its Optuna parameters: the field, or ``field[i]`` per component."""
+        if not self.count:
+            return (self.field,)
+        return tuple(f"{self.field}[{i}]" for i in range(self.count))
+
+
+@dataclass(frozen=True)
+class Space:
+    """A search space: its parameters, in the file's order."""
+
+    parameters: tuple[Parameter, ...]
+
+    def distributions(self) -> dict[str, Any]:
+        """Optuna parameter name -> distribution (for ``Study.ask``)."""
+        return {n: p.domain.distribution() for p in self.parameters for n in p.names}
+
+    def values(self, params: Mapping[str, Any]) -> dict[str, Any]:
+        """A trial's Optuna parameters as dotted field name -> value (a list field's
+        components gathered into one list)."""
+        found: dict[str, Any] = {}
+        for p in self.parameters:
+            if p.count:
+                found[p.field] = [_plain(params[n]) for n in p.names]
+            else:
+                found[p.field] = _plain(params[p.field])
+        return found
+
+    def params_of(self, config: ExperimentConfig) -> dict[str, Any]:
+        """The Optuna parameters of ``config``'s values that lie in the space (to enqueue
+        the starting configuration as a trial); the others are left out."""
+        found: dict[str, Any] = {}
+        for p in self.parameters:
+            value = cfg.get_field(config, p.field)
+            items = list(value) if p.count else [value]
+            for name, item in zip(p.names, items, strict=True):
+                if p.domain.holds(item):
+                    found[name] = item
+        return found
+
+    def to_json(self) -> list:
+        return [{"field": p.field, "count": p.count, **p.domain.to_json()} for p in self.parameters]
+
+    def identity(self) -> str:
+        return json.dumps(self.to_json(), sort_keys=True)
+
+
+def _plain(value: Any) -> Any:
+    """Optuna's numpy scalars as Python numbers (TOML and JSON take those)."""
+    return value.item() if hasattr(value, "item") else value
+
+
+def load(path: str | Path, base: ExperimentConfig) -> Space:
+    """Reads a space file and checks it against ``base``, the starting configuration.
+
+    Raises:
+      SpaceError: For an unreadable or malformed file, an unknown field, a malformed range
+        or choice, or a value the field does not allow (naming the field and the value).
+    """
+    path = Path(path)
+    try:
+        data = toml.read(path, "space file")
+    except ConfigError as e:
+        raise SpaceError(str(e)) from None
+    entries = _entries(data, "")
+    if not entries:
+        raise SpaceError(f"space file {path}: names no field (e.g. \"critic.lam\" = "
+                         f"{{ low = 0.5, high = 0.99 }})")  # fmt: skip
+    names = cfg.field_names(base)
+    parameters = []
+    for field, spec in entries.items():
+        if field not in names:
+            raise SpaceError(
+                f"space file {path}: unknown field {field!r} of {base.algo.upper()}; its "
+                f"fields: {', '.join(names)}"
+            )
+        parameters.append(_parameter(path, field, spec, base))
+    return Space(tuple(parameters))
+
+
+def _entries(data: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+    """Dotted field name -> its spec: a list (choices) or a table of range keys or ``each``;
+    any other table is a level of dotted names."""
+    found: dict[str, Any] = {}
+    for key, item in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(item, Mapping) and item and not (set(item) <= RANGE_KEYS | {"each"}):
+            found |= _entries(item, f"{name}.")
+        else:
+            found[name] = item
+    return found
+
+
+def _parameter(path: Path, field: str, spec: Any, base: ExperimentConfig) -> Parameter:
+    where = f"space file {path}: {field!r}"
+    current = cfg.get_field(base, field)
+    if isinstance(spec, Mapping) and "each" in spec:
+        if set(spec) != {"each"}:
+            raise SpaceError(f"{where}: an 'each' table takes nothing beside it, got {spec}")
+        if not isinstance(current, tuple) or not current:
+            raise SpaceError(
+                f"{where}: 'each' draws the components of a list field, and this field is "
+                f"{current!r}"
+            )
+        domain = _domain(where, spec["each"])
+        parameter = Parameter(field, domain, len(current))
+    else:
+        domain = _domain(where, spec)
+        parameter = Parameter(field, domain)
+    for value in domain.ends():
+        try:
+            cfg.set_field(base, field, [value] * parameter.count if parameter.count else value)
+        except ConfigError as e:
+            raise SpaceError(f"{where}: the value {value!r} is not allowed ({e})") from None
+    return parameter
+
+
+def _domain(where: str, spec: Any) -> Range | Choice:
+    if isinstance(spec, list):
+        if not spec:
+            raise SpaceError(f"{where}: a list of choices must not be empty")
+        if len({json.dumps(v) for v in spec}) != len(spec):
+            raise SpaceError(f"{where}: the choices {spec} repeat a value")
+        if not all(isinstance(v, bool | int | float | str) for v in spec):
+            raise SpaceError(f"{where}: choices must be numbers, strings or true/false: {spec}")
+        return Choice(tuple(spec))
+    if not isinstance(spec, Mapping):
+        raise SpaceError(
+            f"{where}: must be a range {{ low = A, high = B }} (optionally log, int, step), "
+            f"a list of choices, or {{ each = {{ low = A, high = B }} }}; got {spec!r}"
+        )
+    unknown = set(spec) - RANGE_KEYS
+    if unknown:
+        raise SpaceError(
+            f"{where}: unknown key(s) {', '.join(sorted(unknown))}; a range takes "
+            f"{', '.join(sorted(RANGE_KEYS))}"
+        )
+    if "low" not in spec or "high" not in spec:
+        raise SpaceError(f"{where}: a range needs both low and high, got {dict(spec)}")
+    low, high = spec["low"], spec["high"]
+    log, integer, step = spec.get("log", False), spec.get("int", False), spec.get("step")
+    for name, value in (("low", low), ("high", high), ("step", step)):
+        if value is None and name == "step":
+            continue
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise SpaceError(f"{where}: {name} must be a finite number, got {value!r}")
+    if not isinstance(log, bool) or not isinstance(integer, bool):
+        raise SpaceError(f"{where}: log and int must be true or false")
+    if not low < high:
+        raise SpaceError(f"{where}: low must be below high, got low = {low}, high = {high}")
+    if log and low <= 0:
+        raise SpaceError(f"{where}: a log range needs low > 0, got {low}")
+    if log and step is not None:
+        raise SpaceError(f"{where}: a log range takes no step")
+    if step is not None and step <= 0:
+        raise SpaceError(f"{where}: step must be > 0, got {step}")
+    if integer and not (float(low).is_integer() and float(high).is_integer()):
+        raise SpaceError(f"{where}: an int range needs whole ends, got {low}, {high}")
+    return Range(float(low), float(high), log, integer, None if step is None else float(step))
