@@ -617,6 +617,8 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
             failures[digest] = failure_level(config, request.experiments)
         t = _Trial(trial, config, [], failures[digest])
         trial.set_user_attr("config_hash", digest)
+        if shared:  # alive from the start: a trial killed early is stale, and retried
+            storage.record_heartbeat(trial._trial_id)
         active.append(t)
         for i in range(request.experiments):
             key, found = runner.start(config, i)

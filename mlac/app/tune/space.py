@@ -34,7 +34,7 @@ from mlac import config as cfg
 from mlac import toml
 from mlac.config import ConfigError, ExperimentConfig
 
-#: The keys of a range; ``each`` makes a list field's components ranges of their own.
+#: The keys of a range (``each`` makes a list field's components ranges of their own).
 RANGE_KEYS = frozenset({"low", "high", "log", "int", "step"})
 
 
@@ -180,30 +180,35 @@ def load(path: str | Path, base: ExperimentConfig) -> Space:
         data = toml.read(path, "space file")
     except ConfigError as e:
         raise SpaceError(str(e)) from None
-    entries = _entries(data, "")
+    names = cfg.field_names(base)
+    entries = _entries(data, "", set(names))
     if not entries:
         raise SpaceError(f"space file {path}: names no field (e.g. \"critic.lam\" = "
                          f"{{ low = 0.5, high = 0.99 }})")  # fmt: skip
-    names = cfg.field_names(base)
     parameters = []
     for field, spec in entries.items():
         if field not in names:
+            table = field.rpartition(".")[0]
+            near = [n for n in names if n.rpartition(".")[0] == table] or names
             raise SpaceError(
-                f"space file {path}: unknown field {field!r} of {base.algo.upper()}; its "
-                f"fields: {', '.join(names)}"
+                f"space file {path}: unknown field {field!r} of {base.algo.upper()}; the "
+                f"fields {'of ' + table if table and near is not names else 'are'}: "
+                f"{', '.join(near)}"
             )
         parameters.append(_parameter(path, field, spec, base))
     return Space(tuple(parameters))
 
 
-def _entries(data: Mapping[str, Any], prefix: str) -> dict[str, Any]:
-    """Dotted field name -> its spec: a list (choices) or a table of range keys or ``each``;
-    any other table is a level of dotted names."""
+def _entries(data: Mapping[str, Any], prefix: str, names: set[str]) -> dict[str, Any]:
+    """Dotted field name -> its spec: a key (or a path of nested tables) that names a field
+    of the configuration, or holds a table of range keys, holds a spec; any other table is
+    a level of dotted names."""
     found: dict[str, Any] = {}
     for key, item in data.items():
         name = f"{prefix}{key}"
-        if isinstance(item, Mapping) and item and not (set(item) <= RANGE_KEYS | {"each"}):
-            found |= _entries(item, f"{name}.")
+        spec = isinstance(item, Mapping) and set(item) <= RANGE_KEYS | {"each"}
+        if name not in names and isinstance(item, Mapping) and item and not spec:
+            found |= _entries(item, f"{name}.", names)
         else:
             found[name] = item
     return found

@@ -1,0 +1,280 @@
+"""``mlac tune`` on real Optuna: the space checked against the schema, a small tuning of
+the pendulum (20 episodes) with its report, best.toml and confirmation, the same trials
+twice, resumed after SIGKILL without repeating finished trials and without orphans, one
+process at a time on an SQLite study, the bad inputs (one message, exit 2, nothing
+written), and the execution layer's ``Stream`` on real Dask on loopback (cancellation)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import optuna
+import psutil
+import pytest
+from optuna.trial import TrialState
+
+from mlac import config as cfg
+from mlac.app import execute
+from mlac.app.cli import main
+from mlac.app.tasks import configure
+from mlac.app.tune import search, space
+
+SPACE = """
+"critic.learning_rate" = { low = 0.05, high = 1.0, log = true }
+critic.lam = { low = 0.5, high = 0.95 }
+"agent.exploration.kind" = ["white", "colored"]
+"""
+TUNE = ["tune", "--algo", "mlac", "--approx", "llr", "--episodes", "20", "--experiments", "2"]
+
+
+@pytest.fixture(scope="module")
+def base() -> cfg.ExperimentConfig:
+    return configure("mlac", "llr", "quick", lambda c: cfg.set_field(c, "episodes", 20))
+
+
+def _space(tmp_path: Path, text: str = SPACE) -> Path:
+    path = tmp_path / "space.toml"
+    path.write_text(text)
+    return path
+
+
+def _study(out: Path) -> optuna.Study:
+    return optuna.load_study(study_name="mlac-tune", storage=f"sqlite:///{out / 'tuning.db'}")
+
+
+# ----------------------------------------------------------------------------- the space
+
+
+def test_a_space_gives_optuna_distributions_and_configuration_values(tmp_path, base):
+    text = SPACE + '"critic.distance_weights" = { each = { low = 0.01, high = 1.0, log = true } }\n'
+    text += '"critic.neighbours" = { low = 5, high = 30, int = true }\n'
+    found = space.load(_space(tmp_path, text), base)
+    distributions = found.distributions()
+    assert list(distributions) == [
+        "critic.learning_rate", "critic.lam", "agent.exploration.kind",
+        "critic.distance_weights[0]", "critic.distance_weights[1]", "critic.neighbours",
+    ]  # fmt: skip
+    assert distributions["critic.learning_rate"].log
+    assert isinstance(distributions["critic.neighbours"], optuna.distributions.IntDistribution)
+    params = {"critic.learning_rate": 0.2, "critic.lam": 0.7, "agent.exploration.kind": "colored",
+              "critic.distance_weights[0]": 0.5, "critic.distance_weights[1]": 0.05,
+              "critic.neighbours": 12}  # fmt: skip
+    values = found.values(params)
+    assert values["critic.distance_weights"] == [0.5, 0.05]
+    config = cfg.from_dict({"critic": {"distance_weights": values["critic.distance_weights"]}},
+                           base)  # fmt: skip
+    assert config.critic.distance_weights == (0.5, 0.05)
+    # the starting configuration's values inside the space (its lam 0.65 is; the rest too)
+    start = found.params_of(base)
+    assert start["critic.lam"] == base.critic.lam and start["agent.exploration.kind"] == "white"
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('"critic.nope" = { low = 0.1, high = 0.2 }', "unknown field 'critic.nope'"),
+        ('"critic.lam" = { low = 0.5, high = 1.3 }', "the value 1.3 is not allowed"),
+        ('"critic.lam" = { low = 0.5, ', "not valid TOML"),
+        ('"critic.lam" = { low = 0.9, high = 0.5 }', "low must be below high"),
+        ('"critic.lam" = { low = 0.0, high = 0.5, log = true }', "a log range needs low > 0"),
+        ('"critic.lam" = { low = 0.1 }', "needs both low and high"),
+        ('"critic.lam" = { low = 0.1, high = 0.5, by = 2 }', "unknown key(s) by"),
+        ('"critic.lam" = 0.5', "must be a range"),
+        ('"agent.exploration.kind" = ["white", "pink"]', "the value 'pink' is not allowed"),
+        ('"agent.exploration.kind" = []', "must not be empty"),
+        ('"critic.lam" = { each = { low = 0.1, high = 0.5 } }', "draws the components of a list"),
+        ('"critic.neighbours" = { low = 2.5, high = 9, int = true }', "needs whole ends"),
+        ("", "names no field"),
+    ],
+)
+def test_a_bad_space_is_one_message_naming_what_is_wrong(tmp_path, base, text, message):
+    with pytest.raises(space.SpaceError) as e:
+        space.load(_space(tmp_path, text), base)
+    assert message in str(e.value)
+
+
+def test_a_diverged_experiment_is_worth_the_failure_level():
+    returns = np.array([-3000.0, -2000.0, -1000.0])
+    fine = search.Outcome(returns, None, None)
+    diverged = search.Outcome(returns[:2], None, "physics diverged")
+    assert search.value_of("final", fine, -1500.0) == -1000.0
+    assert search.value_of("last50", fine, -1500.0) == -2500.0  # the final episode is greedy
+    assert search.value_of("final", diverged, -1500.0) == -1500.0
+    assert search.value_of("evaluation", search.Outcome(returns, np.array([1.0, 3.0]), None),
+                           0.0) == 2.0  # fmt: skip
+
+
+# ----------------------------------------------------------------------------- tuning
+
+
+def _tune(tmp_path: Path, out: Path, *extra: str) -> int:
+    return main([*TUNE, "--space", str(_space(tmp_path)), "--out", str(out), "--quiet",
+                 "--workers", "1", *extra])  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory) -> Path:
+    """A small tuning: 3 trials of 2 experiments, confirmed on 2 fresh seeds."""
+    root = tmp_path_factory.mktemp("tuned")
+    assert _tune(root, root / "out", "--trials", "3", "--confirm", "2") == 0
+    return root / "out"
+
+
+@pytest.mark.slow
+def test_a_small_tuning_writes_its_study_report_best_toml_and_confirmation(tuned, base):
+    study = _study(tuned)
+    trials = study.get_trials(states=(TrialState.COMPLETE,))
+    assert len(trials) == 3
+    assert trials[0].user_attrs.get("start")  # the starting configuration is trial 0
+    assert trials[0].params["critic.lam"] == base.critic.lam
+    for t in trials:
+        assert len(t.user_attrs["values"]) == 2 and t.value == np.mean(t.user_attrs["values"])
+    for name in ("tuning.md", "best.toml", "tune.json", "history.png", "slices.png"):
+        assert (tuned / name).is_file(), name
+    report = (tuned / "tuning.md").read_text()
+    assert "Confirmed on 2 fresh seeds (1000-1001): quote these" in report
+    assert "best - start (paired)" in report
+    confirmation = json.loads((tuned / "tune.json").read_text())["confirmation"]
+    assert confirmation["seeds"] == [1000, 1001]
+    assert confirmation["trial"] == study.best_trial.number
+    # best.toml is the best trial's configuration, for mlac train --config
+    config = cfg.load_toml(tuned / "best.toml", cfg.preset("mlac", "llr"))
+    best = study.best_trial.params
+    assert config.episodes == 20
+    assert config.critic.lam == pytest.approx(best["critic.lam"])
+    assert config.agent.exploration.kind == best["agent.exploration.kind"]
+    # every experiment is one file, named by its configuration's digest
+    files = list((tuned / "experiments").glob("*/seed-*.npz"))
+    digests = {t.user_attrs["config_hash"] for t in trials}
+    assert len(files) == 2 * len(digests) + 2 * 2 - (2 if study.best_trial.number == 0 else 0)
+
+
+@pytest.mark.slow
+def test_the_same_request_gives_the_same_trials(tmp_path, tuned):
+    assert _tune(tmp_path, tmp_path / "again", "--trials", "3", "--confirm", "0") == 0
+    first = [(t.params, t.value) for t in _study(tuned).trials]
+    again = [(t.params, t.value) for t in _study(tmp_path / "again").trials]
+    assert first == again
+
+
+@pytest.mark.slow
+def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp_path):
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "mlac.app.cli", *TUNE, "--space", str(_space(tmp_path))]
+    command += ["--trials", "3", "--confirm", "0", "--workers", "2", "--quiet", "--out", str(out)]
+    log = (tmp_path / "stderr.txt").open("w")
+    client = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=log)
+    parent = psutil.Process(client.pid)
+    deadline, done, everyone = time.time() + 180, [], []
+    while time.time() < deadline and not done and client.poll() is None:
+        everyone = parent.children(recursive=True) or everyone
+        if (out / "tuning.db").is_file():
+            try:
+                done = _study(out).get_trials(states=(TrialState.COMPLETE,))
+            except Exception:  # the database is being created
+                done = []
+        time.sleep(0.2)
+    assert done, f"no trial finished: {(tmp_path / 'stderr.txt').read_text()[-2000:]}"
+    client.send_signal(signal.SIGKILL)
+    client.wait(timeout=60)
+    _, alive = psutil.wait_procs(everyone, timeout=30)
+    assert not alive, f"left running: {[p.cmdline() for p in alive]}"
+    before = {t.number: (t.params, t.value) for t in done}
+    # ... and resumed: the finished trials stay as they were, the rest are run
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    study = _study(out)
+    complete = study.get_trials(states=(TrialState.COMPLETE,))
+    assert len(complete) == 3
+    assert {t.number: (t.params, t.value) for t in complete if t.number in before} == before
+    assert all(t.state != TrialState.RUNNING for t in study.trials)
+    for t in study.get_trials(states=(TrialState.FAIL,)):  # left running: asked again
+        assert any(c.params == t.params for c in complete if c.number > t.number)
+
+
+def test_a_second_tuning_on_one_sqlite_study_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    with search.exclusive(search.default_storage(out)):
+        status = _tune(tmp_path, out, "--trials", "1", "--confirm", "0")
+    assert status == 2
+    assert "another mlac tune" in capsys.readouterr().err
+    assert not (out / "tuning.db").exists()
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+def _listing(folder: Path) -> dict[str, int]:
+    return {str(p): p.stat().st_mtime_ns for p in folder.rglob("*")} if folder.exists() else {}
+
+
+@pytest.mark.parametrize(
+    "space_text, extra, message",
+    [
+        ('"critic.nope" = { low = 0.1, high = 0.2 }', [], "unknown field"),
+        ('"critic.lam" = { low = 0.5, high = 1.3 }', [], "is not allowed"),
+        ('"critic.lam" = [0.5', [], "not valid TOML"),
+        (SPACE, ["--trials", "0"], "--trials: must be an integer >= 1"),
+        (SPACE, ["--storage", "sqlite:////nonexistent/folder/x.db"], "cannot open the study"),
+        (SPACE, ["--storage", "nosuchdb://host/x"], "cannot open the study"),
+    ],
+)
+def test_bad_input_is_one_message_exit_2_and_nothing_written(
+    tmp_path, capsys, space_text, extra, message
+):
+    out = tmp_path / "out"
+    status = main([*TUNE, "--space", str(_space(tmp_path, space_text)), "--out", str(out),
+                   "--quiet", *extra])  # fmt: skip
+    assert status == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_study_that_exists_with_another_space_is_refused_and_left_alone(tuned, tmp_path, capsys):
+    before = _listing(tuned)
+    other = _space(tmp_path, '"critic.lam" = { low = 0.5, high = 0.9 }\n')
+    status = main([*TUNE, "--space", str(other), "--out", str(tuned), "--quiet", "--trials", "3"])
+    assert status == 2
+    assert "exists in this storage with another space" in capsys.readouterr().err
+    assert _listing(tuned) == before
+
+
+# ----------------------------------------------------------------------------- the stream
+
+
+def _jobs(base: cfg.ExperimentConfig) -> list[execute.Job]:
+    """Job 0: 40 episodes; job 1: 600, cancelled after its first block of 10."""
+    return [
+        execute.Job(f"job-{seed}", cfg.to_dict(cfg.set_field(base, "episodes", n)), seed, block=10)
+        for seed, n in ((0, 40), (1, 600))
+    ]
+
+
+@pytest.mark.parametrize("workers", [1, pytest.param(2, marks=pytest.mark.dask)])
+def test_a_stream_reports_blocks_and_a_cancelled_job_ends_early(base, workers):
+    with execute.stream(workers, progress=False) as s:
+        for job in _jobs(base):
+            s.submit(job)
+        blocks: dict[str, list[int]] = {"job-0": [], "job-1": []}
+        ended: dict[str, execute.Done] = {}
+        while s.pending:
+            event = s.get(timeout=120)
+            assert event is not None, "no event within two minutes"
+            if isinstance(event, execute.Block):
+                blocks[event.key].append(event.done)
+                assert len(event.returns) == 10
+                if event.key == "job-1" and event.done == 10:
+                    s.cancel(["job-1"])
+            elif isinstance(event, execute.Done):
+                ended[event.job.key] = event
+    assert blocks["job-0"] == [10, 20, 30, 40]
+    assert ended["job-0"].output is not None and ended["job-0"].output.returns.size == 40
+    assert ended["job-1"].output is None  # cancelled after its first block
+    assert len(blocks["job-1"]) < 60
