@@ -41,7 +41,7 @@ from mlac.app.benchmark.run import (
     read_cell,
     stored_cells,
 )
-from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, budget_of, learners
+from mlac.app.benchmark.tasks import HOLDS, BenchmarkTask, Hold, budget_of, learners
 from mlac.app.results import atomic_write_text
 
 __all__ = ["TaskResults", "collect", "write_report"]
@@ -151,8 +151,6 @@ def holds(out: Path, cell: Cell, experiments: int) -> tuple[int, int]:
     ``Hold`` test, replayed from their agent files (``replay_final_episode``); a diverged
     experiment is tested and does not hold; one without an agent file (of an earlier
     version) is not tested."""
-    from mlac.app.experiment import replay_final_episode
-
     test = HOLDS[cell.task.env]
     held = tested = 0
     for seed, experiment in enumerate(read_cell(out, cell)[:experiments]):
@@ -162,16 +160,24 @@ def holds(out: Path, cell: Cell, experiments: int) -> tuple[int, int]:
             continue
         if not path.is_file():
             continue
-        values: list[float] = []
-
-        def record(_agent, _action, timestep, values=values) -> None:
-            values.append(abs(float(np.ravel(timestep.observation[test.element])[0])))
-
-        _, _, environment = replay_final_episode(path, step_hooks=[record])
-        last = max(1, round(test.seconds / environment.control_timestep()))
-        held += max(values[-last:]) < test.limit
+        held += final_holds(path, test)
         tested += 1
     return held, tested
+
+
+def final_holds(path: Path, test: Hold) -> bool:
+    """Whether the greedy final episode of an agent file passes ``test``, replayed
+    (``replay_final_episode``)."""
+    from mlac.app.experiment import replay_final_episode
+
+    values: list[float] = []
+
+    def record(_agent, _action, timestep) -> None:
+        values.append(abs(float(np.ravel(timestep.observation[test.element])[0])))
+
+    _, _, environment = replay_final_episode(path, step_hooks=[record])
+    last = max(1, round(test.seconds / environment.control_timestep()))
+    return bool(max(values[-last:]) < test.limit)
 
 
 #: The fields of a peer's record the report reads.

@@ -171,6 +171,15 @@ def _confirmation(c: Confirmation, manifest: dict) -> list[str]:
         f"| best - start (paired) | - | {_interval(difference)} | "
         f"{float(np.median(difference)):.1f} | {_interval(final_difference)} |",
         "",
+        *(
+            [
+                f"Greedy final episodes that hold ({c.hold}): best trial {sum(c.best_holds)} of "
+                f"{len(c.seeds)}, starting configuration {sum(c.start_holds)} of {len(c.seeds)}.",
+                "",
+            ]
+            if c.hold
+            else []
+        ),
         f"The search value ({c.search_value:.1f}, `{manifest['criterion']}` on seeds "
         f"0-{manifest['experiments'] - 1}) is the maximum over the trials and so biased "
         f"upwards; the confirmed values are what a reader may quote.",

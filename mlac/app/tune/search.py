@@ -48,6 +48,8 @@ from pathlib import Path
 import numpy as np
 
 from mlac.app import analysis, execute, yardsticks
+from mlac.app.benchmark.tasks import HOLDS
+from mlac.app.experiment import write_agent_file
 from mlac.app.results import CorruptResult, atomic_write_text, config_hash, write_result
 from mlac.app.results import read_experiment as read_result
 from mlac.app.tune.space import Space
@@ -157,8 +159,14 @@ class Store:
     def path(self, config: ExperimentConfig, seed: int) -> Path:
         return self.folder / self.name(config) / f"seed-{seed:04d}.npz"
 
-    def read(self, config: ExperimentConfig, seed: int) -> Outcome | None:
-        """The experiment on disk, or None (missing or corrupt: run it again)."""
+    def agent_path(self, config: ExperimentConfig, seed: int) -> Path:
+        """The agent file beside a result file (kept where the final episode is tested)."""
+        path = self.path(config, seed)
+        return path.with_name(f"agent-{path.name}")
+
+    def read(self, config: ExperimentConfig, seed: int, agent: bool = False) -> Outcome | None:
+        """The experiment on disk, or None (missing or corrupt, or without the agent file
+        asked for: run it again)."""
         path = self.path(config, seed)
         if not path.is_file():
             return None
@@ -172,6 +180,8 @@ class Store:
                     return None
         except (CorruptResult, OSError, KeyError, ValueError):
             return None
+        if agent and error is None and not self.agent_path(config, seed).is_file():
+            return None
         return Outcome(returns, evaluation, error)
 
     def write(self, config: ExperimentConfig, seed: int, output: execute.JobOutput) -> Outcome:
@@ -180,6 +190,8 @@ class Store:
         saved = path.parent / "config.json"
         if not saved.is_file():
             atomic_write_text(saved, json.dumps(to_dict(config), indent=1) + "\n")
+        if output.agent is not None:
+            write_agent_file(self.agent_path(config, seed), output.agent)
         write_result(path, output.result)
         evaluation = output.result.get("evaluation")
         return Outcome(output.returns, evaluation, output.error)
@@ -431,6 +443,9 @@ class Confirmation:
       best, start: Per seed, the criterion's value of each.
       best_final, start_final: Per seed, the greedy final episode's return of each.
       search_value: The best trial's value on the search's seeds.
+      best_holds, start_holds: Per seed, whether the greedy final episode passes the task's
+        hold test (``mlac.app.benchmark.tasks.HOLDS``: the cart-pole), else empty.
+      hold: The hold test in words, else "".
     """
 
     trial: int
@@ -441,6 +456,9 @@ class Confirmation:
     best_final: np.ndarray
     start_final: np.ndarray
     search_value: float
+    best_holds: tuple[bool, ...] = ()
+    start_holds: tuple[bool, ...] = ()
+    hold: str = ""
 
 
 class _Runner:
@@ -454,15 +472,18 @@ class _Runner:
     def key(self, config: ExperimentConfig, seed: int) -> str:
         return f"{self.store.name(config)}/seed-{seed:04d}"
 
-    def start(self, config: ExperimentConfig, seed: int) -> tuple[str, Outcome | None]:
-        """Submits an experiment unless it is on disk or running; its key and what is on
-        disk."""
+    def start(
+        self, config: ExperimentConfig, seed: int, agent: bool = False
+    ) -> tuple[str, Outcome | None]:
+        """Submits an experiment (keeping its agent file if ``agent``) unless it is on disk
+        or running; its key and what is on disk."""
         key = self.key(config, seed)
-        found = self.store.read(config, seed)
+        found = self.store.read(config, seed, agent)
         if found is None and key not in self.configs:
             self.configs[key] = (config, seed)
             data = to_dict(config)
-            self.stream.submit(execute.Job(key, data, seed, evaluation=self.request.evaluation,
+            self.stream.submit(execute.Job(key, data, seed, agent=agent,
+                                           evaluation=self.request.evaluation,
                                            block=self.request.block))  # fmt: skip
         return key, found
 
@@ -671,10 +692,11 @@ def _confirm(study, request: Request, runner: _Runner) -> Confirmation | None:
     values = request.space.values(best.params)
     configs = {"best": request.make(values), "start": request.base}
     seeds = tuple(range(CONFIRM_SEED, CONFIRM_SEED + request.confirm))
+    test = HOLDS.get(request.base.env)  # the cart-pole: is the pole held at the end?
     outcomes: dict[str, Outcome] = {}
     for config in configs.values():
         for seed in seeds:
-            key, found = runner.start(config, seed)
+            key, found = runner.start(config, seed, agent=test is not None)
             outcomes[key] = found
     while any(o is None for o in outcomes.values()):
         event = runner.stream.get()
@@ -689,10 +711,24 @@ def _confirm(study, request: Request, runner: _Runner) -> Confirmation | None:
         return np.array([value_of(criterion, outcomes[runner.key(config, s)], failure)
                          for s in seeds])  # fmt: skip
 
+    def held(which: str) -> tuple[bool, ...]:
+        from mlac.app.benchmark.report import final_holds
+
+        if test is None:
+            return ()
+        config = configs[which]
+        return tuple(
+            outcomes[runner.key(config, s)].error is None
+            and final_holds(runner.store.agent_path(config, s), test)
+            for s in seeds
+        )
+
     return Confirmation(
         best.number, values, seeds,
         column("best", request.criterion), column("start", request.criterion),
         column("best", "final"), column("start", "final"), float(best.value),
+        held("best"), held("start"),
+        f"{test.element} within {test.limit:g} for the last {test.seconds:g} s" if test else "",
     )  # fmt: skip
 
 
@@ -741,5 +777,8 @@ def _note_run(out: Path, ran: int, wall: float, confirmation: Confirmation | Non
             "best_final": confirmation.best_final.tolist(),
             "start_final": confirmation.start_final.tolist(),
             "search_value": confirmation.search_value,
+            "best_holds": list(confirmation.best_holds),
+            "start_holds": list(confirmation.start_holds),
+            "hold": confirmation.hold,
         }
     atomic_write_text(path, json.dumps(data, indent=1) + "\n")
