@@ -583,6 +583,7 @@ class _ThreadStream(Stream):
 
     def submit(self, job: Job) -> None:
         self.pending += 1
+        self._cancelled.discard(job.key)  # a key cancelled before, asked for again
         self._jobs.put(job)
 
     def cancel(self, keys: Sequence[str]) -> None:
@@ -625,32 +626,51 @@ class _ThreadStream(Stream):
 class _DaskStream(Stream):
     """The jobs as Dask tasks of a client (``DaskExecutor``)."""
 
-    def __init__(self, client, workers: int, progress: Progress) -> None:
+    def __init__(self, client, progress: Progress) -> None:
         super().__init__(progress)
-        self.client, self.workers = client, max(1, workers)
+        self.client = client
         self._topic = f"{_TOPIC}-{uuid.uuid4().hex}"
         self._futures: dict[str, tuple[Job, object]] = {}
+        self._runs: dict[str, str] = {}  # job key -> its current submission's tag
+        self._counted = (0.0, 1)
         client.subscribe_topic(self._topic, self._on_event)
+
+    @property
+    def workers(self) -> int:  # type: ignore[override]
+        """The threads of the cluster's workers now (read again every 10 s: workers come
+        and go)."""
+        when, count = self._counted
+        if time.monotonic() - when > 10:
+            count = max(1, sum(self.client.nthreads().values()))
+            self._counted = (time.monotonic(), count)
+        return count
 
     def _on_event(self, event) -> None:
         message = event[1]
         if message[0] == "block" and len(message) == 4:
-            self._events.put(Block(*message[1:]))
+            key, _, tag = message[1].rpartition("#")
+            if self._runs.get(key) == tag:  # not a block of a cancelled earlier run
+                self._events.put(Block(key, *message[2:]))
         else:
+            if len(message) == 3:
+                message = (message[0].rpartition("#")[0], *message[1:])
             _show(self.progress, message)
 
     def submit(self, job: Job) -> None:
+        tag = uuid.uuid4().hex[:8]
         future = self.client.submit(
-            _dask_job, job.config, job.seed, job.agent, job.key, self._topic, job.evaluation,
-            job.block, key=f"mlac-{job.key}-{uuid.uuid4().hex[:8]}", pure=False,
+            _dask_job, job.config, job.seed, job.agent, f"{job.key}#{tag}", self._topic,
+            job.evaluation, job.block, key=f"mlac-{job.key}-{tag}", pure=False,
             priority=job.cost,
         )  # fmt: skip
         self._futures[job.key] = (job, future)
+        self._runs[job.key] = tag
         self.pending += 1
         future.add_done_callback(lambda _, key=job.key: self._events.put(key))
 
     def cancel(self, keys: Sequence[str]) -> None:
         futures = [self._futures[k][1] for k in keys if k in self._futures]
+        futures = [f for f in futures if not f.done()]  # a finished one keeps its result
         if futures:
             self.client.cancel(futures)
 
@@ -695,7 +715,7 @@ def stream(
     try:
         with chosen:
             if isinstance(chosen, DaskExecutor):
-                opened: Stream = _DaskStream(chosen.client, chosen.workers, bar)
+                opened: Stream = _DaskStream(chosen.client, bar)
             else:
                 opened = _ThreadStream(bar)
             with opened:

@@ -174,7 +174,7 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
     deadline, done, everyone = time.time() + 180, [], []
     while time.time() < deadline and not done and client.poll() is None:
         everyone = parent.children(recursive=True) or everyone
-        if (out / "tuning.db").is_file():
+        if (out / "tune.json").is_file():  # the database is made (read it, not create it)
             try:
                 done = _study(out).get_trials(states=(TrialState.COMPLETE,))
             except Exception:  # the database is being created
@@ -182,7 +182,7 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
         time.sleep(0.2)
     assert done, f"no trial finished: {(tmp_path / 'stderr.txt').read_text()[-2000:]}"
     client.send_signal(signal.SIGKILL)
-    client.wait(timeout=60)
+    assert client.wait(timeout=60) == -signal.SIGKILL  # killed, not finished
     _, alive = psutil.wait_procs(everyone, timeout=30)
     assert not alive, f"left running: {[p.cmdline() for p in alive]}"
     before = {t.number: (t.params, t.value) for t in done}
@@ -274,7 +274,28 @@ def test_a_stream_reports_blocks_and_a_cancelled_job_ends_early(base, workers):
                     s.cancel(["job-1"])
             elif isinstance(event, execute.Done):
                 ended[event.job.key] = event
-    assert blocks["job-0"] == [10, 20, 30, 40]
-    assert ended["job-0"].output is not None and ended["job-0"].output.returns.size == 40
-    assert ended["job-1"].output is None  # cancelled after its first block
-    assert len(blocks["job-1"]) < 60
+        assert blocks["job-0"] == [10, 20, 30, 40]
+        assert ended["job-0"].output is not None and ended["job-0"].output.returns.size == 40
+        assert ended["job-1"].output is None  # cancelled after its first block
+        assert len(blocks["job-1"]) < 60
+        if isinstance(s, execute._DaskStream):  # and its worker stops running it
+            deadline = time.time() + 30
+            while time.time() < deadline and sum(s.client.run(_executing).values()):
+                time.sleep(0.2)
+            assert not sum(s.client.run(_executing).values()), "the worker kept running it"
+
+        # a cancelled key asked for again runs again, its blocks those of the new run
+        s.submit(execute.Job("job-1", _jobs(base)[0].config, 1, block=10))
+        again = []
+        while s.pending:
+            event = s.get(timeout=120)
+            assert event is not None, "no event within two minutes"
+            if isinstance(event, execute.Block):
+                again.append(event.done)
+            elif isinstance(event, execute.Done):
+                assert event.output is not None and event.output.returns.size == 40
+        assert again == [10, 20, 30, 40]
+
+
+def _executing(dask_worker) -> int:
+    return dask_worker.state.executing_count

@@ -392,7 +392,7 @@ def _resume(study, storage, url: str, stream) -> None:
     left = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
     for trial in left:
         study.tell(trial.number, state=TrialState.FAIL)
-        study.enqueue_trial(trial.params, user_attrs={"retry_of": trial.number})
+        study.enqueue_trial(trial.params, user_attrs=_retry_attrs(trial))
     if left:
         print(f"mlac: {len(left)} trial(s) left running by a stopped tuning are asked again "
               f"(their finished experiments are kept)", file=stream)  # fmt: skip
@@ -410,7 +410,6 @@ class _Trial:
     keys: list[str]
     failure: float
     outcomes: dict[int, Outcome] = field(default_factory=dict)
-    running: dict[int, list[float]] = field(default_factory=dict)
     step: int = 0
 
 
@@ -467,7 +466,17 @@ class _Runner:
     def __init__(self, request: Request, store: Store, stream: execute.Stream) -> None:
         self.request, self.store, self.stream = request, store, stream
         self.configs: dict[str, tuple[ExperimentConfig, int]] = {}
+        self.running: dict[str, list[float]] = {}  # key -> returns so far (``Block``s)
         self.ran = 0
+
+    def block(self, event: execute.Block) -> None:
+        """Places a block's returns at their episodes (of the current run of its key)."""
+        if event.key not in self.configs:
+            return
+        returns = self.running.setdefault(event.key, [])
+        start = event.done - len(event.returns)
+        if start <= len(returns):
+            returns[start:] = event.returns
 
     def key(self, config: ExperimentConfig, seed: int) -> str:
         return f"{self.store.name(config)}/seed-{seed:04d}"
@@ -481,6 +490,7 @@ class _Runner:
         found = self.store.read(config, seed, agent)
         if found is None and key not in self.configs:
             self.configs[key] = (config, seed)
+            self.running.pop(key, None)
             data = to_dict(config)
             self.stream.submit(execute.Job(key, data, seed, agent=agent,
                                            evaluation=self.request.evaluation,
@@ -489,6 +499,7 @@ class _Runner:
 
     def finished(self, event: execute.Done) -> Outcome | None:
         config, seed = self.configs.pop(event.job.key)
+        self.running.pop(event.job.key, None)
         if event.output is None:
             return None
         self.ran += 1
@@ -536,9 +547,10 @@ def tune(
             optuna.logging.set_verbosity(optuna.logging.WARNING)
             study = load_study(request, handle, study_name)
             _write_manifest(out, request, url, study_name)
+            if any(t.state.name != "WAITING" for t in study.trials):
+                # a resumed study draws afresh: seeded by the seed and the trials it holds
+                study.sampler = sampler_of(request.sampler, request.seed + len(study.trials))
             _resume(study, handle, url, stream)
-            # a resumed study draws afresh: seeded by the seed and the trials it holds
-            study.sampler = sampler_of(request.sampler, request.seed + len(study.trials))
             start = time.perf_counter()
             store = Store(out / "experiments", request.evaluation)
             total = _episodes_left(study, request)
@@ -572,7 +584,8 @@ def _finished_trials(study) -> int:
 
 def _search(study, storage, url: str, request: Request, runner: _Runner) -> None:
     """Asks trials until the study holds ``request.trials`` finished ones, keeping every
-    worker busy."""
+    worker busy.  Interrupted, it fails its running trials and asks them again (enqueued
+    with their values) for the next run."""
     from optuna.trial import TrialState
 
     distributions = request.space.distributions()
@@ -582,23 +595,37 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
     beat = time.monotonic()
     shared = sqlite_file(url) is None
 
+    def tell(t: _Trial, *args, **kwargs) -> None:
+        active.remove(t)
+        study.tell(t.trial, *args, skip_if_finished=True, **kwargs)  # another process's FAIL
+
     def finish(t: _Trial) -> None:
         values = [value_of(request.criterion, t.outcomes[i], t.failure)
                   for i in range(request.experiments)]  # fmt: skip
         t.trial.set_user_attr("values", values)
         t.trial.set_user_attr("diverged", sum(1 for o in t.outcomes.values() if o.error))
-        study.tell(t.trial, float(np.mean(values)))
-        active.remove(t)
+        tell(t, float(np.mean(values)))
 
     def prune(t: _Trial) -> None:
-        study.tell(t.trial, state=TrialState.PRUNED)
-        active.remove(t)
+        tell(t, state=TrialState.PRUNED)
         orphans = []
         for key in t.keys:
             waiting[key] = [(o, i) for o, i in waiting.get(key, []) if o is not t]
             if not waiting[key]:
                 orphans.append(key)
         runner.stream.cancel([k for k in orphans if k in runner.configs])
+
+    def so_far(t: _Trial, k: int, episodes: int) -> float | None:
+        """Experiment k's running value after ``episodes`` episodes, if it has them."""
+        if k in t.outcomes:
+            outcome = t.outcomes[k]
+            if outcome.error and outcome.returns.size < episodes:
+                return t.failure
+            return running_value(request.criterion, outcome.returns[:episodes])
+        returns = runner.running.get(t.keys[k], [])
+        if len(returns) >= episodes:
+            return running_value(request.criterion, np.array(returns[:episodes]))
+        return None
 
     def advance(t: _Trial) -> None:
         """Reports the intermediate values now known; prunes or finishes the trial."""
@@ -612,16 +639,8 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
             k, b = divmod(t.step, blocks)
             if any(i not in t.outcomes for i in range(k)):
                 return
-            if k in t.outcomes:
-                outcome = t.outcomes[k]
-                if outcome.error and outcome.returns.size < (b + 1) * block:
-                    current = t.failure
-                else:
-                    current = running_value(request.criterion, outcome.returns[: (b + 1) * block])
-            elif len(t.running.get(k, ())) >= (b + 1) * block:
-                current = running_value(request.criterion,
-                                        np.array(t.running[k][: (b + 1) * block]))  # fmt: skip
-            else:
+            current = so_far(t, k, min((b + 1) * block, request.base.episodes))
+            if current is None:
                 return
             earlier = [value_of(request.criterion, t.outcomes[i], t.failure) for i in range(k)]
             t.trial.report(float(np.mean([*earlier, current])), t.step)
@@ -630,8 +649,14 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
                 prune(t)
                 return
 
+    def give(outcome: Outcome, waiters) -> None:
+        for t, i in waiters:
+            if t in active:
+                t.outcomes[i] = outcome
+                advance(t)
+
     def ask() -> None:
-        trial = study.ask(distributions)
+        trial = _quietly(lambda: study.ask(distributions))  # heartbeats outside optimize
         config = request.make(request.space.values(trial.params))
         digest = config_hash(config)
         if digest not in failures:
@@ -650,36 +675,52 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
                 waiting.setdefault(key, []).append((t, i))
         advance(t)
 
-    while True:
-        while (
-            runner.stream.pending < runner.stream.workers
-            and _finished_trials(study) + len(active) < request.trials
-        ):
-            ask()
-        if not active and _finished_trials(study) >= request.trials:
-            return
-        event = runner.stream.get(timeout=HEARTBEAT_S / 4 if shared else None)
-        if shared and time.monotonic() - beat > HEARTBEAT_S / 2:
-            beat = time.monotonic()
-            for t in active:
-                storage.record_heartbeat(t.trial._trial_id)
-        if isinstance(event, execute.Block):
-            for t, i in waiting.get(event.key, []):
-                t.running.setdefault(i, []).extend(event.returns)
-            for t in {id(t): t for t, _ in waiting.get(event.key, [])}.values():
-                if t in active:
-                    advance(t)
-        elif isinstance(event, execute.Done):
-            config, seed = runner.configs[event.job.key]
-            outcome = runner.finished(event)
-            waiters = [(t, i) for t, i in waiting.pop(event.job.key, []) if t in active]
-            if outcome is None and waiters:  # cancelled, then asked for again: run it again
-                runner.start(config, seed)
-                waiting[event.job.key] = waiters
-                continue
-            for t, i in waiters:
-                t.outcomes[i] = outcome
-                advance(t)
+    try:
+        while True:
+            while (
+                runner.stream.pending < runner.stream.workers
+                and _finished_trials(study) + len(active) < request.trials
+            ):
+                ask()
+            if not active and _finished_trials(study) >= request.trials:
+                return
+            event = runner.stream.get(timeout=HEARTBEAT_S / 4 if shared else None)
+            if shared and time.monotonic() - beat > HEARTBEAT_S / 2:
+                beat = time.monotonic()
+                for t in active:
+                    storage.record_heartbeat(t.trial._trial_id)
+                _quietly(lambda: __import__("optuna").storages.fail_stale_trials(study))
+            if isinstance(event, execute.Block):
+                runner.block(event)
+                for t in {id(t): t for t, _ in waiting.get(event.key, [])}.values():
+                    if t in active:
+                        advance(t)
+            elif isinstance(event, execute.Done):
+                config, seed = runner.configs[event.job.key]
+                outcome = runner.finished(event)
+                waiters = [(t, i) for t, i in waiting.pop(event.job.key, []) if t in active]
+                if outcome is None and waiters:  # cancelled, then asked for again
+                    key, found = runner.start(config, seed)
+                    if found is None:
+                        waiting[key] = waiters
+                        continue
+                    outcome = found  # written meanwhile (another process's)
+                if outcome is not None:
+                    give(outcome, waiters)
+    except BaseException:  # interrupted: the trials left are asked again next time
+        for t in list(active):
+            with contextlib.suppress(Exception):
+                tell(t, state=TrialState.FAIL)
+                study.enqueue_trial(t.trial.params, user_attrs=_retry_attrs(t.trial))
+        raise
+
+
+def _retry_attrs(trial) -> dict:
+    """The user attributes of a trial asked again: which it retries, and the start mark."""
+    attrs = {"retry_of": trial.number}
+    if trial.user_attrs.get("start"):
+        attrs["start"] = True
+    return attrs
 
 
 def _confirm(study, request: Request, runner: _Runner) -> Confirmation | None:
