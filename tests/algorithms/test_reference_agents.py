@@ -168,9 +168,12 @@ def test_fast_agent_matches_the_reference_step(algo, approx, options, seed):
     reference = make_approximators(config, task, "reference")
     for role, approximator in agent.approximators.items():
         reference[role].load_state_dict(approximator.state_dict())
-    steps = sum(lockstep_episode(agent, reference, env, config, True) for _ in range(2))
+    # two exploring episodes for the default cases (the traces across episodes), one for the
+    # variants of an option (seed 3), then the greedy episode
+    exploring = 2 if seed < 3 else 1
+    steps = sum(lockstep_episode(agent, reference, env, config, True) for _ in range(exploring))
     steps += lockstep_episode(agent, reference, env, config, exploring=False)
-    assert steps == 300
+    assert steps == 100 * (exploring + 1)
 
 
 def _run_fast_episode(agent, env) -> None:
