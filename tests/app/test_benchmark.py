@@ -304,3 +304,32 @@ def test_mlac_bench_times_a_benchmark_set_or_a_list_of_environments():
     assert environments("suite") == [t.env for t in tasks.SETS["suite"]]
     assert environments(f"{BALANCE}, pendulum/swingup") == [BALANCE, "pendulum/swingup"]
     assert environments(None) == []
+
+
+def _results(env: str, learner: list[float], nothing: list[float], random: list[float]):
+    experiments = [run.Experiment(np.zeros(2), np.full(10, v), 1.0, None) for v in learner]
+    task = report.TaskResults(tasks.BenchmarkTask(env), 1000, {"mlac-llr": experiments})
+    task.baselines = {"nothing": np.array(nothing), "random": np.array(random)}
+    return task
+
+
+def test_the_targets_are_judged_by_their_intervals():
+    from mlac.app.benchmark import targets
+
+    seeds = 10
+    clear = _results("dm_control:cartpole/swingup", [200.0 + i for i in range(seeds)],
+                     [0.0] * seeds, [60.0 + i for i in range(seeds)])  # fmt: skip
+    tied = _results("dm_control:cartpole/balance", [740.0 + 2 * (-1) ** i for i in range(seeds)],
+                    [740.0] * seeds, [300.0] * seeds)  # fmt: skip
+    reached, text = targets.t1([clear])
+    assert reached and "1 of 1 tasks" in text
+    reached, text = targets.t1([clear, tied])  # a tie with doing nothing is not a beat
+    assert reached is False and "not on `dm_control:cartpole/balance`" in text
+    sparse = _results("dm_control:pendulum/swingup", [0.0] * 9 + [50.0], [0.0] * seeds,
+                      [0.0] * seeds)  # fmt: skip
+    reached, text = targets.t3([sparse])  # 5.0, but its interval reaches 0; and below 96
+    assert reached is False and "not above 0" in text
+    reached, _ = targets.t4([clear])  # 209.5 < deep SAC's published 835
+    assert reached is False
+    lines = "\n".join(targets.section([clear, tied]))
+    assert "**T1** **not reached**" in lines and "**T2** **not measured**" in lines

@@ -517,6 +517,9 @@ def write_report(out: str | Path, command: str = "mlac benchmark") -> Path:
         "per-task settings.",
         "",
     ]
+    from mlac.app.benchmark import targets
+
+    lines += targets.section(results)
     for task in results:
         lines += _task_section(task)
     matrices, used = aggregate_scores(results)
