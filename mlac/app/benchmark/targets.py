@@ -131,7 +131,7 @@ def section(results: Sequence[TaskResults]) -> list[str]:
     lines = [
         "## Targets",
         "",
-        "Judged on the results above (issue 21), defaults only. Ten seeds decide little: "
+        "Judged on the results below (issue 21), defaults only. Ten seeds decide little: "
         "an interval is a verdict only where it excludes the level.",
         "",
     ]
