@@ -54,7 +54,10 @@ def tuning_curve(folder: Path) -> tuple[np.ndarray, np.ndarray, dict]:
 
     manifest = json.loads((folder / "tune.json").read_text())
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.load_study(study_name=manifest["study"], storage=manifest["storage"])
+    storage = manifest["storage"]
+    if storage.startswith("sqlite:///") and not Path(storage[len("sqlite:///") :]).is_file():
+        storage = f"sqlite:///{folder / 'tuning.db'}"  # the default storage, in another checkout
+    study = optuna.load_study(study_name=manifest["study"], storage=storage)
     spent, best, used, top = [], [], 0, -np.inf
     for t in study.trials:
         if t.state == TrialState.COMPLETE:
