@@ -28,10 +28,16 @@ def _interval(samples, statistic=stats.mean) -> str:
     return f"{value:.1f} [{ci.low:.1f}, {ci.high:.1f}]"
 
 
+def _value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    return str(v)
+
+
 def _values(params: dict) -> str:
-    return ", ".join(
-        f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in params.items()
-    )
+    return ", ".join(f"{k} = {_value(v)}" for k, v in params.items())
 
 
 def importances(study) -> dict[str, float]:
