@@ -56,12 +56,13 @@ def importances(study) -> dict[str, float]:
 def plots(study, out: Path) -> list[Path]:
     """Optuna's history, importance and slice plots as PNG files."""
     import matplotlib
+    import optuna
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from optuna.visualization import matplotlib as views
 
-    evaluator = __import__("optuna").importance.FanovaImportanceEvaluator(seed=0)
+    evaluator = optuna.importance.FanovaImportanceEvaluator(seed=0)
     made = []
     for name, draw in (
         ("history", lambda: views.plot_optimization_history(study)),

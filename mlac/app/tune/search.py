@@ -350,7 +350,7 @@ def check_study(request: Request, storage, name: str) -> bool:
     return True
 
 
-def load_study(request: Request, storage, name: str, create: bool = True):
+def load_study(request: Request, storage, name: str):
     """The study ``name`` in ``storage``, created (with the starting configuration enqueued
     as its first trial) if it is not there.
 
@@ -367,8 +367,6 @@ def load_study(request: Request, storage, name: str, create: bool = True):
     if check_study(request, storage, name):
         return optuna.load_study(study_name=name, storage=storage, sampler=sampler,
                                  pruner=pruner)  # fmt: skip
-    if not create:
-        raise TuneError(f"no study {name!r} in this storage")
     study = optuna.create_study(storage=storage, study_name=name, direction="maximize",
                                 sampler=sampler, pruner=pruner)  # fmt: skip
     study.set_user_attr("mlac", request.identity())
@@ -568,11 +566,8 @@ def tune(
 
 
 def _episodes_left(study, request: Request) -> int:
-    from optuna.trial import TrialState
-
-    done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
-    runs = max(0, request.trials - done) * request.experiments + 2 * request.confirm
-    return runs * request.base.episodes
+    runs = max(0, request.trials - _finished_trials(study)) * request.experiments
+    return (runs + 2 * request.confirm) * request.base.episodes
 
 
 def _finished_trials(study) -> int:
