@@ -75,10 +75,49 @@ def test_a_space_gives_optuna_distributions_and_configuration_values(tmp_path, b
     assert start["critic.lam"] == base.critic.lam and start["agent.exploration.kind"] == "white"
 
 
+def test_a_space_fixes_components_and_ties_one_field_to_another(tmp_path, base):
+    text = '"critic.distance_weights" = { each = [{ low = 0.01, high = 1.0, log = true }, 1.0] }\n'
+    text += '"actor.distance_weights" = { like = "critic.distance_weights" }\n'
+    text += '"actor.memory_size" = { low = 1000, high = 8000, int = true }\n'
+    text += '"critic.memory_size" = { like = "actor.memory_size" }\n'
+    found = space.load(_space(tmp_path, text), base)
+    # one Optuna parameter for the drawn component, one for the memories: the rest follow
+    assert list(found.distributions()) == ["critic.distance_weights[0]", "actor.memory_size"]
+    values = found.values({"critic.distance_weights[0]": 0.05, "actor.memory_size": 4000})
+    assert values == {"critic.distance_weights": [0.05, 1.0], "actor.distance_weights": [0.05, 1.0],
+                      "actor.memory_size": 4000, "critic.memory_size": 4000}  # fmt: skip
+    # the starting weights (1.0, 0.1) do not lie in the space (its second is held at 1.0),
+    # weights (0.5, 1.0) do
+    assert base.critic.distance_weights == (1.0, 0.1)
+    assert found.params_of(base) == {"actor.memory_size": 2000}
+    other = cfg.set_field(base, "critic.distance_weights", [0.5, 1.0])
+    assert found.params_of(other) == {"critic.distance_weights[0]": 0.5, "actor.memory_size": 2000}
+    # a space with a tie is another space than one without (a study cannot be resumed across)
+    plain = space.load(_space(tmp_path, text.split("\n")[0] + "\n"), base)
+    assert plain.identity() != found.identity()
+
+
 @pytest.mark.parametrize(
     "text, message",
     [
         ('"critic.nope" = { low = 0.1, high = 0.2 }', "unknown field 'critic.nope'"),
+        ('"critic.distance_weights" = { each = [1.0] }', "lists 1 component(s)"),
+        ('"critic.distance_weights" = { each = [1.0, 0.5] }', "fixes every component"),
+        ('"critic.distance_weights" = { each = [{ low = 0.1 }, 1.0] }', "needs both low and high"),
+        ('"critic.distance_weights" = { each = [{ low = 0.1, high = 0.5 }, -1.0] }', "not allowed"),
+        ('"actor.memory_size" = { like = "critic.memory_size" }', "must name another field"),
+        ('"critic.lam" = { like = "critic.lam" }', "ties the field to itself"),
+        ('"critic.lam" = { like = "critic.lam", low = 0.1 }', "a tie is"),
+        (
+            '"critic.lam" = { low = 0.1, high = 0.9 }\n"critic.distance_weights" = { like = '
+            '"critic.lam" }',
+            "ties fields of one shape",
+        ),
+        (
+            '"actor.learning_rate" = { low = 0.5, high = 1.5 }\n"critic.lam" = { like = '
+            '"actor.learning_rate" }',
+            "is not allowed",
+        ),
         ('"critic.lam" = { low = 0.5, high = 1.3 }', "the value 1.3 is not allowed"),
         ('"critic.lam" = { low = 0.5, ', "not valid TOML"),
         ('"critic.lam" = { low = 0.9, high = 0.5 }', "low must be below high"),

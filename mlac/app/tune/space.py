@@ -14,7 +14,13 @@ The space file names fields by their dotted names (quoted, or as nested tables):
 - ``[a, b, ...]``: one of these values (numbers, strings or true/false);
 - ``{ each = {...} }``: a list field (a role's ``distance_weights``, say), each of its
   components drawn on its own from the inner range (as many as the field has in the
-  starting configuration).
+  starting configuration);
+- ``{ each = [c0, c1, ...] }``: a list field component by component, one entry per
+  component: a range or list of choices drawn for it, or a number that holds it fixed
+  (``[{ low = 0.01, high = 1.0, log = true }, 1.0, ...]`` searches the other components'
+  weights relative to the second's, which the nearest-neighbour distance only needs);
+- ``{ like = "other.field" }``: the field takes the value drawn for another field of the
+  space (the actor's ``distance_weights`` like the critic's, say): one parameter, not two.
 
 Every field must exist in the starting configuration and every value the space can give
 must be one the field allows: both ends of a range, and every choice, are set on the
@@ -34,8 +40,10 @@ from mlac import config as cfg
 from mlac import toml
 from mlac.config import ConfigError, ExperimentConfig
 
-#: The keys of a range (``each`` makes a list field's components ranges of their own).
+#: The keys of a range (``each`` makes a list field's components ranges of their own,
+#: ``like`` ties a field to another's value).
 RANGE_KEYS = frozenset({"low", "high", "log", "int", "step"})
+SPECIAL_KEYS = frozenset({"each", "like"})
 
 
 class SpaceError(ValueError):
@@ -101,26 +109,66 @@ class Choice:
         return {"choices": list(self.values)}
 
 
+#: A component of a list field drawn component by component: a domain, or a fixed number.
+Component = Range | Choice | float
+
+
 @dataclass(frozen=True)
 class Parameter:
     """One field of the space.
 
     Attributes:
       field: Its dotted name.
-      domain: Its values (``Range`` or ``Choice``).
+      domain: Its values (``Range`` or ``Choice``); for a list field drawn component by
+        component, one ``Component`` per list entry; ``None`` for a tie (``like``).
       count: For a list field drawn component by component (``each``): its length; else 0.
+      like: For a tie: the field whose value this one takes.
     """
 
     field: str
-    domain: Range | Choice
+    domain: Range | Choice | tuple[Component, ...] | None
     count: int = 0
+    like: str | None = None
+
+    @property
+    def components(self) -> tuple[Component, ...]:
+        """A list field's components, one domain or fixed number each."""
+        if isinstance(self.domain, tuple):
+            return self.domain
+        return (self.domain,) * self.count
 
     @property
     def names(self) -> tuple[str, ...]:
-        """The names of its Optuna parameters: the field, or ``field[i]`` per component."""
+        """The names of its Optuna parameters: the field, or ``field[i]`` per drawn
+        component; none for a tie."""
+        if self.like:
+            return ()
         if not self.count:
             return (self.field,)
-        return tuple(f"{self.field}[{i}]" for i in range(self.count))
+        return tuple(f"{self.field}[{i}]" for i, c in enumerate(self.components)
+                     if not isinstance(c, float))  # fmt: skip
+
+    def domains(self) -> dict[str, Range | Choice]:
+        """Optuna parameter name -> its domain."""
+        if not self.count:
+            return dict.fromkeys(self.names, self.domain)
+        drawn = [c for c in self.components if not isinstance(c, float)]
+        return dict(zip(self.names, drawn, strict=True))
+
+    def value(self, params: Mapping[str, Any]) -> Any:
+        """The field's value from a trial's Optuna parameters (not for a tie)."""
+        if not self.count:
+            return _plain(params[self.field])
+        return [c if isinstance(c, float) else _plain(params[f"{self.field}[{i}]"])
+                for i, c in enumerate(self.components)]  # fmt: skip
+
+    def to_json(self) -> dict:
+        if self.like:
+            return {"field": self.field, "like": self.like}
+        if isinstance(self.domain, tuple):
+            each = [c if isinstance(c, float) else c.to_json() for c in self.domain]
+            return {"field": self.field, "count": self.count, "each": each}
+        return {"field": self.field, "count": self.count, **self.domain.to_json()}
 
 
 @dataclass(frozen=True)
@@ -131,17 +179,15 @@ class Space:
 
     def distributions(self) -> dict[str, Any]:
         """Optuna parameter name -> distribution (for ``Study.ask``)."""
-        return {n: p.domain.distribution() for p in self.parameters for n in p.names}
+        return {n: d.distribution() for p in self.parameters for n, d in p.domains().items()}
 
     def values(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """A trial's Optuna parameters as dotted field name -> value (a list field's
-        components gathered into one list)."""
-        found: dict[str, Any] = {}
+        components gathered into one list, a tie given its field's value)."""
+        found = {p.field: p.value(params) for p in self.parameters if not p.like}
         for p in self.parameters:
-            if p.count:
-                found[p.field] = [_plain(params[n]) for n in p.names]
-            else:
-                found[p.field] = _plain(params[p.field])
+            if p.like:
+                found[p.field] = found[p.like]
         return found
 
     def params_of(self, config: ExperimentConfig) -> dict[str, Any]:
@@ -149,15 +195,22 @@ class Space:
         the starting configuration as a trial); the others are left out."""
         found: dict[str, Any] = {}
         for p in self.parameters:
+            if p.like:
+                continue
             value = cfg.get_field(config, p.field)
             items = list(value) if p.count else [value]
-            for name, item in zip(p.names, items, strict=True):
-                if p.domain.holds(item):
+            domains = p.components if p.count else (p.domain,)
+            pairs = list(zip(items, domains, strict=True))
+            if any(isinstance(d, float) and d != item for item, d in pairs):
+                continue  # a component held at another value: the field is not in the space
+            for i, (item, domain) in enumerate(pairs):
+                name = f"{p.field}[{i}]" if p.count else p.field
+                if not isinstance(domain, float) and domain.holds(item):
                     found[name] = item
         return found
 
     def to_json(self) -> list:
-        return [{"field": p.field, "count": p.count, **p.domain.to_json()} for p in self.parameters]
+        return [p.to_json() for p in self.parameters]
 
     def identity(self) -> str:
         return json.dumps(self.to_json(), sort_keys=True)
@@ -196,7 +249,34 @@ def load(path: str | Path, base: ExperimentConfig) -> Space:
                 f"{', '.join(near)}"
             )
         parameters.append(_parameter(path, field, spec, base))
+    _check_ties(path, parameters, base)
     return Space(tuple(parameters))
+
+
+def _check_ties(path: Path, parameters: list[Parameter], base: ExperimentConfig) -> None:
+    """Each ``like`` names a drawn field of the space whose values its own field allows."""
+    drawn = {p.field: p for p in parameters if not p.like}
+    for p in parameters:
+        if not p.like:
+            continue
+        where = f"space file {path}: {p.field!r}"
+        if p.like not in drawn:
+            raise SpaceError(
+                f"{where}: like = {p.like!r} must name another field the space draws; it "
+                f"draws: {', '.join(drawn) or 'none'}"
+            )
+        other = drawn[p.like]
+        mine, theirs = cfg.get_field(base, p.field), cfg.get_field(base, p.like)
+        if _shape(mine) != _shape(theirs):
+            raise SpaceError(
+                f"{where}: like = {p.like!r} ties fields of one shape, and "
+                f"{p.field!r} is {mine!r}, {p.like!r} is {theirs!r}"
+            )
+        for value in _ends(other):
+            try:
+                cfg.set_field(base, p.field, value)
+            except ConfigError as e:
+                raise SpaceError(f"{where}: the value {value!r} is not allowed ({e})") from None
 
 
 def _entries(data: Mapping[str, Any], prefix: str, names: set[str]) -> dict[str, Any]:
@@ -206,7 +286,7 @@ def _entries(data: Mapping[str, Any], prefix: str, names: set[str]) -> dict[str,
     found: dict[str, Any] = {}
     for key, item in data.items():
         name = f"{prefix}{key}"
-        spec = isinstance(item, Mapping) and set(item) <= RANGE_KEYS | {"each"}
+        spec = isinstance(item, Mapping) and set(item) <= RANGE_KEYS | SPECIAL_KEYS
         if name not in names and isinstance(item, Mapping) and item and not spec:
             found |= _entries(item, f"{name}.", names)
         else:
@@ -214,9 +294,20 @@ def _entries(data: Mapping[str, Any], prefix: str, names: set[str]) -> dict[str,
     return found
 
 
+def _shape(value: Any) -> int | None:
+    """A list field's length; ``None`` for a single value."""
+    return len(value) if isinstance(value, tuple) else None
+
+
 def _parameter(path: Path, field: str, spec: Any, base: ExperimentConfig) -> Parameter:
     where = f"space file {path}: {field!r}"
     current = cfg.get_field(base, field)
+    if isinstance(spec, Mapping) and "like" in spec:
+        if set(spec) != {"like"} or not isinstance(spec["like"], str):
+            raise SpaceError(f'{where}: a tie is {{ like = "other.field" }} alone, got {spec}')
+        if spec["like"] == field:
+            raise SpaceError(f"{where}: like = {field!r} ties the field to itself")
+        return Parameter(field, None, like=spec["like"])
     if isinstance(spec, Mapping) and "each" in spec:
         if set(spec) != {"each"}:
             raise SpaceError(f"{where}: an 'each' table takes nothing beside it, got {spec}")
@@ -225,17 +316,47 @@ def _parameter(path: Path, field: str, spec: Any, base: ExperimentConfig) -> Par
                 f"{where}: 'each' draws the components of a list field, and this field is "
                 f"{current!r}"
             )
-        domain = _domain(where, spec["each"])
-        parameter = Parameter(field, domain, len(current))
+        if isinstance(spec["each"], list):
+            parameter = Parameter(field, _components(where, spec["each"], current),
+                                  len(current))  # fmt: skip
+        else:
+            parameter = Parameter(field, _domain(where, spec["each"]), len(current))
     else:
-        domain = _domain(where, spec)
-        parameter = Parameter(field, domain)
-    for value in domain.ends():
+        parameter = Parameter(field, _domain(where, spec))
+    for value in _ends(parameter):
         try:
-            cfg.set_field(base, field, [value] * parameter.count if parameter.count else value)
+            cfg.set_field(base, field, value)
         except ConfigError as e:
             raise SpaceError(f"{where}: the value {value!r} is not allowed ({e})") from None
     return parameter
+
+
+def _components(where: str, entries: list, current: tuple) -> tuple[Component, ...]:
+    """The components of ``{ each = [...] }``: one per entry of the field."""
+    if len(entries) != len(current):
+        raise SpaceError(
+            f"{where}: 'each' lists {len(entries)} component(s), and the field has "
+            f"{len(current)} ({list(current)})"
+        )
+    found: list[Component] = []
+    for i, entry in enumerate(entries):
+        if isinstance(entry, int | float) and not isinstance(entry, bool):
+            found.append(float(entry))
+        else:
+            found.append(_domain(f"{where}[{i}]", entry))
+    if all(isinstance(c, float) for c in found):
+        raise SpaceError(f"{where}: 'each' fixes every component; draw at least one")
+    return tuple(found)
+
+
+def _ends(parameter: Parameter) -> list[Any]:
+    """The values to check a parameter by: each end of its domain (a list field's
+    components all at their first ends, then all at their last)."""
+    if not parameter.count:
+        return list(parameter.domain.ends())
+    ends = [c.ends() if not isinstance(c, float) else (c,) for c in parameter.components]
+    width = max(len(e) for e in ends)
+    return [[e[min(k, len(e) - 1)] for e in ends] for k in range(width)]
 
 
 def _domain(where: str, spec: Any) -> Range | Choice:
