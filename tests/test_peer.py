@@ -145,17 +145,17 @@ def test_mlac_and_envs_import_no_part_of_the_extra():
 
 @pytest.mark.slow
 def test_a_short_experiment_writes_its_result_and_a_second_run_skips_it(tmp_path):
-    """300 steps: SB3 learns from step 100 (learning_starts), so it trains a little; ~15 s."""
+    """200 steps: SB3 learns from step 100 (learning_starts), so it trains a little; ~12 s."""
     for name in EXTRA:
         pytest.importorskip(name)
     out = tmp_path / "out"
-    args = ("run", "--task", "pendulum/swingup", "--seed", "0", "--steps", "300", "--out")
+    args = ("run", "--task", "pendulum/swingup", "--seed", "0", "--steps", "200", "--out")
     first = script(*args, str(out))
     assert first.returncode == 0, first.stderr
     path = out / "pendulum-swingup" / "seed-00.json"
     assert written(out) == [path]
     result = json.loads(path.read_text())
-    assert (result["task"], result["seed"], result["steps"]) == ("pendulum/swingup", 0, 300)
+    assert (result["task"], result["seed"], result["steps"]) == ("pendulum/swingup", 0, 200)
     assert result["algorithm"] == "sb3-sac" and result["torch_threads"] == 1
     hyper = result["hyperparameters"]
     assert (hyper["learning_starts"], hyper["batch_size"], hyper["buffer_size"]) == (
@@ -169,8 +169,8 @@ def test_a_short_experiment_writes_its_result_and_a_second_run_skips_it(tmp_path
     returns = result["evaluation_returns"]
     assert len(returns) == 10 and all(math.isfinite(r) for r in returns)
     assert result["evaluation_mean"] == pytest.approx(sum(returns) / 10)
-    assert len(result["learning_returns"]) == 3  # 300 steps of 100-step episodes
-    assert result["learning_episode_lengths"] == [100, 100, 100]
+    assert len(result["learning_returns"]) == 2  # 200 steps of 100-step episodes
+    assert result["learning_episode_lengths"] == [100, 100]
     assert all(math.isfinite(r) for r in result["learning_returns"])
     for key in ("cpu_seconds", "wall_seconds"):
         assert set(result[key]) == {"learning", "evaluation"}

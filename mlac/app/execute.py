@@ -293,17 +293,19 @@ class DaskExecutor(Executor):
     ``scheduler``, whose workers must have ``mlac`` installed.
 
     Raises:
-      SchedulerUnreachable: When the scheduler does not answer within
-        ``CONNECT_TIMEOUT_S`` seconds.
+      SchedulerUnreachable: When the scheduler does not answer within ``connect_timeout``
+        seconds (``CONNECT_TIMEOUT_S`` by default).
     """
 
     def __init__(
         self,
         scheduler: str | None = None,
         workers: int | None = None,
-        connect_timeout: float = CONNECT_TIMEOUT_S,
+        connect_timeout: float | None = None,
     ) -> None:
         quiet()
+        if connect_timeout is None:  # read here, so that a test may shorten it
+            connect_timeout = CONNECT_TIMEOUT_S
         from distributed import Client, LocalCluster
 
         self.cluster = None

@@ -168,6 +168,7 @@ def test_learners_and_baselines_are_evaluated_from_the_same_fresh_initial_states
 def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(report, "AGGREGATE_REPS", 200)  # the statistics are tested below
     monkeypatch.setattr(report, "PROFILE_REPS", 100)
+    monkeypatch.setattr(run, "EVALUATION_EPISODES", 3)  # of 1000 steps each: the test's bulk
     out = tmp_path / "bench"
     argv = ["benchmark", "--tasks", BALANCE, "--steps", "2000", "--experiments", "2"]
     argv += ["--algos", "sac-llr", "--workers", "1", "--out", str(out), "--quiet"]
@@ -176,9 +177,9 @@ def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys, monkeypatc
     files = sorted(out.glob("dm_control-cartpole-balance/sac-llr/seed-*.npz"))
     assert [f.name for f in files] == ["seed-00.npz", "seed-01.npz"]
     with np.load(files[0]) as data:
-        assert data["returns"].shape == (2,) and data["evaluation"].shape == (10,)
+        assert data["returns"].shape == (2,) and data["evaluation"].shape == (3,)
     baselines = json.loads((out / "dm_control-cartpole-balance" / "baselines.json").read_text())
-    assert set(baselines["nothing"]) == {"0", "1"} and len(baselines["random"]["1"]) == 10
+    assert set(baselines["nothing"]) == {"0", "1"} and len(baselines["random"]["1"]) == 3
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert {r["learner"] for r in rows} == {"sac-llr", "nothing", "random"}
     text = (out / "BENCHMARK.md").read_text()

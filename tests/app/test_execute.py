@@ -17,6 +17,7 @@ import psutil
 import pytest
 from distributed import Client, LocalCluster
 
+from mlac.app import execute
 from mlac.app import sweep as sw
 from mlac.app.reproduce import run_study
 from mlac.app.train import train
@@ -193,9 +194,13 @@ def test_reproduce_gives_identical_results_through_every_executor(tmp_path, sche
     _same(results["scheduler"], results["in-process"])
 
 
-def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(tmp_path, capsys):
+def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(
+    tmp_path, capsys, monkeypatch
+):
     """... and before anything on disk changes: ``--force`` would discard another sweep."""
     from mlac.app.cli import main
+
+    monkeypatch.setattr(execute, "CONNECT_TIMEOUT_S", 2.0)  # three tries below, 5 s each else
 
     grid = tmp_path / "grid.toml"
     grid.write_text(_GRID)
@@ -208,7 +213,7 @@ def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(tmp_path, 
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     assert time.perf_counter() - start < 15
     err = capsys.readouterr().err
-    assert "cannot reach a Dask scheduler at 'tcp://127.0.0.1:9'" in err
+    assert "cannot reach a Dask scheduler at 'tcp://127.0.0.1:9' within 2 s" in err
     assert not (tmp_path / "o").exists()
     assert main([*argv, "--out", str(other), "--force"]) == 2
     assert (other / "point-000" / "seed-00.npz").read_bytes() == b"another sweep's result"
