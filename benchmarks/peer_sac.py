@@ -16,8 +16,9 @@ returns), ``model.learn(total_timesteps=N)``, then the evaluation (below).  NAME
 ``mjcf:plant.xml``.  An existing result file is skipped (a message says so) unless ``--force``.
 
 ``plan``: the side-by-side plan, ``PLAN`` -- ``pendulum/swingup`` 60000 steps (the paper's
-pendulum, 100-step episodes of 0.03 s), ``cartpole/swingup`` 100000 (this package's
-cart-pole), ``dm_control:pendulum/swingup`` 100000 and ``dm_control:cartpole/swingup`` 100000
+pendulum, 100-step episodes of 0.03 s), ``cartpole/swingup`` 60000 (this package's
+cart-pole, its benchmark budget of 600 episodes of 100 steps), ``dm_control:pendulum/swingup``
+100000 and ``dm_control:cartpole/swingup`` 100000
 -- for each seed, seed-major (every task of seed 0, then of seed 1, ...: a partial plan covers
 every task).  Each experiment is ``run`` in a subprocess of its own, at most ``--jobs`` at a
 time; experiments whose file exists are skipped, so a plan spans sessions: a killed plan loses
