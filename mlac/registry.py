@@ -6,6 +6,11 @@ episode -- reads this registry.  A new algorithm is one folder (its settings, it
 step, its fast agent; see ``mlac/agents/sac/``) and one ``register_algorithm`` line; a new
 approximator is one folder and one ``register_approximator`` line.
 
+A mixed approximator (the paper's Section VI: "RBFs for the actor and critic and LLR for the
+process model") is named ``"A+B"``: approximator kind ``A`` for the critic and the actor (or
+the reference model), ``B`` for the process model, each with its own settings
+(``mix_names``, ``mix_parts``).
+
 Plug-ins outside the package register themselves in every process that imports the registry
 (Dask workers included): the modules named in the environment variable ``MLAC_PLUGINS``
 (comma-separated) are imported, and the callables of the entry-point group ``mlac.plugins``
@@ -35,14 +40,21 @@ __all__ = [
     "ApproximatorSpec",
     "algorithm",
     "algorithm_names",
+    "approx_label",
+    "approx_names",
     "approximator",
     "approximator_names",
     "approximator_of",
+    "mix_names",
+    "mix_parts",
     "register_algorithm",
     "register_approximator",
     "restored",
 ]
 
+
+#: The separator of a mixed approximator's name: "rbf+llr".
+MIX = "+"
 
 #: The algorithm and approximator of a configuration that names none (the paper's best pair).
 DEFAULT_ALGORITHM = "mlac"
@@ -175,6 +187,42 @@ def algorithm_names() -> tuple[str, ...]:
 def approximator_names() -> tuple[str, ...]:
     """The registered approximator kinds, in registration order."""
     return tuple(_APPROXIMATORS)
+
+
+def mix_names() -> tuple[str, ...]:
+    """The mixed approximators: ``"A+B"`` for every ordered pair of distinct registered
+    kinds (``rbf+llr``, ``llr+rbf``)."""
+    names = approximator_names()
+    return tuple(f"{a}{MIX}{b}" for a in names for b in names if a != b)
+
+
+def approx_names() -> tuple[str, ...]:
+    """What ``--approx`` takes: the registered kinds, then the mixed approximators."""
+    return approximator_names() + mix_names()
+
+
+def mix_parts(approx: str) -> tuple[str, str]:
+    """(kind of the critic and the actor or reference model, kind of the process model) of
+    an approximator name: ``("rbf", "llr")`` for ``"rbf+llr"``, ``("llr", "llr")`` for
+    ``"llr"``.
+
+    Raises:
+      ConfigError: For a name that is neither a registered kind nor a mix of two.
+    """
+    if approx in _APPROXIMATORS:
+        return approx, approx
+    if approx in mix_names():
+        first, second = approx.split(MIX)
+        return first, second
+    raise ConfigError(f"unknown approximator {approx!r}; allowed: {', '.join(approx_names())}")
+
+
+def approx_label(approx: str) -> str:
+    """E.g. "LLR", or "RBF+LLR" for a mix: the registry's labels."""
+    first, second = mix_parts(approx)
+    if first == second:
+        return approximator(first).label
+    return f"{approximator(first).label}{MIX}{approximator(second).label}"
 
 
 def algorithm(name: str) -> AlgorithmSpec:

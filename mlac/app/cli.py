@@ -385,7 +385,7 @@ def _preset_options(parser: argparse.ArgumentParser, tuning: str) -> None:
     from mlac.config import TUNINGS
 
     parser.add_argument("--algo", required=True, choices=registry.algorithm_names())
-    parser.add_argument("--approx", required=True, choices=registry.approximator_names())
+    parser.add_argument("--approx", required=True, choices=registry.approx_names())
     parser.add_argument(
         "--tuning", default=tuning, choices=TUNINGS, help=f"the preset's tuning ({tuning})"
     )

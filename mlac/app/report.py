@@ -21,12 +21,17 @@ from mlac.app.results import atomic_write_text
 __all__ = ["figures", "load_reference_runs", "metrics_table", "study_yardsticks", "write_report"]
 
 
+#: The line style of a mixed approximator's curves ("rbf+llr").
+MIXED_LINE_STYLE = "-."
+
+
 def style(algo: str, approx: str) -> dict[str, str]:
     """A curve's style in the figures: the algorithm's colour and the approximator's line
-    style (``mlac.registry``)."""
+    style (``mlac.registry``); a mixed approximator's is dash-dot."""
+    first, second = registry.mix_parts(approx)
     return {
         "color": registry.algorithm(algo).colour,
-        "ls": registry.approximator(approx).line_style,
+        "ls": registry.approximator(first).line_style if first == second else MIXED_LINE_STYLE,
     }
 
 

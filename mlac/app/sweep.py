@@ -127,7 +127,7 @@ def load_grid(path: str | Path) -> Sweep:
         )
     for key, allowed in (
         ("algo", registry.algorithm_names()),
-        ("approx", registry.approximator_names()),
+        ("approx", registry.approx_names()),
     ):
         if data.get(key) not in allowed:
             raise SweepError(

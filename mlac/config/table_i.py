@@ -149,9 +149,11 @@ def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
       ConfigError: For an unknown algorithm, approximator or tuning.
     """
     spec = registry.algorithm(algo)
-    registry.approximator(approx)
+    first, second = registry.mix_parts(approx)
     if tuning not in TUNINGS:
         raise ConfigError(f"unknown tuning {tuning!r}; allowed: {', '.join(TUNINGS)}")
+    if first != second:
+        return _mixed(algo, first, second, tuning)
     row = table_i_row(algo, approx, tuning)
     config = blank(algo, approx)
     if row is None:
@@ -163,4 +165,29 @@ def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     setattr(config, policy_role, row.policy.settings())
     if "process" in spec.roles:
         config.process = row.process.settings() if row.process else copy.copy(LLR_PROCESS_MODEL)
+    return config
+
+
+def _mixed(algo: str, first: str, second: str, tuning: str) -> ExperimentConfig:
+    """The mixed approximator ``first+second`` (Section VI's future work): the critic and the
+    actor (or reference model) of ``first``'s row of Table I, the process model of
+    ``second``'s -- each row's own settings, carried over unchanged.  MLAC zeroes the process
+    model's input gradient near the bounds as ``second``'s row does (an RBF process model).
+
+    Raises:
+      ConfigError: For an algorithm without a process model (nothing to mix).
+    """
+    spec = registry.algorithm(algo)
+    if "process" not in spec.roles:
+        raise ConfigError(
+            f"{spec.label} has no process model, so a mixed approximator "
+            f"({first}{registry.MIX}{second}: {first} for the critic and the actor, {second} "
+            f"for the process model) means nothing for it; give one kind: "
+            f"{', '.join(registry.approximator_names())}"
+        )
+    config = preset(algo, first, tuning)
+    other = preset(algo, second, tuning)
+    config.process = other.process
+    if isinstance(config.agent, MLACConfig) and isinstance(other.agent, MLACConfig):
+        config.agent.zero_gradient_near_bounds = other.agent.zero_gradient_near_bounds
     return config

@@ -105,6 +105,32 @@ def test_the_zeroing_rule_is_a_switch_the_preset_sets():
         cfg.set_field(cfg.preset("mlac", "llr"), "agent.zero_gradient_near_bounds", "always")
 
 
+@pytest.mark.parametrize("tuning", cfg.TUNINGS)
+@pytest.mark.parametrize("algo", ["mlac", "rmac"])
+def test_a_mixed_approximator_takes_each_role_from_its_own_row_of_table_i(algo, tuning):
+    """Section VI's "RBFs for the actor and critic and LLR for the process model", and the
+    reverse: each part carried over from its own row, unchanged."""
+    rbf, llr = cfg.preset(algo, "rbf", tuning), cfg.preset(algo, "llr", tuning)
+    policy = "actor" if algo == "mlac" else "reference"
+    for mix, (first, second) in {"rbf+llr": (rbf, llr), "llr+rbf": (llr, rbf)}.items():
+        mixed = cfg.preset(algo, mix, tuning)
+        assert mixed.critic == first.critic and mixed.process == second.process
+        assert getattr(mixed, policy) == getattr(first, policy)
+        # the agent's settings are the first row's, but the zeroing rule follows the process
+        # model (MLAC zeroes its gradient near the bounds for an RBF process model)
+        assert mixed.agent.gamma == first.agent.gamma
+        if algo == "mlac":
+            assert mixed.agent.zero_gradient_near_bounds == (second is rbf)
+        assert cfg.from_dict(cfg.to_dict(mixed)) == mixed
+
+
+def test_a_mix_without_a_process_model_or_of_one_kind_is_one_clear_error():
+    with pytest.raises(cfg.ConfigError, match="SAC has no process model, so a mixed"):
+        cfg.preset("sac", "rbf+llr")
+    with pytest.raises(cfg.ConfigError, match="allowed: rbf, llr, rbf\\+llr, llr\\+rbf"):
+        cfg.preset("mlac", "rbf+rbf")
+
+
 def test_algo_is_fixed_by_the_preset():
     with pytest.raises(cfg.ConfigError, match="start from the 'rmac' preset"):
         cfg.set_field(cfg.preset("mlac", "llr"), "algo", "rmac")

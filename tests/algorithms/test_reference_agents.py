@@ -77,6 +77,10 @@ CASES = [
     for approx in cfg.APPROXIMATORS
     for i, options in enumerate(variants + APPROXIMATOR_OPTIONS[approx])
     for seed in ((0, 1, 2) if not options else (3,))
+] + [  # the mixed approximators (Section VI's future work): each mix, the default options
+    pytest.param(algo, mix, {}, 3, id=f"{algo}-{mix}-seed3", marks=pytest.mark.slow)
+    for algo in ("mlac", "rmac")
+    for mix in registry.mix_names()
 ]
 
 
@@ -88,10 +92,9 @@ def configuration(algo: str, approx: str, options: dict) -> cfg.ExperimentConfig
         roles = config.roles if name.startswith("*.") else [None]
         for role in roles:
             config = cfg.set_field(config, name.replace("*", role) if role else name, value)
-    if approx == "llr":
-        for role, size in SMALL_MEMORIES.items():
-            if role in config.roles:
-                config = cfg.set_field(config, f"{role}.memory_size", size)
+    for role, size in SMALL_MEMORIES.items():
+        if role in config.roles and getattr(config, role).kind == "llr":
+            config = cfg.set_field(config, f"{role}.memory_size", size)
     return config
 
 

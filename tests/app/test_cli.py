@@ -33,6 +33,24 @@ def test_train_smoke_all_combinations(tmp_path, algo, approx):
     assert (out / "agent-seed0.npz").is_file() and (out / "agent-seed1.npz").is_file()
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["mlac", "rmac"])
+def test_train_a_mixed_approximator(tmp_path, algo):
+    """``--approx rbf+llr``: RBF critic and actor (reference model), LLR process model."""
+    from mlac.app.paper.study import label
+
+    out = tmp_path / "mixed"
+    args = ["train", "--algo", algo, "--approx", "rbf+llr", "--episodes", "3", "--seeds", "1"]
+    assert main([*args, "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    config = json.loads((out / "config.json").read_text())["config"]
+    policy = "actor" if algo == "mlac" else "reference"
+    assert (config["critic"]["kind"], config[policy]["kind"], config["process"]["kind"]) == (
+        "rbf", "rbf", "llr"
+    )  # fmt: skip
+    assert all(-20000 < v < 0 for v in read_returns(out).values())
+    assert label(algo, "rbf+llr") == f"{algo.upper()}-RBF+LLR"
+
+
 @pytest.mark.dask
 def test_results_do_not_depend_on_workers(tmp_path):
     common = ["train", "--algo", "mlac", "--approx", "llr", "--episodes", "2", "--seeds", "2"]

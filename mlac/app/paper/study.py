@@ -58,8 +58,8 @@ def parse(configuration: str) -> tuple[str, str, str]:
 
 
 def label(algo: str, approx: str) -> str:
-    """E.g. "MLAC-LLR": the registry's labels."""
-    return f"{registry.algorithm(algo).label}-{registry.approximator(approx).label}"
+    """E.g. "MLAC-LLR", or "MLAC-RBF+LLR" for a mixed approximator: the registry's labels."""
+    return f"{registry.algorithm(algo).label}-{registry.approx_label(approx)}"
 
 
 def label_of(configuration: str) -> str:
