@@ -251,7 +251,10 @@ def write_report(
     lines += ["## The paper's findings", ""]
     missing = [n for n in paper.CONFIGURATIONS if n not in returns]
     if not missing:
-        lines += paper.text.findings_markdown(paper.check_findings(returns, greedy_final))
+        findings = paper.check_findings(returns, greedy_final)
+        second = paper.c8_second_reading(returns, greedy_final)
+        *corrected, second_corrected = paper.holm([*findings, second])
+        lines += paper.text.findings_markdown(findings, corrected, second, second_corrected)
     else:
         lines += paper.text.missing_text(missing)
     if reference:

@@ -161,6 +161,32 @@ def bootstrap_difference(
     return point, _bootstrap((a, b), diff, point, level, resamples, seed, method)
 
 
+#: The smallest p-value ``p_value`` resolves (the floor of its bisection).
+P_FLOOR = 1e-5
+
+
+def p_value(supports: Callable[[float], bool], steps: int = 16) -> float:
+    """The p-value of a claim read off intervals: the smallest α at which ``supports(α)`` --
+    the claim judged on the two-sided (1 - α) interval -- holds, by bisection on log α over
+    [``P_FLOOR``, 1).  ``supports`` must be monotone in α (the intervals of one seeded
+    bootstrap at growing α are nested, so a claim an interval supports stays supported);
+    a claim judged at 95 % holds exactly when this is at most 0.05.
+
+    Returns:
+      The p-value; 1.0 where the claim holds at no α, ``P_FLOOR`` where it holds at it.
+    """
+    top = 1.0 - 1e-9
+    if not supports(top):
+        return 1.0
+    if supports(P_FLOOR):
+        return P_FLOOR
+    low, high = np.log(P_FLOOR), np.log(top)  # supports(exp(low)) false, (exp(high)) true
+    for _ in range(steps):
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if supports(float(np.exp(middle))) else (middle, high)
+    return float(np.exp(high))
+
+
 def bootstrap_ci(
     samples: np.ndarray,
     statistic: Callable = mean,

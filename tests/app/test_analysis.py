@@ -11,6 +11,7 @@ import pytest
 from scipy import stats
 
 from mlac.app import analysis, paper
+from mlac.app import stats as st
 from mlac.app import yardsticks as ys
 from mlac.app.analysis import Estimate
 from mlac.app.paper import CONTRADICTED, HOLDS, MUCH, NOT_CONFIRMED
@@ -273,6 +274,63 @@ def test_every_finding_holds_on_a_paper_like_study():
     assert paper.tally_line(findings) == ("8 of 8 findings hold, 0 contradicted, 0 not confirmed")
     c8 = findings[-1]
     assert [p.rule for p in c8.parts] == ["much better"] * 3 + ["not much better"] * 3
+
+
+def test_c8s_second_reading_compares_llr_with_rbf_within_the_best_tuning():
+    returns = paper_like()
+    second = paper.c8_second_reading(returns)
+    assert second.verdict == HOLDS and len(second.parts) == 3
+    returns["best_sac_rbf"][:, :50] += 3000  # best-tuned SAC-RBF now starts far better
+    assert paper.c8_second_reading(returns).parts[0].verdict == CONTRADICTED
+    # one family under Holm: the 26 parts of C1-C8 and the 3 of the second reading
+    corrected = paper.holm([*paper.check_findings(paper_like()), second])
+    assert sum(len(f.parts) for f in corrected) == 29
+
+
+def test_a_p_value_is_the_smallest_alpha_whose_interval_supports_the_claim():
+    from mlac.app.stats import P_FLOOR, p_value
+
+    assert p_value(lambda alpha: alpha >= 0.0123) == pytest.approx(0.0123, rel=1e-3)
+    assert p_value(lambda alpha: False) == 1.0 and p_value(lambda alpha: True) == P_FLOOR
+    # a part's verdict: held by the (1 - p) interval, not by a slightly wider one
+    rng = np.random.default_rng(4)
+    a, b = rng.normal(75.0, 100.0, 30), rng.normal(0.0, 100.0, 30)
+    e = analysis.difference(a, b)
+    part = paper.Part("A - B", "better", e, paper.verdict("better", e), a, b)
+    assert part.verdict == HOLDS
+    p = part.verdict_p_value()
+    assert P_FLOOR < p < 0.05
+
+    def judged(level):
+        value, ci = st.bootstrap_difference(a, b, st.mean, level)
+        return paper.verdict("better", Estimate(value, ci.low, ci.high))
+
+    assert judged(1 - p * 1.01) == HOLDS and judged(1 - p * 0.99) == NOT_CONFIRMED
+
+
+def test_holm_keeps_the_smallest_p_values_while_they_pass_their_thresholds(monkeypatch):
+    """m = 4 parts, p = 0.001, 0.02, 0.03 and a part not confirmed: the thresholds are
+    0.05 / 4, / 3, / 2, / 1; 0.001 passes, 0.02 > 0.0167 stops the procedure."""
+    p_of = {"a": 0.001, "b": 0.02, "c": 0.03, "d": 1.0}
+    monkeypatch.setattr(paper.Part, "verdict_p_value", lambda self: p_of[self.label])
+    e = Estimate(1.0, 0.5, 1.5)
+
+    def part(label, verdict):
+        return paper.Part(label, "better", e, verdict)
+
+    findings = [
+        paper.Finding("C1", "one", HOLDS, (part("a", HOLDS), part("b", HOLDS))),
+        paper.Finding("C2", "two", CONTRADICTED, (part("c", CONTRADICTED),)),
+        paper.Finding("C3", "three", NOT_CONFIRMED, (part("d", NOT_CONFIRMED),)),
+    ]
+    corrected = paper.holm(findings)
+    assert [[q.verdict for q in f.parts] for f in corrected] == [
+        [HOLDS, NOT_CONFIRMED], [NOT_CONFIRMED], [NOT_CONFIRMED]
+    ]  # fmt: skip
+    assert [f.verdict for f in corrected] == [NOT_CONFIRMED] * 3
+    assert [q.p_value for f in corrected for q in f.parts] == [0.001, 0.02, 0.03, 1.0]
+    p_of["b"] = 0.0125  # now within 0.05 / 3: b passes, and c (0.03 > 0.025) stops it
+    assert [f.verdict for f in paper.holm(findings)] == [HOLDS, NOT_CONFIRMED, NOT_CONFIRMED]
 
 
 @pytest.mark.slow

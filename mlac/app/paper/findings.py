@@ -1,15 +1,22 @@
 """The paper's findings C1-C8: each part a difference of means with its 95 % bootstrap
 interval, judged by a rule (``RULES``), never by the point estimate: "holds", "contradicted"
-or "not confirmed"."""
+or "not confirmed".
+
+Each part's verdict is a claim at 95 % on its own.  Over the 26 parts together, some claims
+at 95 % hold by chance; ``holm`` judges the same parts under Holm's step-down correction
+(Holm 1979, "A simple sequentially rejective multiple test procedure") with a family-wise
+error of 5 %: each part's p-value is that of its verdict, read off the same seeded BCa
+intervals at every level (``mlac.app.stats.p_value``)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from mlac.app.analysis import Estimate, difference, finished, window
+from mlac.app import stats as st
+from mlac.app.analysis import RESAMPLES, Estimate, difference, finished, window
 from mlac.app.paper.study import ALGORITHMS, MUCH, label
 
 HOLDS, CONTRADICTED, NOT_CONFIRMED = "holds", "contradicted", "not confirmed"
@@ -98,12 +105,29 @@ def combine(verdicts) -> str:
 @dataclass(frozen=True)
 class Part:
     """One comparison of a finding: "A - B" (its label), the rule, the measured difference
-    of means with its interval, and the verdict."""
+    of means with its interval, and the verdict; the samples A and B it was measured on,
+    and (under ``holm``) the p-value of its verdict."""
 
     label: str
     rule: str
     estimate: Estimate
     verdict: str
+    a: np.ndarray | None = field(default=None, repr=False, compare=False)
+    b: np.ndarray | None = field(default=None, repr=False, compare=False)
+    p_value: float | None = None
+
+    def verdict_p_value(self) -> float:
+        """The p-value of this part's verdict: the smallest α at which the two-sided
+        (1 - α) interval of A - B (the same seeded bootstrap) gives the same verdict; 1.0
+        for "not confirmed" (no claim to correct)."""
+        if self.verdict == NOT_CONFIRMED or self.a is None or self.b is None:
+            return 1.0
+
+        def supports(alpha: float) -> bool:
+            value, ci = st.bootstrap_difference(self.a, self.b, st.mean, 1.0 - alpha, RESAMPLES)
+            return verdict(self.rule, Estimate(value, ci.low, ci.high, ci.method)) == self.verdict
+
+        return st.p_value(supports)
 
     def __str__(self) -> str:
         return f"{self.label} ({self.rule}): {self.estimate} → {self.verdict}"
@@ -127,6 +151,36 @@ class Finding:
         return "; ".join(str(p) for p in self.parts)
 
 
+#: The family-wise error rate of ``holm``, and the correction's name in the report.
+FAMILY_ALPHA = 0.05
+CORRECTION = "Holm–Bonferroni"
+
+
+def holm(findings: list[Finding], alpha: float = FAMILY_ALPHA) -> list[Finding]:
+    """The findings under Holm's step-down correction over every part that enters a
+    verdict: with m parts sorted by the p-value of their verdict, the k-th smallest (k = 1,
+    2, ...) keeps its verdict while p_(k) <= alpha / (m - k + 1); from the first that fails
+    on, every part is "not confirmed".  The findings are combined again from the corrected
+    parts; each part carries its p-value."""
+    parts = [p for f in findings for p in f.parts]
+    p_values = [p.verdict_p_value() for p in parts]
+    m, kept = len(parts), set()
+    for k, i in enumerate(sorted(range(m), key=lambda i: p_values[i])):
+        if parts[i].verdict == NOT_CONFIRMED or p_values[i] > alpha / (m - k):
+            break
+        kept.add(i)
+    corrected, i = [], 0
+    for f in findings:
+        judged = []
+        for p in f.parts:
+            judged.append(replace(p, verdict=p.verdict if i in kept else NOT_CONFIRMED,
+                                  p_value=p_values[i]))  # fmt: skip
+            i += 1
+        corrected.append(Finding(f.key, f.statement, combine(q.verdict for q in judged),
+                                 tuple(judged)))  # fmt: skip
+    return corrected
+
+
 def tally(findings: list[Finding]) -> dict[str, int]:
     """How many findings have each verdict."""
     return {v: sum(f.verdict == v for f in findings) for v in VERDICTS}
@@ -147,6 +201,44 @@ def _greedy(greedy_final: bool | Mapping[str, bool], name: str) -> bool:
     return bool(greedy_final)
 
 
+def _window(
+    returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool], name: str, which: str
+) -> np.ndarray:
+    """A window's per-experiment means of configuration ``name``'s finished experiments."""
+    r = np.atleast_2d(returns[name])
+    return window(r[finished(r)], which, _greedy(greedy_final, name))
+
+
+def _part(label: str, a: np.ndarray, b: np.ndarray, rule: str) -> Part:
+    e = difference(a, b)
+    return Part(label, rule, e, verdict(rule, e), a, b)
+
+
+def c8_second_reading(
+    returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool] = True
+) -> Finding:
+    """C8's sentence read the other way ("whereas the LLR implementations still achieve
+    quick initial learning", Section V): with the best tuning, each LLR variant's first 50
+    episodes better than its RBF counterpart's.  ``check_findings``'s C8 reads it as the
+    change from quick to best tuning of each approximator's start."""
+    parts = [
+        _part(
+            f"{a.upper()}, best tuning: LLR - RBF",
+            _window(returns, greedy_final, f"best_{a}_llr", "first50"),
+            _window(returns, greedy_final, f"best_{a}_rbf", "first50"),
+            "better",
+        )
+        for a in ALGORITHMS
+    ]
+    return Finding(
+        "C8 (second reading)",
+        "First 50, best tuning: the LLR variants still learn quickly, better than their RBF "
+        "counterparts.",
+        combine(p.verdict for p in parts),
+        tuple(parts),
+    )
+
+
 def check_findings(
     returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool] = True
 ) -> list[Finding]:
@@ -158,14 +250,9 @@ def check_findings(
     """
 
     def w(tuning, algo, approx, which):
-        name = f"{tuning}_{algo}_{approx}"
-        r = np.atleast_2d(returns[name])
-        return window(r[finished(r)], which, _greedy(greedy_final, name))
+        return _window(returns, greedy_final, f"{tuning}_{algo}_{approx}", which)
 
-    def part(label, a, b, rule):
-        e = difference(a, b)
-        return Part(label, rule, e, verdict(rule, e))
-
+    part = _part
     findings = []
 
     def add(key, statement, parts):

@@ -3,8 +3,17 @@ table of verdicts."""
 
 from __future__ import annotations
 
-from mlac.app.paper.findings import HOLDS, RULES, Finding, tally_line
+from mlac.app.paper.findings import (
+    CORRECTION,
+    FAMILY_ALPHA,
+    HOLDS,
+    NOT_CONFIRMED,
+    RULES,
+    Finding,
+    tally_line,
+)
 from mlac.app.paper.study import MUCH
+from mlac.app.stats import P_FLOOR
 
 
 def rules_text(failure: float, swung_up: float | None) -> list[str]:
@@ -27,25 +36,58 @@ def rules_text(failure: float, swung_up: float | None) -> list[str]:
     return lines
 
 
-def findings_markdown(findings: list[Finding]) -> list[str]:
-    """The verdicts of C1-C8, part by part."""
+def _p(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return f"< {P_FLOOR:g}" if value <= P_FLOOR else f"{value:.2g}"
+
+
+def findings_markdown(
+    findings: list[Finding], corrected: list[Finding], second: Finding, second_corrected: Finding
+) -> list[str]:
+    """The verdicts of C1-C8 part by part, and of C8's second reading
+    (``findings.c8_second_reading``): each part at 95 % on its own, and beside it the same
+    part under ``findings.holm`` (``corrected``, ``second_corrected``: one family of every
+    part of the table)."""
+    parts = sum(len(f.parts) for f in [*findings, second])
+    swapped = [*findings[:-1], second]
+    swapped_corrected = [*corrected[:-1], second_corrected]
     lines = [
-        f"**{tally_line(findings)}.**",
+        f"**{tally_line(findings)}** (each part at 95 % on its own; with C8's second reading "
+        f"in its place: {tally_line(swapped)}).",
         "",
-        "| | finding | verdict | part (A - B) | rule | measured: difference of means "
-        "[95 % CI] | part |",
-        "|---|---|---|---|---|---|---|",
+        f"**Under the {CORRECTION} correction over all {parts} parts of the table "
+        f"(family-wise error {FAMILY_ALPHA * 100:g} %): {tally_line(corrected)}** (with C8's "
+        f"second reading: {tally_line(swapped_corrected)}).",
+        "",
+        "| | finding | verdict | corrected | part (A - B) | rule | measured: difference of "
+        "means [95 % CI] | part | p | part, corrected |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for f in findings:
+    for f, g in zip([*findings, second], [*corrected, second_corrected], strict=True):
         mark = f"**{f.verdict}**" if f.verdict != HOLDS else f.verdict
-        for i, p in enumerate(f.parts):
-            head = f"| {f.key} | {f.statement} | {mark} " if i == 0 else "| | | "
-            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} |")
+        fixed = f"**{g.verdict}**" if g.verdict != HOLDS else g.verdict
+        for i, (p, q) in enumerate(zip(f.parts, g.parts, strict=True)):
+            head = f"| {f.key} | {f.statement} | {mark} | {fixed} " if i == 0 else "| | | | "
+            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} | "
+                         f"{_p(q.p_value) if p.verdict != NOT_CONFIRMED else '-'} | "
+                         f"{q.verdict} |")  # fmt: skip
     lines += [
         "",
-        "C8 compares each approximator's start across the two tunings (Fig. 1a against "
-        "Fig. 2a), as the paper's sentence does; its LLR parts give the measured "
-        "degradation of the LLR variants' first 50 episodes.",
+        f"p: the p-value of the part's verdict, the smallest α at which the two-sided "
+        f"(1 - α) interval of the same seeded bootstrap gives that verdict ({P_FLOOR:g} is "
+        f"the smallest resolved; a dash: a part not confirmed makes no claim).  "
+        f"{CORRECTION} (Holm's step-down): with the m = {parts} parts sorted by p, the k-th "
+        f"smallest keeps its verdict while p <= {FAMILY_ALPHA:g} / (m - k + 1); from the "
+        f'first that fails on, every part is "not confirmed", and each finding is combined '
+        f"again from its corrected parts.",
+        "",
+        "C8's sentence (\"the initial performance of the RBF implementations has degraded "
+        "significantly, whereas the LLR implementations still achieve quick initial "
+        "learning\") has two readings.  C8 compares each approximator's start across the two "
+        "tunings (Fig. 1a against Fig. 2a); its LLR parts give the measured degradation of "
+        "the LLR variants' first 50 episodes.  The second reading compares LLR with RBF "
+        "within the best tuning.",
         "",
     ]
     return lines
