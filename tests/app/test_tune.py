@@ -93,6 +93,8 @@ def test_a_space_fixes_components_and_ties_one_field_to_another(tmp_path, base):
     assert found.params_of(base) == {"actor.memory_size": 2000}
     other = cfg.set_field(base, "critic.distance_weights", [0.5, 1.0])
     assert found.params_of(other) == {"critic.distance_weights[0]": 0.5, "actor.memory_size": 2000}
+    # the manifest's JSON gives the same space back (the report reads it so)
+    assert space.Space.from_json(json.loads(json.dumps(found.to_json()))) == found
     # a space with a tie is another space than one without (a study cannot be resumed across)
     plain = space.load(_space(tmp_path, text.split("\n")[0] + "\n"), base)
     assert plain.identity() != found.identity()

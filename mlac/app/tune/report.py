@@ -16,6 +16,7 @@ from mlac import toml
 from mlac.app import stats
 from mlac.app.results import atomic_write_text
 from mlac.app.tune.search import MANIFEST, Confirmation, Result
+from mlac.app.tune.space import Space
 
 #: Trials listed in ``tuning.md``.
 LISTED = 10
@@ -211,11 +212,6 @@ def _write_best(out: Path, manifest: dict, best, result: Result) -> None:
 
 
 def _trial_values(manifest: dict, params: dict) -> dict:
-    """A trial's Optuna parameters as dotted field -> value (list fields gathered)."""
-    found: dict = {}
-    for p in manifest["space"]:
-        if p["count"]:
-            found[p["field"]] = [params[f"{p['field']}[{i}]"] for i in range(p["count"])]
-        elif p["field"] in params:
-            found[p["field"]] = params[p["field"]]
-    return found
+    """A trial's Optuna parameters as dotted field -> value (list fields gathered, held
+    components and tied fields filled in)."""
+    return Space.from_json(manifest["space"]).values(params)

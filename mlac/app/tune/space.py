@@ -215,6 +215,26 @@ class Space:
     def identity(self) -> str:
         return json.dumps(self.to_json(), sort_keys=True)
 
+    @classmethod
+    def from_json(cls, entries: list) -> Space:
+        """The space of ``to_json``'s list (as a tuning's manifest stores it)."""
+
+        def domain(d: Mapping[str, Any]) -> Range | Choice:
+            if "choices" in d:
+                return Choice(tuple(d["choices"]))
+            return Range(d["low"], d["high"], d["log"], d["int"], d["step"])
+
+        parameters = []
+        for e in entries:
+            if "like" in e:
+                parameters.append(Parameter(e["field"], None, like=e["like"]))
+            elif "each" in e:
+                each = tuple(c if isinstance(c, float) else domain(c) for c in e["each"])
+                parameters.append(Parameter(e["field"], each, e["count"]))
+            else:
+                parameters.append(Parameter(e["field"], domain(e), e["count"]))
+        return cls(tuple(parameters))
+
 
 def _plain(value: Any) -> Any:
     """Optuna's numpy scalars as Python numbers (TOML and JSON take those)."""
