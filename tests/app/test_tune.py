@@ -281,6 +281,25 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
         assert any(c.params == t.params for c in complete if c.number > t.number)
 
 
+@pytest.mark.slow
+def test_pruning_stops_trials_only_after_their_first_experiment_and_cancels_the_rest(tmp_path):
+    """10 trials of 2 experiments of 10 episodes (blocks of 1 episode, B = 10 steps per
+    experiment), in-process: trials below the median are pruned, never before step B (their
+    first experiment whole), and a pruned trial's second experiment leaves no file."""
+    out = tmp_path / "out"
+    argv = [*TUNE, "--space", str(_space(tmp_path)), "--out", str(out), "--quiet"]
+    argv += ["--workers", "1", "--trials", "10", "--confirm", "0", "--prune", "--episodes", "10"]
+    assert main(argv) == 0
+    pruned = _study(out).get_trials(states=(TrialState.PRUNED,))
+    assert pruned, "no trial was pruned"
+    assert all(min(t.intermediate_values) == 0 for t in pruned)
+    assert all(t.last_step >= 10 for t in pruned)  # pruned at step B or later
+    digests = {d.name: len(list(d.glob("seed-*.npz"))) for d in (out / "experiments").iterdir()}
+    assert sorted(digests.values())[0] == 1  # a pruned trial: seed 0 only, seed 1 cancelled
+    report = (out / "tuning.md").read_text()
+    assert f"{len(pruned)} pruned" in report
+
+
 def test_a_second_tuning_on_one_sqlite_study_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     with search.exclusive(search.default_storage(out)):

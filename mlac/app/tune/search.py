@@ -118,6 +118,11 @@ class Request:
         """Episodes per block of a trial's intermediate values (a tenth of the budget)."""
         return max(1, self.base.episodes // 10)
 
+    @property
+    def blocks(self) -> int:
+        """Blocks per experiment: the steps of one experiment's intermediate values."""
+        return math.ceil(self.base.episodes / self.block)
+
     def identity(self) -> dict:
         """What a study must agree on to be resumed (its ``mlac`` user attribute)."""
         return {
@@ -360,7 +365,10 @@ def load_study(request: Request, storage, name: str):
     """
     import optuna
 
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=1)
+    # Not before the trial's first experiment has run its whole budget (step ``blocks``):
+    # a running value a few blocks into one experiment predicts its end too poorly (pruned
+    # from step 1, 48 of 60 cart-pole trials were, with every trial after the 30th).
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=request.blocks)
     if not request.prune:
         pruner = optuna.pruners.NopPruner()
     sampler = sampler_of(request.sampler, request.seed)
@@ -629,7 +637,7 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
             return
         if not request.prune:
             return
-        block, blocks = request.block, math.ceil(request.base.episodes / request.block)
+        block, blocks = request.block, request.blocks
         while True:
             k, b = divmod(t.step, blocks)
             if any(i not in t.outcomes for i in range(k)):
