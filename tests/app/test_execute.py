@@ -4,11 +4,9 @@ an interrupted sweep resumed; a killed client leaves no worker process behind.""
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -66,27 +64,9 @@ def test_a_local_cluster_of_two_workers_gives_the_in_process_results(tmp_path, i
     _same(_files(tmp_path), in_process)
 
 
-def _kill_a_busy_worker(client: Client, killed: list[int]) -> threading.Thread:
-    """Starts a thread that SIGKILLs the first worker seen running a job, half a second into
-    it, and notes its pid in ``killed``."""
-
-    def kill() -> None:
-        deadline = time.time() + 120
-        while time.time() < deadline and not killed:
-            busy = [w for w, keys in client.processing().items() if keys]
-            if busy:
-                time.sleep(0.5)  # into its experiment
-                pid = client.run(os.getpid)[busy[0]]
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-            time.sleep(0.05)
-
-    killer = threading.Thread(target=kill)
-    killer.start()
-    return killer
-
-
-def test_a_worker_killed_mid_sweep_still_gives_the_complete_identical_results(tmp_path):
+def test_a_worker_killed_mid_sweep_still_gives_the_complete_identical_results(
+    tmp_path, kill_a_busy_worker
+):
     sweep = sw.Sweep("sac", "rbf", "quick", {}, {"critic.learning_rate": [0.2, 0.4]})
     reference = tmp_path / "reference"
     sw.run_sweep(sweep, reference, 2, 60, workers=1, progress=False)
@@ -95,7 +75,7 @@ def test_a_worker_killed_mid_sweep_still_gives_the_complete_identical_results(tm
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         client = Client(cluster)
-        killer = _kill_a_busy_worker(client, killed)
+        killer = kill_a_busy_worker(client, killed)
         result = sw.run_sweep(
             sweep, tmp_path / "out", 2, 60, scheduler=cluster.scheduler_address, progress=False
         )
@@ -226,7 +206,7 @@ def test_an_unreachable_scheduler_is_one_clear_message_within_seconds(
     assert (run / "returns.csv").read_text() == "an earlier run's returns"
 
 
-def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):
+def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path, kill_a_busy_worker):
     import dask
 
     from mlac.app.execute import WorkersLost
@@ -237,7 +217,7 @@ def test_a_worker_lost_more_often_than_retried_is_one_clear_error(tmp_path):
             n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster:
             client = Client(cluster)
-            killer = _kill_a_busy_worker(client, [])
+            killer = kill_a_busy_worker(client, [])
             with pytest.raises(WorkersLost, match="died, time after time"):
                 sw.run_sweep(
                     sweep, tmp_path, 1, 300, scheduler=cluster.scheduler_address, progress=False

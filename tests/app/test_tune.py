@@ -7,7 +7,6 @@ written), and the execution layer's ``Stream`` on real Dask on loopback (cancell
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -200,7 +199,7 @@ def test_a_small_tuning_writes_its_study_report_best_toml_and_confirmation(tuned
 @pytest.mark.slow
 @pytest.mark.dask
 def test_the_same_request_gives_the_same_trials_on_dask_with_a_worker_lost_mid_trial(
-    tmp_path, tuned
+    tmp_path, tuned, kill_a_busy_worker
 ):
     """The request of ``tuned`` (in-process) again, on a local Dask cluster of two workers,
     one of them SIGKILLed while it runs an experiment: its job is retried (as in ``sweep``)
@@ -212,7 +211,7 @@ def test_the_same_request_gives_the_same_trials_on_dask_with_a_worker_lost_mid_t
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         client = Client(cluster)
-        killer = _kill_a_busy_worker(client, killed)
+        killer = kill_a_busy_worker(client, killed, delay=0.1)  # 20 episodes: about 1 s
         status = main([*TUNE, "--space", str(_space(tmp_path)), "--out", str(tmp_path / "again"),
                        "--quiet", "--trials", "3", "--confirm", "0",
                        "--scheduler", cluster.scheduler_address])  # fmt: skip
@@ -223,27 +222,6 @@ def test_the_same_request_gives_the_same_trials_on_dask_with_a_worker_lost_mid_t
     first = [(t.params, t.value) for t in _study(tuned).trials]
     again = [(t.params, t.value) for t in _study(tmp_path / "again").trials]
     assert first == again
-
-
-def _kill_a_busy_worker(client, killed: list[int]):
-    """Starts a thread that SIGKILLs the first worker seen running a job, a moment into it
-    (a 20-episode experiment lasts about a second), and notes its pid in ``killed``."""
-    import threading
-
-    def kill() -> None:
-        deadline = time.time() + 120
-        while time.time() < deadline and not killed:
-            busy = [w for w, keys in client.processing().items() if keys]
-            if busy:
-                time.sleep(0.1)
-                pid = client.run(os.getpid)[busy[0]]
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-            time.sleep(0.02)
-
-    killer = threading.Thread(target=kill)
-    killer.start()
-    return killer
 
 
 @pytest.mark.slow
