@@ -91,6 +91,43 @@ class Windows:
         )
 
 
+#: Fewer experiments than this: the intervals are printed with a warning that they mean
+#: little (a bootstrap interval of so few values covers far less than 95 %).
+FEW = 5
+
+
+def few_text(n: int, unit: str = "point") -> list[str]:
+    """The warning for fewer than ``FEW`` experiments per ``unit`` (else nothing)."""
+    if n >= FEW:
+        return []
+    return [
+        "",
+        f"**Warning: {n} experiment{'s' if n != 1 else ''} per {unit}, fewer than {FEW}: the "
+        "intervals below mean little.** A bootstrap interval from so few values covers the "
+        "true mean far less often than 95 %, and a difference that looks clear (an interval "
+        "above 0) is often chance; rerun with more experiments before reading anything into "
+        "the order.",
+    ]
+
+
+def overlap_text(w: Windows) -> list[str]:
+    """The warning for fewer learning episodes than two separate 50-episode windows need
+    (else nothing)."""
+    if not w.short:
+        return []
+    return [
+        "",
+        f"**Warning: only {w.learning} learning episodes, fewer than the {2 * WINDOW} that two "
+        "separate 50-episode windows need:** "
+        + (
+            "the windows shrink to the episodes that exist (first 50 and last 50 are the same "
+            "episodes)."
+            if w.learning <= WINDOW
+            else "the first and the last 50 overlap."
+        ),
+    ]
+
+
 def windows(episodes: int, greedy_final: bool = True) -> Windows:
     """The windows of a study with ``episodes`` episodes per experiment."""
     return Windows(int(episodes), bool(greedy_final))

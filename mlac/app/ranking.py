@@ -26,9 +26,7 @@ CRITERION_TEXT = {
     "final": "return of the greedy final episode",
 }
 _WINDOWS = (*CRITERIA, "final")
-#: Fewer experiments per point than this: the intervals are printed with a warning that they
-#: mean little (a bootstrap interval of so few values covers far less than 95 %).
-FEW = 5
+FEW = an.FEW
 
 
 @dataclass
@@ -133,20 +131,6 @@ def failure_text(found: list[Scores]) -> str:
     return "diverged, or a last-50 mean below the failure level of the point's task"
 
 
-def few_text(n: int) -> list[str]:
-    """The warning for fewer than ``FEW`` experiments per point (else nothing)."""
-    if n >= FEW:
-        return []
-    return [
-        "",
-        f"**Warning: {n} experiment{'s' if n != 1 else ''} per point, fewer than {FEW}: the "
-        "intervals below mean little.** A bootstrap interval from so few values covers the "
-        "true mean far less often than 95 %, and a difference that looks clear (an interval "
-        "above 0) is often chance; rerun with more experiments before reading anything into "
-        "the order.",
-    ]
-
-
 def _eligible(s: Scores, criterion: str) -> bool:
     """Whether a point can be called best: every experiment finished, a finite mean."""
     return not s.failures.diverged and bool(np.isfinite(s.estimates[criterion].value))
@@ -172,7 +156,10 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
         "experiment diverged has its means over the finished experiments only, and ranks "
         "after every point without a divergence.",
     ]
-    lines += few_text(n)
+    lines += an.few_text(n)
+    if result.points:
+        first = result.points[0][1]
+        lines += an.overlap_text(an.windows(first.episodes, first.agent.greedy_final_episode))
     if sweep.fixed:
         fixed = ", ".join(f"{k} = {v}" for k, v in sweep.fixed.items())
         lines += ["", f"Fixed at every point: {fixed}."]
@@ -383,7 +370,10 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
         "number of rows: among 20 rows about one interval excludes 0 by chance. Failures: "
         f"{failure_text(found)}.",
     ]
-    lines += few_text(n)
+    lines += an.few_text(n)
+    if result.points:
+        first = result.points[0][1]
+        lines += an.overlap_text(an.windows(first.episodes, first.agent.greedy_final_episode))
     if n < 30:
         lines += [
             "",

@@ -306,17 +306,8 @@ def _what_was_run(returns, table, manifest, env, sticks, seconds) -> list[str]:
         f"first 50 = {w.describe('first50')}; last 50 = {w.describe('last50')}; "
         f"C5's start = {w.describe('first10')}; final greedy = {w.describe('final')}{reach}.",
     ]
-    if w.short:
-        lines.append(
-            f"This study has only {w.learning} learning episodes, fewer than the "
-            f"{2 * analysis.WINDOW} that two separate 50-episode windows need: "
-            + (
-                "the windows shrink to the episodes that exist (first 50 and last 50 are "
-                "the same episodes)."
-                if w.learning <= analysis.WINDOW
-                else "the first and the last 50 overlap."
-            )
-        )
+    lines += analysis.overlap_text(w)
+    lines += analysis.few_text(min(m["experiments"] for m in table.values()), "configuration")
     lines += ["", *schedule_text(manifest)]
     last = manifest.get("last_run")
     if last:

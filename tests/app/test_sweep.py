@@ -68,7 +68,7 @@ def test_a_bad_grid_is_refused_before_anything_runs_naming_the_field(tmp_path, c
 def test_a_bad_base_is_refused_naming_what_is_allowed(tmp_path, capsys):
     path = _grid(tmp_path, 'algo = "mlac"\napprox = "lqr"\n[grid]\n"critic.lam" = [0.5]\n')
     assert main(["sweep", "--grid", str(path), "--out", str(tmp_path / "o")]) == 2
-    assert "approx must be one of rbf, llr, got 'lqr'" in capsys.readouterr().err
+    assert "approx must be one of rbf, llr, rbf+llr, llr+rbf, got 'lqr'" in capsys.readouterr().err
     path = _grid(
         tmp_path, 'algo = "sac"\napprox = "rbf"\nsteps = 3\n[grid]\n"critic.lam" = [0.5]\n'
     )
