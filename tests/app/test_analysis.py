@@ -412,7 +412,8 @@ def test_the_report_of_a_small_study_says_what_it_holds(tmp_path, monkeypatch):
     errors = {"quick_sac_rbf": {1: "simulation diverged at episode 8"}}
     report = write_report(tmp_path, small_study(), errors=errors).read_text()
     assert "6 configurations (quick tuning of Table I) × 3 experiments × 20 episodes" in report
-    assert "only 19 learning episodes" in report
+    assert "**Warning: only 19 learning episodes" in report
+    assert "**Warning: 3 experiments per configuration, fewer than 5" in report
     assert "first 50 = learning episodes 1-19" in report and "episode 20" in report
     assert "BCa" in report and "10,000 resamples" in report and "MUCH = 200" in report
     assert "-4934.8" in report and "J* = -750.0" in report

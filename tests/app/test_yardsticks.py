@@ -110,6 +110,7 @@ def test_a_sweep_on_a_suite_task_counts_failures_by_its_yardsticks(tmp_path):
     assert f"last-50 mean below {sticks.failure:.0f} (the task's failure level: halfway" in text
     assert "-1500" not in text
     assert "fewer than 5: the intervals below mean little" in text
+    assert "**Warning: only 2 learning episodes" in text  # 3 episodes, the last one greedy
     assert "| 2/2 |" in text  # the failures column
 
 
