@@ -165,7 +165,7 @@ def bootstrap_difference(
 P_FLOOR = 1e-5
 
 
-def p_value(supports: Callable[[float], bool], steps: int = 16) -> float:
+def p_value(supports: Callable[[float], bool], steps: int = 12) -> float:
     """The p-value of a claim read off intervals: the smallest α at which ``supports(α)`` --
     the claim judged on the two-sided (1 - α) interval -- holds, by bisection on log α over
     [``P_FLOOR``, 1).  ``supports`` must be monotone in α (the intervals of one seeded
