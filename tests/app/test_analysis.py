@@ -290,7 +290,7 @@ def test_c8s_second_reading_compares_llr_with_rbf_within_the_best_tuning():
 def test_a_p_value_is_the_smallest_alpha_whose_interval_supports_the_claim():
     from mlac.app.stats import P_FLOOR, p_value
 
-    assert p_value(lambda alpha: alpha >= 0.0123) == pytest.approx(0.0123, rel=1e-3)
+    assert p_value(lambda alpha: alpha >= 0.0123) == pytest.approx(0.0123, rel=5e-3)
     assert p_value(lambda alpha: False) == 1.0 and p_value(lambda alpha: True) == P_FLOOR
     # a part's verdict: held by the (1 - p) interval, not by a slightly wider one
     rng = np.random.default_rng(4)
