@@ -26,7 +26,6 @@ CRITERION_TEXT = {
     "final": "return of the greedy final episode",
 }
 _WINDOWS = (*CRITERIA, "final")
-FEW = an.FEW
 
 
 @dataclass
@@ -131,6 +130,16 @@ def failure_text(found: list[Scores]) -> str:
     return "diverged, or a last-50 mean below the failure level of the point's task"
 
 
+def _warnings(result: SweepResult, n: int) -> list[str]:
+    """The warnings of a sweep's report: fewer than ``an.FEW`` experiments per point, and
+    first and last 50 that overlap."""
+    lines = an.few_text(n)
+    if result.points:
+        first = result.points[0][1]
+        lines += an.overlap_text(an.windows(first.episodes, first.agent.greedy_final_episode))
+    return lines
+
+
 def _eligible(s: Scores, criterion: str) -> bool:
     """Whether a point can be called best: every experiment finished, a finite mean."""
     return not s.failures.diverged and bool(np.isfinite(s.estimates[criterion].value))
@@ -156,10 +165,7 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
         "experiment diverged has its means over the finished experiments only, and ranks "
         "after every point without a divergence.",
     ]
-    lines += an.few_text(n)
-    if result.points:
-        first = result.points[0][1]
-        lines += an.overlap_text(an.windows(first.episodes, first.agent.greedy_final_episode))
+    lines += _warnings(result, n)
     if sweep.fixed:
         fixed = ", ".join(f"{k} = {v}" for k, v in sweep.fixed.items())
         lines += ["", f"Fixed at every point: {fixed}."]
@@ -195,11 +201,11 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
     return path
 
 
-def _verdict(ranked: list[Scores], criterion: str, base: Point | None, n: int = FEW) -> str:
+def _verdict(ranked: list[Scores], criterion: str, base: Point | None, n: int = an.FEW) -> str:
     """What the ranking supports: is the best point better than the runner-up, and than the
     base?  (With fewer than ``FEW`` experiments per point, each interval says that it means
     little.)"""
-    few = f" (from {n} experiments per point: an interval that means little)" if n < FEW else ""
+    few = f" (from {n} experiments per point: an interval that means little)" if n < an.FEW else ""
     if not ranked:
         return "No point is complete yet."
     best = ranked[0]
@@ -370,10 +376,7 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
         "number of rows: among 20 rows about one interval excludes 0 by chance. Failures: "
         f"{failure_text(found)}.",
     ]
-    lines += an.few_text(n)
-    if result.points:
-        first = result.points[0][1]
-        lines += an.overlap_text(an.windows(first.episodes, first.agent.greedy_final_episode))
+    lines += _warnings(result, n)
     if n < 30:
         lines += [
             "",
