@@ -83,10 +83,15 @@ class AlgorithmSpec:
       reference: ``"module:Class"`` of its reference step (a
         ``mlac.reference.common.ReferenceStep``), plain numpy.
       greedy_learning: What learns in a greedy episode under ``greedy_learning = "code"``
-        (the authors' code's rule): "all", "models" or "none".
+        (the authors' code's rule): "all", "models" or "none" (the switching agent applies
+        its acting algorithm's: RMAC's before the switch, this one, MLAC's, after).
       cost: Its per-step cost relative to ``COST_UNIT``'s, SAC's (a study starts its
         costliest jobs first; ``mlac bench`` prints the measured ratio beside it).
       colour: Its colour in figures.
+      preset: ``"module:function"`` of its presets, ``(approx, tuning) -> ExperimentConfig``,
+        for an algorithm Table I has no row for but whose presets come from its rows (the
+        switching agent); empty: Table I's row, else the settings' defaults
+        (``mlac.config.preset``).
     """
 
     name: str
@@ -99,6 +104,7 @@ class AlgorithmSpec:
     greedy_learning: str = "all"
     cost: float = 1.0
     colour: str = "tab:gray"
+    preset: str = ""
 
     @property
     def all_roles(self) -> tuple[str, ...]:
@@ -263,6 +269,7 @@ def _builtins() -> None:
     from mlac.agents.mlac.settings import MLACConfig
     from mlac.agents.rmac.settings import RMACConfig
     from mlac.agents.sac.settings import SACConfig
+    from mlac.agents.switch.settings import SwitchConfig
     from mlac.approximators.llr.settings import LLRConfig
     from mlac.approximators.rbf.settings import RBFConfig
 
@@ -291,6 +298,14 @@ def _builtins() -> None:
         name="rmac", label="RMAC", settings=RMACConfig, roles=("critic", "process", "reference"),
         agent="mlac.agents.rmac.agent:RMAC", reference="mlac.agents.rmac.reference:RMACReference",
         greedy_learning="none", cost=1.5, colour="tab:green",
+    ))  # fmt: skip
+    register_algorithm(AlgorithmSpec(
+        name="switch", label="RMAC→MLAC", settings=SwitchConfig,
+        roles=("critic", "actor", "process", "reference"), optional_roles=("reward",),
+        agent="mlac.agents.switch.agent:Switch",
+        reference="mlac.agents.switch.reference:SwitchReference",
+        greedy_learning="models", cost=1.5, colour="tab:purple",
+        preset="mlac.agents.switch.presets:preset",
     ))  # fmt: skip
 
 

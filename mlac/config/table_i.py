@@ -152,6 +152,8 @@ def preset(algo: str, approx: str, tuning: str = "quick") -> ExperimentConfig:
     first, second = registry.mix_parts(approx)
     if tuning not in TUNINGS:
         raise ConfigError(f"unknown tuning {tuning!r}; allowed: {', '.join(TUNINGS)}")
+    if spec.preset:  # presets built from Table I's rows by the algorithm's own rule
+        return registry.load(spec.preset)(approx, tuning)
     if first != second:
         return _mixed(algo, first, second, tuning)
     row = table_i_row(algo, approx, tuning)

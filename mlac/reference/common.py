@@ -117,6 +117,9 @@ class ReferenceStep(ABC):
 
     #: Whether the algorithm explores on RMAC's shifted schedule (``mlac.rules.explores``).
     shifted_exploration = False
+    #: What learns in a greedy episode under the code's rule, where the step decides it (a
+    #: switching agent: its acting algorithm's); None: ``AlgorithmSpec.greedy_learning``.
+    code_rule: str | None = None
 
     def __init__(
         self, settings: AgentConfig, task: TaskInfo, approximators: dict[str, Function]
@@ -124,6 +127,12 @@ class ReferenceStep(ABC):
         self.settings = settings
         self.task = task
         self.approximators = approximators
+
+    def start_episode(self, episode: int, exploring: bool) -> None:  # noqa: B027 - a hook
+        """Called before an episode starts (its index, whether it explores); nothing here."""
+
+    def end_episode(self, episode_return: float, exploring: bool) -> None:  # noqa: B027
+        """Called when an episode has ended, with its (unscaled) return; nothing here."""
 
     @abstractmethod
     def next_policy(self, x_t: np.ndarray, x_tm1: np.ndarray, u_tm1: np.ndarray) -> np.ndarray:

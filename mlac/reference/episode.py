@@ -56,7 +56,8 @@ def run_episode(
     """
     spec = registry.algorithm(algo)
     step = step or reference_step(algo, settings, task, approximators)
-    code_rule = spec.greedy_learning
+    step.start_episode(episode, exploring)
+    code_rule = step.code_rule or spec.greedy_learning
     learning = "all" if exploring else greedy_learning(code_rule, settings.greedy_learning)
     sigma, interval = settings.exploration.sigma, settings.exploration.interval
     low, high, m = task.action_low, task.action_high, task.action_dim
@@ -98,4 +99,5 @@ def run_episode(
             policy = step.learn(transition, learning == "all").policy_t
         x_tm1 = x_t
         k += 1  # line 23
+    step.end_episode(episode_return, exploring)
     return episode_return

@@ -14,7 +14,7 @@ def test_presets_round_trip(algo, approx, tuning):
     assert cfg.from_dict(cfg.to_dict(preset)) == preset
 
 
-@pytest.mark.parametrize("algo", cfg.ALGORITHMS)
+@pytest.mark.parametrize("algo", ["sac", "mlac", "rmac"])
 def test_a_configuration_holds_only_its_algorithms_settings_and_roles(algo):
     preset = cfg.preset(algo, "llr")
     data = cfg.to_dict(preset)
@@ -29,6 +29,18 @@ def test_a_configuration_holds_only_its_algorithms_settings_and_roles(algo):
     missing = {"sac": "process", "mlac": "reference", "rmac": "actor"}[algo]
     with pytest.raises(cfg.ConfigError, match=f"{algo.upper()} has no {missing}; its roles"):
         cfg.set_field(preset, f"{missing}.learning_rate", 0.1)
+
+
+def test_the_switching_agent_has_rmacs_and_mlacs_settings_and_roles():
+    preset = cfg.preset("switch", "llr")
+    data = cfg.to_dict(preset)
+    assert [r for r in ("critic", "actor", "process", "reference") if r in data] == [
+        "critic", "actor", "process", "reference",
+    ]  # fmt: skip
+    for name in ("agent.inverse", "agent.gradient", "agent.switch_rule"):
+        assert name in cfg.field_names(preset)
+    with pytest.raises(cfg.ConfigError, match="switch_rule"):
+        cfg.set_field(preset, "agent.switch_rule", "never")
 
 
 @pytest.mark.parametrize(

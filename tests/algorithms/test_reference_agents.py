@@ -294,6 +294,7 @@ def parameters_after_a_greedy_episode(algo: str, approx: str, options: dict) -> 
         ("mlac", "rbf", {"critic", "process"}),
         ("rmac", "llr", set()),
         ("rmac", "rbf", set()),
+        ("switch", "llr", set()),  # before the switch, RMAC's rule
     ],
 )
 def test_the_greedy_episode_learns_what_the_authors_code_learns(algo, approx, learns):
@@ -304,6 +305,7 @@ def test_the_greedy_episode_learns_what_the_authors_code_learns(algo, approx, le
 @pytest.mark.parametrize("algo", cfg.ALGORITHMS)
 def test_the_greedy_learning_options(algo):
     models = {"sac": {"critic"}, "mlac": {"critic", "process"}, "rmac": {"critic", "process"}}
+    models["switch"] = models["rmac"]  # before its switch: RMAC's models (and no reward model)
     assert (
         parameters_after_a_greedy_episode(algo, "llr", {"agent.greedy_learning": "none"}) == set()
     )
@@ -346,7 +348,7 @@ def from_scratch(algo: str, approx: str, options: dict) -> None:
         reference = run_episode(
             algo, config.agent, task, functions, env_reference, rng, not greedy, episode
         )
-        if (algo, approx) == ("rmac", "rbf"):
+        if algo in ("rmac", "switch") and approx == "rbf":  # switch: RMAC first
             # RMAC-RBF's closed loop amplifies last-bit differences of the RBF Jacobian through
             # the Taylor inverse (measured: 3e-7 after one episode, 3 % after two); its step is
             # held at 1e-9 from the same state by the test above.

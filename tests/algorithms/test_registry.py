@@ -36,10 +36,10 @@ def toys(monkeypatch):
 
 
 def test_the_builtins_are_registered():
-    assert registry.algorithm_names() == ("sac", "mlac", "rmac")
+    assert registry.algorithm_names() == ("sac", "mlac", "rmac", "switch")
     assert registry.approximator_names() == ("rbf", "llr")
     assert cfg.ALGORITHMS == registry.algorithm_names()
-    with pytest.raises(ConfigError, match="unknown algo 'ppo'; allowed: sac, mlac, rmac"):
+    with pytest.raises(ConfigError, match="unknown algo 'ppo'; allowed: sac, mlac, rmac, switch"):
         registry.algorithm("ppo")
 
 

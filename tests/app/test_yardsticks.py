@@ -166,7 +166,7 @@ def test_every_yardstick_has_a_line_style_of_its_own():
 def test_the_paper_study_is_its_own_object():
     with registry.restored():
         _the_paper_study_is_its_own_object()
-    assert registry.algorithm_names() == ("sac", "mlac", "rmac")  # restored
+    assert registry.algorithm_names() == ("sac", "mlac", "rmac", "switch")  # restored
     assert registry.algorithm("sac").colour == "tab:blue"
 
 
