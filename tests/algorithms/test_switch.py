@@ -88,11 +88,15 @@ CASES = [
         id="zero-start",
     ),
     pytest.param(
-        {"agent.switch_rule": "episode", "agent.switch_episode": 2,
-         "agent.reward_gradient": "learned", "reward.lam": 0.0},
+        {
+            "agent.switch_rule": "episode",
+            "agent.switch_episode": 2,
+            "agent.reward_gradient": "learned",
+            "reward.lam": 0.0,
+        },
         "llr",
         id="learned-reward",
-    ),  # fmt: skip
+    ),
 ]
 
 
@@ -155,7 +159,9 @@ def rmac_phase(actor_start: str):
         timestep = env.step(action)
         agent.observe(action, timestep)
         agent.update()
-    gap = np.mean([abs(agent.actor.value(x)[0] - u[0]) for x, u in zip(states, actions)])
+    gap = np.mean(
+        [abs(agent.actor.value(x)[0] - u[0]) for x, u in zip(states, actions, strict=True)]
+    )
     return agent, before, gap
 
 

@@ -66,7 +66,7 @@ class Switch(Agent):
         self._exploring = value
         for agent in ("rmac", "mlac"):
             if agent in self.__dict__:
-                setattr(self.__dict__[agent], "exploring", value)
+                self.__dict__[agent].exploring = value
 
     @property
     def td_error(self) -> float:  # type: ignore[override]
