@@ -95,7 +95,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     result, report = reproduce(
         args.out, tunings, args.experiments, args.episodes, args.reference,
         workers=args.workers, force=args.force, progress=not args.quiet,
-        overrides=args.set or (), scheduler=args.scheduler,
+        overrides=args.set or (), scheduler=args.scheduler, future_work=args.future_work,
     )  # fmt: skip
     diverged = [(n, e) for n, seeds in result.errors.items() for e in seeds.values()]
     for name, error in diverged:
@@ -474,6 +474,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--reference",
         default="runs/libacrl",
         help="folder of the reference-code runs to compare with (runs/libacrl; '' for none)",
+    )
+    rep.add_argument(
+        "--future-work",
+        action="store_true",
+        help="the paper's future work too (Section VI): mixed approximators and RMAC->MLAC "
+        "switching, 12 more configurations, findings F1 and F2 and Fig. 3",
     )
     rep.add_argument("--quiet", action="store_true", help="no progress line")
     rep.set_defaults(func=_reproduce)

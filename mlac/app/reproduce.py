@@ -60,34 +60,53 @@ class StudyResult:
     ran: int
 
 
+def study_names(tunings: Sequence[str], future_work: bool = False) -> list[str]:
+    """The study's configuration names for ``tunings``: Table I's, then with
+    ``future_work`` the paper's future work (``paper.FUTURE_CONFIGURATIONS``)."""
+    names = [paper.name(t, a, b) for t in tunings for a, b in COMBINATIONS]
+    if future_work:
+        names += [n for n in paper.FUTURE_CONFIGURATIONS if paper.parse(n)[0] in tunings]
+    return names
+
+
 def study_configs(
-    tunings: Sequence[str], episodes: int, overrides: Sequence[tuple[str, object]] = ()
+    tunings: Sequence[str],
+    episodes: int,
+    overrides: Sequence[tuple[str, object]] = (),
+    future_work: bool = False,
 ) -> dict[str, ExperimentConfig]:
-    """The study's configurations by name ``<tuning>_<algo>_<approx>``, resolved: Table I,
-    with each (dotted name, value) of ``overrides`` set in every configuration that has the
-    field; an ``env`` override moves the presets to that environment (``configure``).
+    """The study's configurations by name ``<tuning>_<algo>_<approx>`` (``study_names``),
+    resolved: Table I (or the future work's presets and a variant's fields), with each
+    (dotted name, value) of ``overrides`` set in every configuration that has the field; an
+    ``env`` override moves the presets to that environment (``configure``).
 
     Raises:
       ConfigError: When no configuration has an override's field, or its value is bad.
       ValueError: For an environment that cannot be built.
     """
-    names = [(tuning, algo, approx) for tuning in tunings for algo, approx in COMBINATIONS]
-    # The names are the paper's: <tuning>_<algo>_<approx> (``paper.name``).
+    names = study_names(tunings, future_work)
     # A field that none of the study's configurations has: one clear error, here.
-    cfg.set_where_present(
-        {paper.name(t, a, b): cfg.preset(a, b, t) for t, a, b in names}, overrides
-    )
+    cfg.set_where_present({n: cfg.preset(*_algo_approx_tuning(n)) for n in names}, overrides)
 
-    def configured(tuning: str, algo: str, approx: str) -> ExperimentConfig:
+    def configured(name: str) -> ExperimentConfig:
+        fields = paper.variant_fields(name)
+
         def apply(config: ExperimentConfig) -> ExperimentConfig:
             config = cfg.set_field(config, "episodes", episodes)
-            for name, value in _present(config, overrides):
-                config = cfg.set_field(config, name, value)
+            for field, value in fields.items():
+                config = cfg.set_field(config, field, value)
+            for field, value in _present(config, overrides):
+                config = cfg.set_field(config, field, value)
             return config
 
-        return configure(algo, approx, tuning, apply)
+        return configure(*_algo_approx_tuning(name), apply)
 
-    return {paper.name(t, a, b): configured(t, a, b) for t, a, b in names}
+    return {n: configured(n) for n in names}
+
+
+def _algo_approx_tuning(name: str) -> tuple[str, str, str]:
+    tuning, algo, approx = paper.parse(name)
+    return algo, approx, tuning
 
 
 def _present(
@@ -138,10 +157,12 @@ def run_study(
     stream=None,
     overrides: Sequence[tuple[str, object]] = (),
     scheduler: str | None = None,
+    future_work: bool = False,
 ) -> StudyResult:
     """Runs every experiment of the study that is not already on disk.
 
-    ``overrides``: (dotted name, value) pairs set in every configuration (``--set``).
+    ``overrides``: (dotted name, value) pairs set in every configuration (``--set``);
+    ``future_work``: the paper's future work too (``paper.FUTURE_CONFIGURATIONS``).
     The experiments are jobs of the execution layer (``mlac.app.execute``): on a local Dask
     cluster of ``workers`` processes (default: all cores), in this process (``workers`` 1),
     or on the Dask scheduler at ``scheduler``; each result file is written here as it
@@ -165,7 +186,7 @@ def run_study(
         raise StudyError(f"experiments and episodes must be >= 1, got {experiments}, {episodes}")
     stream = stream or sys.stderr
     out = Path(out)
-    configs = study_configs(tunings, episodes, overrides)
+    configs = study_configs(tunings, episodes, overrides, future_work)
     _check_manifest(out, configs, force)
     stored = store.read_consolidated(out, stream)
     jobs, paths = pending(out, configs, experiments, stream, _cost, stored)

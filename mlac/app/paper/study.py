@@ -15,6 +15,35 @@ TUNINGS = ("quick", "best")
 COMBINATIONS = tuple((algo, approx) for algo in ALGORITHMS for approx in APPROXIMATORS)
 #: The twelve configurations by name, ``<tuning>_<algo>_<approx>``.
 CONFIGURATIONS = tuple(f"{t}_{a}_{x}" for t in TUNINGS for a, x in COMBINATIONS)
+#: The paper's future work (Section VI), measured by the same protocol beside Table I
+#: (``mlac reproduce --future-work``): the mixed approximators -- RBF actor (or reference
+#: model) and critic with an LLR process model, the paper's suggestion, and the reverse mix
+#: as a control -- for MLAC and RMAC, and RMAC -> MLAC switching (``mlac.agents.switch``),
+#: each in both tunings.
+FUTURE_COMBINATIONS = (
+    ("mlac", "rbf+llr"),
+    ("mlac", "llr+rbf"),
+    ("rmac", "rbf+llr"),
+    ("rmac", "llr+rbf"),
+    ("switch", "llr"),
+)
+#: Variants of a future-work configuration, ``<name>@<variant>``: (the configuration, the
+#: fields they set, their label).  Switching's control (a fixed switching episode, the end
+#: of the first-50 window) and its alternative start (the actor from zero at the switch).
+VARIANTS = {
+    "fixed50": (
+        "best_switch_llr",
+        {"agent.switch_rule": "episode", "agent.switch_episode": 50},
+        "switch at episode 50",
+    ),
+    "zero": ("best_switch_llr", {"agent.actor_start": "zero"}, "actor from zero"),
+}
+#: The future work's configurations by name: each combination in both tunings, then the
+#: variants.
+FUTURE_CONFIGURATIONS = tuple(f"{t}_{a}_{x}" for t in TUNINGS for a, x in FUTURE_COMBINATIONS) + (
+    tuple(f"{base}@{variant}" for variant, (base, _, _) in VARIANTS.items())
+)
+
 #: The paper's protocol: experiments per configuration and episodes per experiment.
 EXPERIMENTS, EPISODES = 30, 600
 
@@ -37,6 +66,23 @@ TUNING_TEXT = {
     "quick": "tuned for quick initial learning",
     "best": "tuned for best final performance",
 }
+#: The future work's figures: name -> (its title, the configurations it shows): F1's mixes
+#: beside MLAC-RBF and MLAC-LLR, F2's switching beside quick RMAC-LLR and best MLAC-LLR.
+FUTURE_FIGURES = {
+    "fig3a": (
+        "mixed approximators (MLAC), tuned for best final performance",
+        ("best_mlac_rbf", "best_mlac_llr", "best_mlac_rbf+llr", "best_mlac_llr+rbf"),
+    ),
+    "fig3b": (
+        "RMAC→MLAC switching",
+        (
+            "quick_rmac_llr",
+            "best_mlac_llr",
+            "best_switch_llr",
+            *(f"{base}@{variant}" for variant, (base, _, _) in VARIANTS.items()),
+        ),
+    ),
+}
 #: The paper's figures: name -> (tuning, what it shows: "all", "first50" or "last50").
 FIGURES = {
     "fig1a": ("quick", "all"),
@@ -52,9 +98,16 @@ def name(tuning: str, algo: str, approx: str) -> str:
 
 
 def parse(configuration: str) -> tuple[str, str, str]:
-    """(tuning, algorithm, approximator) of a configuration's name."""
-    tuning, algo, approx = configuration.split("_")
+    """(tuning, algorithm, approximator) of a configuration's name (a variant's,
+    ``<name>@<variant>``, is its configuration's)."""
+    tuning, algo, approx = configuration.partition("@")[0].split("_")
     return tuning, algo, approx
+
+
+def variant_fields(configuration: str) -> dict[str, object]:
+    """The fields a variant's name sets (``VARIANTS``); none for a plain name."""
+    variant = configuration.partition("@")[2]
+    return dict(VARIANTS[variant][1]) if variant else {}
 
 
 def label(algo: str, approx: str) -> str:
@@ -63,8 +116,11 @@ def label(algo: str, approx: str) -> str:
 
 
 def label_of(configuration: str) -> str:
-    """The label of a configuration's name: "quick_mlac_llr" -> "MLAC-LLR"."""
-    return label(*parse(configuration)[1:])
+    """The label of a configuration's name: "quick_mlac_llr" -> "MLAC-LLR"; a variant's
+    with its own in brackets: "RMAC→MLAC-LLR (switch at episode 50)"."""
+    variant = configuration.partition("@")[2]
+    text = label(*parse(configuration)[1:])
+    return f"{text} ({VARIANTS[variant][2]})" if variant else text
 
 
 def names(tunings=TUNINGS, combinations=COMBINATIONS) -> list[str]:
