@@ -25,14 +25,16 @@ __all__ = ["figures", "load_reference_runs", "metrics_table", "study_yardsticks"
 MIXED_LINE_STYLE = "-."
 
 
-def style(algo: str, approx: str) -> dict[str, str]:
+#: The line styles of the future work's variants (``paper.VARIANTS``).
+VARIANT_LINE_STYLES = {"fixed50": ":", "zero": "--"}
+
+
+def style(algo: str, approx: str, variant: str = "") -> dict[str, str]:
     """A curve's style in the figures: the algorithm's colour and the approximator's line
-    style (``mlac.registry``); a mixed approximator's is dash-dot."""
+    style (``mlac.registry``); a mixed approximator's is dash-dot, a variant's its own."""
     first, second = registry.mix_parts(approx)
-    return {
-        "color": registry.algorithm(algo).colour,
-        "ls": registry.approximator(first).line_style if first == second else MIXED_LINE_STYLE,
-    }
+    ls = registry.approximator(first).line_style if first == second else MIXED_LINE_STYLE
+    return {"color": registry.algorithm(algo).colour, "ls": VARIANT_LINE_STYLES.get(variant, ls)}
 
 
 def _greedy(greedy_final: bool | Mapping[str, bool], name: str) -> bool:
@@ -55,7 +57,7 @@ def figures(
     out = Path(out)
     paths = []
     for fig, (tuning, shows) in paper.FIGURES.items():
-        names = [n for n in returns if n.startswith(f"{tuning}_")]
+        names = [n for n in paper.CONFIGURATIONS if n in returns and n.startswith(f"{tuning}_")]
         target = out / f"{fig}.png"
         if not names:
             target.unlink(missing_ok=True)
@@ -89,6 +91,32 @@ def figures(
                 yardsticks=sticks.lines(),
                 styles=styles,
                 xlim=xlim,
+                finals=finals,
+            )
+        )
+    for fig, (title, names) in paper.FUTURE_FIGURES.items():  # Fig. 3: the future work
+        target = out / f"{fig}.png"
+        if not all(n in returns for n in names):
+            target.unlink(missing_ok=True)
+            continue
+        curves, finals, styles = {}, {}, {}
+        for n in names:
+            r = np.atleast_2d(returns[n])
+            g = _greedy(greedy_final, n)
+            label = f"{paper.label_of(n)} ({paper.parse(n)[0]})"
+            curves[label] = analysis.learning_curves(r, g)
+            styles[label] = style(*paper.parse(n)[1:], variant=n.partition("@")[2])
+            if g:
+                finals[label] = analysis.window(r[analysis.finished(r)], "final", True)
+        paths.append(
+            learning_curve(
+                curves,
+                target,
+                title=f"Fig. {fig[3:]}: {title}",
+                x_scale=minutes,
+                x_label="simulated time (minutes)",
+                yardsticks=sticks.lines(),
+                styles=styles,
                 finals=finals,
             )
         )
@@ -250,11 +278,20 @@ def write_report(
     ]
     lines += ["## The paper's findings", ""]
     missing = [n for n in paper.CONFIGURATIONS if n not in returns]
+    future_work = all(n in returns for n in paper.FUTURE_CONFIGURATIONS)
     if not missing:
         findings = paper.check_findings(returns, greedy_final)
         second = paper.c8_second_reading(returns, greedy_final)
-        *corrected, second_corrected = paper.holm([*findings, second])
-        lines += paper.text.findings_markdown(findings, corrected, second, second_corrected)
+        future = paper.future_findings(returns, greedy_final) if future_work else []
+        # One family: every part that enters a verdict in this report.
+        judged, n = paper.holm([*findings, second, *future]), len(findings)
+        corrected, second_corrected, future_corrected = judged[:n], judged[n], judged[n + 1 :]
+        family = sum(len(f.parts) for f in [*findings, second, *future])
+        lines += paper.text.findings_markdown(findings, corrected, second, second_corrected, family)
+        if future:
+            lines += paper.future.future_markdown(
+                future, future_corrected, family, returns, table, manifest, sticks
+            )
     else:
         lines += paper.text.missing_text(missing)
     if reference:

@@ -8,7 +8,7 @@ import pytest
 
 from mlac import config as cfg
 from mlac.agents import make_agent, make_approximators
-from mlac.agents.switch.rule import rise_p_value, switch_due
+from mlac.agents.switch.rule import rise_p_value, switch_due, switching_episode
 from mlac.agents.switch.settings import SwitchConfig
 from mlac.app.experiment import make_environment, task_info
 from mlac.errors import ConfigError
@@ -52,6 +52,8 @@ def test_switch_due_waits_for_the_horizon_and_switches_at_the_latest_episode():
     assert switch_due(plateau, 40, [-3000.0, -2500.0, -2000.0, -1500.0, -1000.0])
     fixed = SwitchConfig(switch_rule="episode", switch_episode=7)
     assert not switch_due(fixed, 6, flat) and switch_due(fixed, 7, [])
+    assert switching_episode(plateau, flat) == 5 and switching_episode(fixed, flat) == -1
+    assert switching_episode(fixed, flat * 2) == 7
 
 
 @pytest.mark.parametrize(
@@ -126,6 +128,8 @@ def test_the_fast_agent_switches_where_the_reference_step_does_with_the_same_ret
         assert reference == pytest.approx(fast, rel=1e-9), episode
         assert agent.switched_at == step.switched_at
     assert 0 < agent.switched_at < episodes - 1  # both phases ran
+    learning = agent.returns  # a study keeps only the returns: the rule tells the switch
+    assert switching_episode(config.agent, learning) == agent.switched_at
     # A learned reward model's gradient amplifies last-bit differences in the closed loop
     # (measured: 1e-6 relative in the critic's stored states after five episodes).
     tolerance = 1e-5 if "agent.reward_gradient" in options else 1e-9

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from mlac import config as cfg
 from mlac.app import analysis, paper
 from mlac.app import stats as st
 from mlac.app import yardsticks as ys
@@ -498,3 +499,36 @@ def test_a_reference_run_of_another_schedule_is_not_comparable(tmp_path):
     out = tmp_path / "study"
     report = write_report(out, small_study(), reference=found).read_text()
     assert "reference.json" in report and "not comparable (greedy_learning" in report
+
+
+@pytest.mark.slow
+def test_the_future_work_has_its_findings_switching_episodes_gap_and_figure(tmp_path, monkeypatch):
+    """The report of a study with the future work (synthetic returns): F1 and F2 in one
+    family with C1-C8, the switching episodes replayed from the returns, the optimum gap,
+    Fig. 3 -- and the paper's figures without the future work's curves' names."""
+    monkeypatch.setattr(ys, "optimum_of", lambda task: -750.0)
+    rng = np.random.default_rng(1)
+    names = [*paper.CONFIGURATIONS, *paper.FUTURE_CONFIGURATIONS]
+    returns = {n: rng.normal(-1500, 200, (6, 60)) for n in names}
+    returns["best_switch_llr"][:, 20:] += 600  # a jump: the plateau rule switches before it
+    returns["best_switch_llr"][:, :20] = -2000 + rng.normal(0, 1, (6, 20))
+    agent = dict(cfg.to_dict(cfg.preset("switch", "llr", "best"))["agent"])
+    agent.update(switch_horizon=10, switch_episode=40)
+    manifest = {
+        "configs": {
+            n: {"config": {"episodes": 60, "agent": agent if "switch" in n else {}}} for n in names
+        }
+    }
+    (tmp_path / "study.json").write_text(json.dumps(manifest))
+    report = write_report(tmp_path, returns).read_text()
+    assert "## The paper's future work (Section VI)" in report
+    assert "| F1 |" in report and "| F2 |" in report and "paired" in report
+    parts = sum(len(f.parts) for f in paper.check_findings(returns)) + 3 + 4 + 2
+    assert f"correction over all {parts} parts of the report" in report
+    assert "switched at episode median 10, range 10-10 (6 of 6)" in report
+    assert "**The optimum gap.**" in report and "J* = -750.00" in report
+    assert (tmp_path / "fig3a.png").is_file() and (tmp_path / "fig3b.png").is_file()
+    assert "![fig3b](fig3b.png)" in report
+    del returns["best_switch_llr@zero"]  # the future work incomplete: no section, no Fig. 3
+    report = write_report(tmp_path, returns).read_text()
+    assert "future work (Section VI)" not in report and not (tmp_path / "fig3b.png").exists()

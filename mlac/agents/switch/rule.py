@@ -42,3 +42,13 @@ def switch_due(settings: SwitchConfig, episode: int, returns: Sequence[float]) -
         return False
     window = returns[-settings.switch_horizon :]
     return rise_p_value(window) >= settings.switch_alpha
+
+
+def switching_episode(settings: SwitchConfig, returns: Sequence[float]) -> int:
+    """The episode at which an experiment of learning episodes with these ``returns``
+    switched (``switch_due`` replayed at each episode's start), or -1 if it did not: what
+    a study that keeps only the returns can tell of its switching agents."""
+    for episode in range(len(returns) + 1):
+        if switch_due(settings, episode, returns[:episode]):
+            return episode
+    return -1

@@ -8,7 +8,7 @@ generic takes its yardsticks from the task (``mlac.app.yardsticks``), which for 
 swing-up gives this study's failure level, -1500, and its swung-up level, -1000.
 """
 
-from mlac.app.paper import reference, text
+from mlac.app.paper import future, reference, text
 from mlac.app.paper.findings import (
     CONTRADICTED,
     HOLDS,
@@ -20,6 +20,7 @@ from mlac.app.paper.findings import (
     c8_second_reading,
     check_findings,
     combine,
+    future_findings,
     holm,
     tally,
     tally_line,
@@ -97,6 +98,8 @@ __all__ = [
     "check_findings",
     "combine",
     "configurations",
+    "future",
+    "future_findings",
     "holm",
     "label",
     "label_of",

@@ -16,8 +16,15 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from mlac.app import stats as st
-from mlac.app.analysis import RESAMPLES, Estimate, difference, finished, window
-from mlac.app.paper.study import ALGORITHMS, MUCH, label
+from mlac.app.analysis import RESAMPLES, Estimate, difference, estimate, finished, window
+from mlac.app.paper.study import (
+    ALGORITHMS,
+    END_MARGIN,
+    MUCH,
+    START_MARGIN,
+    label,
+    label_of,
+)
 
 HOLDS, CONTRADICTED, NOT_CONFIRMED = "holds", "contradicted", "not confirmed"
 VERDICTS = (HOLDS, CONTRADICTED, NOT_CONFIRMED)
@@ -63,6 +70,18 @@ def _not_much_better(e: Estimate) -> str:
     return NOT_CONFIRMED
 
 
+def _within_start_margin(e: Estimate) -> str:
+    if e.low > -START_MARGIN:
+        return HOLDS
+    if e.high < -START_MARGIN:
+        return CONTRADICTED
+    return NOT_CONFIRMED
+
+
+def _not_worse_by_end_margin(e: Estimate) -> str:
+    return HOLDS if e.high > -END_MARGIN else CONTRADICTED
+
+
 #: Rule -> (verdict of the 95 % interval of a difference A - B, what it means).
 RULES: dict[str, tuple[Callable[[Estimate], str], str]] = {
     "better": (_better, "holds if the interval's low end > 0; contradicted if its high end < 0"),
@@ -79,6 +98,17 @@ RULES: dict[str, tuple[Callable[[Estimate], str], str]] = {
     "not much better": (
         _not_much_better,
         f"holds if the high end < {MUCH:.0f}; contradicted if the low end > {MUCH:.0f}",
+    ),
+    f"at most {START_MARGIN:.0f} worse": (
+        _within_start_margin,
+        f"holds if the low end > -{START_MARGIN:.0f}; contradicted if the high end < "
+        f"-{START_MARGIN:.0f}",
+    ),
+    "not worse": (
+        _not_worse_by_end_margin,
+        f"holds if the high end > -{END_MARGIN:.0f} (the interval reaches above "
+        f"-{END_MARGIN:.0f}: a shortfall of more than {END_MARGIN:.0f} is not shown); "
+        "contradicted otherwise",
     ),
 }
 
@@ -115,6 +145,7 @@ class Part:
     a: np.ndarray | None = field(default=None, repr=False, compare=False)
     b: np.ndarray | None = field(default=None, repr=False, compare=False)
     p_value: float | None = None
+    paired: bool = False
 
     def verdict_p_value(self) -> float:
         """The p-value of this part's verdict: the smallest α at which the two-sided
@@ -124,7 +155,10 @@ class Part:
             return 1.0
 
         def supports(alpha: float) -> bool:
-            value, ci = st.bootstrap_difference(self.a, self.b, st.mean, 1.0 - alpha, RESAMPLES)
+            if self.paired:  # a and b are per-seed values of the same seeds
+                value, ci = st.bootstrap_interval(self.a - self.b, st.mean, 1.0 - alpha, RESAMPLES)
+            else:
+                value, ci = st.bootstrap_difference(self.a, self.b, st.mean, 1.0 - alpha, RESAMPLES)
             return verdict(self.rule, Estimate(value, ci.low, ci.high, ci.method)) == self.verdict
 
         return st.p_value(supports)
@@ -212,6 +246,86 @@ def _window(
 def _part(label: str, a: np.ndarray, b: np.ndarray, rule: str) -> Part:
     e = difference(a, b)
     return Part(label, rule, e, verdict(rule, e), a, b)
+
+
+def _paired_part(
+    label_text: str,
+    returns: dict[str, np.ndarray],
+    greedy_final: bool | Mapping[str, bool],
+    a: str,
+    b: str,
+    which: str,
+    rule: str,
+) -> Part:
+    """A part on the seeds both configurations finished: the mean of the per-seed
+    differences of their windows, with its interval (``analysis.estimate``)."""
+    wa = window(np.atleast_2d(returns[a]), which, _greedy(greedy_final, a))
+    wb = window(np.atleast_2d(returns[b]), which, _greedy(greedy_final, b))
+    n = min(wa.size, wb.size)
+    both = np.isfinite(wa[:n]) & np.isfinite(wb[:n])
+    wa, wb = wa[:n][both], wb[:n][both]
+    e = estimate(wa - wb)
+    return Part(label_text, rule, e, verdict(rule, e), wa, wb, paired=True)
+
+
+def future_findings(
+    returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool] = True
+) -> list[Finding]:
+    """F1 and F2, the paper's future work (Section VI), stated before they were measured
+    (issue 23):
+
+    F1: the mixed MLAC (RBF actor and critic, LLR process model) learns better than
+    MLAC-RBF and approaches MLAC-LLR -- in each tuning's own window (quick: first 50; best:
+    last 50), better than MLAC-RBF and not much worse than MLAC-LLR (MLAC-LLR not much
+    better, < ``MUCH``).  Independent samples, as C1-C8.
+
+    F2: switching keeps quick RMAC-LLR's start (first 50 at most ``START_MARGIN`` worse) and
+    reaches best MLAC-LLR's last 50 (not worse: the interval of the difference reaches above
+    -``END_MARGIN``).  Paired by seed: switching shares its parts' seeds, and up to its
+    switch its episodes are quick RMAC-LLR's, exactly.
+    """
+    w = lambda name, which: _window(returns, greedy_final, name, which)  # noqa: E731
+    mix = "mlac_rbf+llr"
+    f1 = []
+    for tuning, which in (("quick", "first50"), ("best", "last50")):
+        span = "first 50" if which == "first50" else "last 50"
+        f1.append(
+            _part(
+                f"{tuning}, {span}: MLAC-RBF+LLR - MLAC-RBF",
+                w(f"{tuning}_{mix}", which),
+                w(f"{tuning}_mlac_rbf", which),
+                "better",
+            )
+        )
+        f1.append(_part(f"{tuning}, {span}: MLAC-LLR - MLAC-RBF+LLR",
+                        w(f"{tuning}_mlac_llr", which), w(f"{tuning}_{mix}", which),
+                        "not much better"))  # fmt: skip
+    switch = "best_switch_llr"
+    f2 = [
+        _paired_part(f"{label_of(switch)} - RMAC-LLR (quick), first 50, paired", returns,
+                     greedy_final, switch, "quick_rmac_llr", "first50",
+                     f"at most {START_MARGIN:.0f} worse"),
+        _paired_part(f"{label_of(switch)} - MLAC-LLR (best), last 50, paired", returns,
+                     greedy_final, switch, "best_mlac_llr", "last50", "not worse"),
+    ]  # fmt: skip
+    return [
+        Finding(
+            "F1",
+            "A mixed MLAC (RBF actor and critic, LLR process model) learns better than "
+            f"MLAC-RBF and approaches MLAC-LLR (within {MUCH:.0f}): first 50 under the quick "
+            "tuning, last 50 under the best.",
+            combine(p.verdict for p in f1),
+            tuple(f1),
+        ),
+        Finding(
+            "F2",
+            "Switching (best tuning) keeps quick RMAC-LLR's start (first 50 at most "
+            f"{START_MARGIN:.0f} worse) and reaches best MLAC-LLR's last 50 (not worse by "
+            f"{END_MARGIN:.0f}).",
+            combine(p.verdict for p in f2),
+            tuple(f2),
+        ),
+    ]
 
 
 def c8_second_reading(

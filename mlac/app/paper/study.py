@@ -49,6 +49,10 @@ EXPERIMENTS, EPISODES = 30, 600
 
 #: A difference of returns the paper calls "much" (and the bound of "slightly").
 MUCH = 200.0
+#: F2's margins (issue 23's targets): switching's first 50 at most this much below quick
+#: RMAC-LLR's, and its last 50 not shown to lie more than ``END_MARGIN`` below best
+#: MLAC-LLR's; and the mean final greedy return it aims at.
+START_MARGIN, END_MARGIN, SWITCH_FINAL_AIM = 100.0, 20.0, -820.0
 #: A finished experiment whose last-50 mean is below this failed: the swing-up's own level
 #: (``envs.pendulum.FAILURE_LEVELS``, the same number: tested), which its yardsticks give
 #: (``mlac.app.yardsticks``); written out here so that the CLI loads no MuJoCo to read it.

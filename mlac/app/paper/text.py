@@ -43,20 +43,30 @@ def _p(value: float | None) -> str:
 
 
 def findings_markdown(
-    findings: list[Finding], corrected: list[Finding], second: Finding, second_corrected: Finding
+    findings: list[Finding],
+    corrected: list[Finding],
+    second: Finding,
+    second_corrected: Finding,
+    family: int | None = None,
 ) -> list[str]:
     """The verdicts of C1-C8 part by part, and of C8's second reading
     (``findings.c8_second_reading``): each part at 95 % on its own, and beside it the same
     part under ``findings.holm`` (``corrected``, ``second_corrected``: one family of every
-    part of the table)."""
-    parts = sum(len(f.parts) for f in [*findings, second])
+    part of the table, and of the future work's findings where ``family``, the number of
+    parts in the family, counts them)."""
+    parts = family or sum(len(f.parts) for f in [*findings, second])
+    where = (
+        "of the table"
+        if parts == sum(len(f.parts) for f in [*findings, second])
+        else ("of the report (this table and the future work's F1 and F2)")
+    )
     swapped = [*findings[:-1], second]
     swapped_corrected = [*corrected[:-1], second_corrected]
     lines = [
         f"**{tally_line(findings)}** (each part at 95 % on its own; with C8's second reading "
         f"in its place: {tally_line(swapped)}).",
         "",
-        f"**Under the {CORRECTION} correction over all {parts} parts of the table "
+        f"**Under the {CORRECTION} correction over all {parts} parts {where} "
         f"(family-wise error {FAMILY_ALPHA * 100:g} %): {tally_line(corrected)}** (with C8's "
         f"second reading: {tally_line(swapped_corrected)}).",
         "",

@@ -1,0 +1,154 @@
+"""The report's section on the paper's future work (Section VI): findings F1 and F2, when
+the switching agents switched, the optimum gap, and Fig. 3."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from mlac import config as cfg
+from mlac.agents.switch.rule import switching_episode
+from mlac.app import analysis
+from mlac.app.paper.findings import CORRECTION, HOLDS, NOT_CONFIRMED, Finding, tally_line
+from mlac.app.paper.study import (
+    FUTURE_CONFIGURATIONS,
+    FUTURE_FIGURES,
+    SWITCH_FINAL_AIM,
+    label_of,
+    parse,
+)
+from mlac.app.paper.text import _p
+
+#: The optimum gap's target and moonshot (issue 23): the best mean final greedy return of
+#: any configuration within this share of J*.
+GAP_TARGET, GAP_MOONSHOT = 8.0, 5.0
+
+
+def switching_episodes(returns: np.ndarray, agent: Mapping) -> np.ndarray:
+    """Per experiment, the episode its switching agent switched at (-1: never), replayed by
+    the rule (``switching_episode``) on its learning returns (all but a greedy final)."""
+    settings = cfg.from_dict({"algo": "switch", "agent": dict(agent)}).agent
+    greedy = bool(agent.get("greedy_final_episode", True))
+    rows = np.atleast_2d(returns)
+    learning = rows[:, :-1] if greedy else rows
+    return np.array([switching_episode(settings, [float(r) for r in row]) for row in learning])
+
+
+def _switching_lines(returns, manifest: Mapping) -> list[str]:
+    configs = manifest.get("configs", {})
+    lines = []
+    for name in FUTURE_CONFIGURATIONS:
+        if parse(name)[1] != "switch" or name not in configs:
+            continue
+        agent = configs[name]["config"]["agent"]
+        episodes = switching_episodes(returns[name], agent)
+        rule = (
+            f"plateau: the slope of the last {agent['switch_horizon']} learning returns not "
+            f"above 0 at level {agent['switch_alpha']:g}, at the latest at episode "
+            f"{agent['switch_episode']}"
+            if agent["switch_rule"] == "plateau"
+            else f"a fixed episode, {agent['switch_episode']}"
+        )
+        switched = episodes[episodes >= 0]
+        at = (
+            f"median {np.median(switched):.0f}, range {switched.min()}-{switched.max()}"
+            if switched.size
+            else "none switched"
+        )
+        lines.append(
+            f"- {label_of(name)} ({parse(name)[0]}; actor start: {agent['actor_start']}; "
+            f"rule: {rule}): switched at episode {at} ({switched.size} of {episodes.size})."
+        )
+    return lines
+
+
+def _optimum_gap_lines(table: Mapping[str, Mapping], optimum: float | None) -> list[str]:
+    finals = {n: m["final_mean"] for n, m in table.items() if m.get("final_mean") is not None}
+    finals = {n: e for n, e in finals.items() if np.isfinite(e.value)}
+    if optimum is None or not finals:
+        return []
+    best = max(finals, key=lambda n: finals[n].value)
+    e = finals[best]
+    gap = analysis.gap_percent(e.value, optimum)
+    target = optimum * (1 + GAP_TARGET / 100)
+    moon = optimum * (1 + GAP_MOONSHOT / 100)
+    verdict = (
+        "the moonshot is reached"
+        if e.value >= moon
+        else ("the target is reached" if e.value >= target else "the target is not reached")
+    )
+    return [
+        f"**The optimum gap.** The best mean final greedy return of any configuration of "
+        f"this study is {label_of(best)}'s ({parse(best)[0]}): {e} over "
+        f"{table[best]['finished']} experiments, {gap:.1f} % from J* = {optimum:.2f}; the "
+        f"target is {GAP_TARGET:g} % (>= {target:.1f}), the moonshot {GAP_MOONSHOT:g} % "
+        f"(>= {moon:.1f}): {verdict} (judged on the mean, its interval beside it).",
+    ]
+
+
+def future_markdown(
+    future: list[Finding],
+    corrected: list[Finding],
+    family: int,
+    returns: Mapping[str, np.ndarray],
+    table: Mapping[str, Mapping],
+    manifest: Mapping,
+    sticks,
+) -> list[str]:
+    """The section: F1 and F2 part by part (each at 95 % on its own and under the report's
+    one correction), the switching episodes, switching's final return against its aim, the
+    optimum gap and Fig. 3."""
+    lines = [
+        "## The paper's future work (Section VI)",
+        "",
+        "Two experiments the paper's conclusion leaves undone, run by the same protocol: the "
+        "mixed approximators (the critic and the actor, or RMAC's reference model, of one "
+        "kind and the process model of the other, each role with its own row of Table I: "
+        "`rbf+llr` is the paper's suggestion, `llr+rbf` the control), and RMAC→MLAC "
+        "switching (`mlac.agents.switch`: quick RMAC-LLR's critic, reference and process "
+        "models act first; MLAC's actor of the tuning acts from the switch on; the critic "
+        "and the process model carry over).  F1 and F2 were stated before they were "
+        "measured.",
+        "",
+        f"**{tally_line(future)}** (each part at 95 % on its own); **under the {CORRECTION} "
+        f"correction over the report's {family} parts: {tally_line(corrected)}.**",
+        "",
+        "| | finding | verdict | corrected | part (A - B) | rule | measured: difference of "
+        "means [95 % CI] | part | p | part, corrected |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for f, g in zip(future, corrected, strict=True):
+        mark = f"**{f.verdict}**" if f.verdict != HOLDS else f.verdict
+        fixed = f"**{g.verdict}**" if g.verdict != HOLDS else g.verdict
+        for i, (p, q) in enumerate(zip(f.parts, g.parts, strict=True)):
+            head = f"| {f.key} | {f.statement} | {mark} | {fixed} " if i == 0 else "| | | | "
+            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} | "
+                         f"{_p(q.p_value) if p.verdict != NOT_CONFIRMED else '-'} | "
+                         f"{q.verdict} |")  # fmt: skip
+    lines += [
+        "",
+        "F1's parts are differences of independent samples, as C1-C8's; F2's are paired by "
+        "seed (the mean of the per-seed differences, BCa), because switching shares its "
+        "parts' seeds and, until it switches, runs quick RMAC-LLR's episodes exactly.",
+        "",
+        "When the switching agents switched (replayed by their rule on each experiment's "
+        "learning returns):",
+        "",
+        *_switching_lines(returns, manifest),
+        "",
+    ]
+    switch = table.get("best_switch_llr")
+    if switch is not None and switch.get("final_mean") is not None:
+        e = switch["final_mean"]
+        reached = "reached" if e.value >= SWITCH_FINAL_AIM else "not reached"
+        lines += [
+            f"Switching's mean final greedy return (best tuning): {e}, against the aim "
+            f">= {SWITCH_FINAL_AIM:.0f}: {reached} (on the mean).",
+            "",
+        ]
+    lines += [*_optimum_gap_lines(table, sticks.optimum), ""]
+    for fig, (title, names) in FUTURE_FIGURES.items():
+        shown = ", ".join(f"{label_of(n)} ({parse(n)[0]})" for n in names)
+        lines += [f"{fig}: {title}: {shown}.", "", f"![{fig}]({fig}.png)", ""]
+    return lines
