@@ -278,8 +278,25 @@ def _render(args: argparse.Namespace) -> int:
     """Replays a greedy episode of a saved agent offscreen and writes MP4 or GIF."""
     from mlac.app.render import render_agent
 
-    video = render_agent(args.agent, args.out, args.camera, args.size, args.fps, args.slow_motion)
-    what = "the final greedy episode" if video.final else "a greedy episode (not the training's)"
+    episode = args.episode
+    if episode is not None and episode != "switch":
+        try:
+            episode = int(episode)
+        except ValueError:
+            raise UsageError(
+                f"--episode must be an episode's number (0-based) or 'switch', got {episode!r}"
+            ) from None
+    video = render_agent(
+        args.agent, args.out, args.camera, args.size, args.fps, args.slow_motion, episode
+    )
+    if episode is None:
+        what = (
+            "the final greedy episode" if video.final else "a greedy episode (not the training's)"
+        )
+    else:
+        what = f"episode {episode} as it ran in training" + (
+            " (the switching agent's first MLAC episode)" if episode == "switch" else ""
+        )
     ret, duration = video.trajectory.episode_return, video.trajectory.duration
     print(f"wrote {video.path}: {what}, return {ret!r} over {duration:.2f} s")
     return 0
@@ -599,7 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
     sen.add_argument("--quiet", action="store_true", help="no progress bar")
     sen.set_defaults(func=_sensitivity)
 
-    ren = sub.add_parser("render", help="video of a greedy episode of a saved agent")
+    ren = sub.add_parser("render", help="video of an episode of a saved agent")
     ren.add_argument("--agent", required=True, help="agent-seed<S>.npz, or a run folder")
     ren.add_argument("--out", default="swingup.mp4", help="output .mp4 or .gif (swingup.mp4)")
     ren.add_argument(
@@ -609,6 +626,11 @@ def build_parser() -> argparse.ArgumentParser:
     ren.add_argument("--fps", type=float, default=30.0, help="frames per second of video (30)")
     ren.add_argument(
         "--slow-motion", type=float, default=1.0, help="simulated time slowed by this factor"
+    )
+    ren.add_argument(
+        "--episode",
+        help="replay this episode (0-based) of the experiment as it ran in training, or "
+        "'switch': a switching agent's first MLAC episode (default: the final greedy episode)",
     )
     ren.set_defaults(func=_render)
 

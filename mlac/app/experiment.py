@@ -275,6 +275,42 @@ def agent_file(path: str | Path) -> Path:
     return found[0]
 
 
+def replay_episode(
+    path: str | Path,
+    episode: int,
+    wrap: Callable[[object], object] | None = None,
+) -> tuple[EpisodeResult, Agent, object]:
+    """Runs the experiment that saved ``path`` once more from its start (an experiment is a
+    pure function of its configuration and seed, ``build_experiment``) up to and including
+    episode ``episode`` (0-based), as it ran in training -- exploring and learning, greedy
+    only where it was the greedy final episode -- and returns that episode's result: its
+    return is the experiment's return of that episode (``returns.csv``).
+
+    Args:
+      path: An agent file of ``mlac train`` (``agent-seed<S>.npz``).
+      episode: The episode, in [0, episodes).
+      wrap: Wraps the environment before the first episode (a recorder keeps the last).
+
+    Raises:
+      ValueError: For an unreadable file, or an episode outside the experiment.
+    """
+    saved = read_agent_file(path)
+    config = saved.config
+    if not 0 <= episode < config.episodes:
+        raise ValueError(
+            f"episode {episode} is outside the experiment of {path}: it has episodes 0 to "
+            f"{config.episodes - 1}"
+        )
+    environment, agent = build_experiment(config, saved.seed)
+    if wrap is not None:
+        environment = wrap(environment)
+    loop = EnvironmentLoop(environment, agent)
+    last = config.episodes - 1
+    for k in range(episode + 1):
+        result = loop.run_episode(greedy=config.agent.greedy_final_episode and k == last)
+    return result, agent, environment
+
+
 def replay_final_episode(
     path: str | Path,
     step_hooks: Sequence[Callable[[Agent, np.ndarray, object], None]] = (),

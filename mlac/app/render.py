@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import NamedTuple
 
-from mlac.app.experiment import agent_file, read_agent_file, replay_final_episode
+from mlac.app.experiment import agent_file, read_agent_file, replay_episode, replay_final_episode
 from render import Recorder, Trajectory, render_frames, write_video
 
 
@@ -32,9 +32,12 @@ def render_agent(
     size: tuple[int, int] = (640, 480),
     fps: float = 30.0,
     slow_motion: float = 1.0,
+    episode: int | str | None = None,
 ) -> Video:
     """Replays the greedy final episode of a saved agent (``agent-seed<S>.npz``, or a run
-    folder: its first seed) and writes the video (MP4 or GIF, by ``out``'s suffix).
+    folder: its first seed) and writes the video (MP4 or GIF, by ``out``'s suffix);
+    ``episode`` (a 0-based index, or "switch": a switching agent's first MLAC episode) replays
+    that episode of the experiment instead, as it ran in training (``replay_episode``).
 
     The episode runs through the training's code path (``replay_final_episode``: the agent
     as it was at the start of its final episode, ``update`` and the greedy episode's
@@ -56,8 +59,31 @@ def render_agent(
         recorders.append(Recorder(environment))
         return recorders[-1]
 
-    replay_final_episode(agent_path, wrap=wrap)
+    if episode is None:
+        replay_final_episode(agent_path, wrap=wrap)
+        final = saved.episode is not None and config.agent.greedy_final_episode
+    else:
+        index = switching_episode(agent_path, saved.arrays) if episode == "switch" else episode
+        replay_episode(agent_path, int(index), wrap=wrap)
+        final = int(index) == config.episodes - 1 and config.agent.greedy_final_episode
     trajectory = recorders[0].trajectory(config.env, config.task_kwargs, config.environment_kwargs)
     frames = render_frames(trajectory, camera, size, fps, slow_motion)
-    final = saved.episode is not None and config.agent.greedy_final_episode
     return Video(write_video(frames, out, fps), trajectory, final)
+
+
+def switching_episode(path: str | Path, arrays: dict) -> int:
+    """The episode a switching agent (``--algo switch``) switched to MLAC in: its first
+    MLAC episode, as its agent file records it.
+
+    Raises:
+      ValueError: For another algorithm's agent, or one that never switched.
+    """
+    if "switch/switched_at" not in arrays:
+        raise ValueError(
+            f"{path} is not a switching agent's (--algo switch): it has no switching episode; "
+            "give --episode a number"
+        )
+    switched = int(arrays["switch/switched_at"])
+    if switched < 0:
+        raise ValueError(f"{path}: the agent never switched to MLAC; give --episode a number")
+    return switched

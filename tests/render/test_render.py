@@ -131,6 +131,42 @@ def test_the_replayed_final_episode_is_the_trainings(tmp_path, algo, approx):
     assert result.episode_return == final_returns(tmp_path)[3]
 
 
+def test_the_switching_episode_renders_as_it_ran_in_training(tmp_path, capsys):
+    """``mlac render --episode switch``: the switching agent's first MLAC episode, re-run
+    from the experiment's start, with the training's return; a non-switching agent, or an
+    episode outside the experiment, is one message, status 2, nothing written."""
+    from mlac import config as cfg
+    from mlac.app.cli import main
+    from mlac.app.experiment import replay_episode
+    from mlac.app.train import train
+
+    config = cfg.set_field(cfg.preset("switch", "llr", "best"), "episodes", 5)
+    config = cfg.set_field(config, "agent.switch_rule", "episode")
+    config = cfg.set_field(config, "agent.switch_episode", 2)
+    train(config, [3], tmp_path, workers=1, progress=False)
+    import csv
+
+    with open(tmp_path / "returns.csv") as f:
+        trained = {int(r["episode"]): float(r["return"]) for r in csv.DictReader(f)}
+    result, agent, _ = replay_episode(tmp_path / "agent-seed3.npz", 2)
+    assert agent.switched_at == 2 and result.episode_return == trained[2]
+    out = tmp_path / "switch.gif"
+    capsys.readouterr()
+    argv = ["render", "--agent", str(tmp_path), "--size", "80x60", "--fps", "10"]
+    assert main([*argv, "--out", str(out), "--episode", "switch"]) == 0
+    assert out.stat().st_size > 100
+    assert "episode switch as it ran in training" in capsys.readouterr().out
+    assert main([*argv, "--out", str(tmp_path / "x.gif"), "--episode", "9"]) == 2
+    assert "outside the experiment" in capsys.readouterr().err
+    other = tmp_path / "sac"
+    train(cfg.set_field(cfg.preset("sac", "llr"), "episodes", 2), [0], other, workers=1,
+          progress=False)  # fmt: skip
+    assert main(["render", "--agent", str(other), "--episode", "switch", "--out",
+                 str(tmp_path / "y.gif")]) == 2  # fmt: skip
+    assert "not a switching agent" in capsys.readouterr().err
+    assert not (tmp_path / "x.gif").exists() and not (tmp_path / "y.gif").exists()
+
+
 def test_no_gl_backend_names_the_packages_to_install():
     import os
     import subprocess
