@@ -5,9 +5,10 @@ Usage: python benchmarks/sweep_vs_study.py [--sweep runs/sweeps/mlac-llr-best]
 
 For each criterion (the greedy final return, the last 50 and the first 50 learning episodes),
 prints the points with the highest means, each with its 95 % BCa interval, its difference from
-the study's configuration (an unpaired bootstrap over both samples) and the gap of its mean to
-the task's optimum, and counts the points whose difference interval lies above 0.  These
-intervals are per comparison, uncorrected for choosing the best of many points.
+the study's configuration paired by seed -- the sweep's seeds 0..n-1 against the same seeds of
+the study (a subset is never compared with the sample that contains it) -- and the gap of its
+mean to the task's optimum, and counts the points whose difference interval lies above 0.
+These intervals are per comparison, uncorrected for choosing the best of many points.
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ def main() -> None:
         rows = []
         for name, returns in result.returns.items():
             samples = an.window(returns, window)
-            rows.append((an.estimate(samples), an.difference(samples, reference), name))
+            same_seeds = reference[: samples.size]  # the study's experiments of seeds 0..n-1
+            rows.append((an.estimate(samples), an.paired_difference(samples, same_seeds), name))
         rows.sort(key=lambda r: -r[0].value)
         above = [r for r in rows if r[1].has_interval and r[1].low > 0]
         for e, d, name in rows[: args.top]:

@@ -200,6 +200,21 @@ def difference(a: np.ndarray, b: np.ndarray, seed: int = 0) -> Estimate:
     return Estimate(value, ci.low, ci.high, ci.method)
 
 
+def paired_difference(a: np.ndarray, b: np.ndarray, seed: int = 0) -> Estimate:
+    """mean(a - b) of two samples of the same seeds (``a[i]`` and ``b[i]`` share seed i),
+    over the pairs where both are finite, with the seeded 95 % interval of that mean
+    (``estimate``): the comparison where two configurations ran the same experiments' seeds.
+
+    Raises:
+      ValueError: For samples of different lengths (not paired).
+    """
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples need one value per seed each, got {a.shape}, {b.shape}")
+    both = np.isfinite(a) & np.isfinite(b)
+    return estimate(a[both] - b[both], "mean", seed)
+
+
 def first_episode_reaching(
     returns: np.ndarray, level: float, greedy_final: bool = True
 ) -> int | None:

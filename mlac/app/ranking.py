@@ -79,10 +79,16 @@ def scores(result: SweepResult) -> list[Scores]:
         reference = by_name[base.name]
         for s in found:
             if s.point.name != base.name:
-                s.versus_base = {
-                    w: an.difference(s.samples[w], reference.samples[w]) for w in _WINDOWS
-                }
+                s.versus_base = {w: _versus(s.samples[w], reference.samples[w]) for w in _WINDOWS}
     return found
+
+
+def _versus(point: np.ndarray, base: np.ndarray) -> an.Estimate:
+    """Δ of a point from the base: paired by seed where both ran the same seeds 0..n-1 (a
+    sweep's points do), over the seeds both finished; unpaired where their counts differ."""
+    if point.shape == base.shape:
+        return an.paired_difference(point, base)
+    return an.difference(point, base)
 
 
 def base_point(result: SweepResult) -> Point | None:
@@ -172,9 +178,10 @@ def write_ranking(result: SweepResult, out: str | Path) -> Path:
     if base is not None:
         lines += [
             "",
-            f"Base (Table I with the fixed values): {base.label}. Δ is the difference of "
-            "the means from the base, with its interval (an unpaired bootstrap: the points "
-            "share seeds 0..n-1, which it does not use).",
+            f"Base (Table I with the fixed values): {base.label}. Δ is the point's "
+            "difference from the base paired by seed (the points share seeds 0..n-1): the "
+            "mean of the per-seed differences over the seeds both finished, with its 95 % BCa "
+            "interval.",
         ]
     if n < 30:
         lines += [
@@ -370,9 +377,10 @@ def write_sensitivity(result: SweepResult, out: str | Path) -> tuple[Path, Path]
         f"# Sensitivity of {name} ({sweep.tuning!r} tuning) to mistuning",
         "",
         "One parameter at a time times each factor, the others at the base values; "
-        f"{n} experiments per point, 95 % BCa bootstrap intervals. Δ: difference of the "
-        "means from the base, over the finished experiments (an unpaired bootstrap; the "
-        "points share seeds 0..n-1). Each interval is per comparison, uncorrected for the "
+        f"{n} experiments per point, 95 % BCa bootstrap intervals. Δ: the difference from "
+        "the base paired by seed (the points share seeds 0..n-1): the mean of the per-seed "
+        "differences over the seeds both finished. Each interval is per comparison, "
+        "uncorrected for the "
         "number of rows: among 20 rows about one interval excludes 0 by chance. Failures: "
         f"{failure_text(found)}.",
     ]

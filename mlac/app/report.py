@@ -364,7 +364,8 @@ def _statistics_text(sticks: ys.Yardsticks, env: str) -> list[str]:
         f"{analysis.RESAMPLES:,} resamples, seeded, over the finished experiments "
         "(a diverged experiment is left out of every mean and interval and counted as a "
         "failure).  A difference between two configurations is bootstrapped from both "
-        "samples, each resampled on its own (`paired=False`).  Degenerate samples: fewer than "
+        "samples, each resampled on its own (`paired=False`; the future work's F2, whose "
+        "configurations share runs by seed, is paired).  Degenerate samples: fewer than "
         "two values give no interval; values all alike give the value itself; where BCa is "
         "undefined the percentile interval is used.",
         "",

@@ -532,3 +532,14 @@ def test_the_future_work_has_its_findings_switching_episodes_gap_and_figure(tmp_
     del returns["best_switch_llr@zero"]  # the future work incomplete: no section, no Fig. 3
     report = write_report(tmp_path, returns).read_text()
     assert "future work (Section VI)" not in report and not (tmp_path / "fig3b.png").exists()
+
+
+def test_a_paired_difference_is_the_mean_of_per_seed_differences_where_both_finished():
+    a = np.array([1.0, 2.0, np.nan, 4.0, 10.0])
+    b = np.array([0.5, 1.0, 3.0, np.nan, 9.0])
+    d = analysis.paired_difference(a, b)
+    assert d.value == pytest.approx(np.mean([0.5, 1.0, 1.0]))
+    shift = analysis.paired_difference(b + 3.0 + 1e-3 * np.arange(5), b)  # a constant-ish gap
+    assert shift.low > 2.99 and shift.high < 3.01  # pairing removes the seeds' spread
+    with pytest.raises(ValueError, match="one value per seed"):
+        analysis.paired_difference(a, b[:3])

@@ -16,7 +16,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from mlac.app import stats as st
-from mlac.app.analysis import RESAMPLES, Estimate, difference, estimate, finished, window
+from mlac.app.analysis import (
+    RESAMPLES,
+    Estimate,
+    difference,
+    finished,
+    paired_difference,
+    window,
+)
 from mlac.app.paper.study import (
     ALGORITHMS,
     END_MARGIN,
@@ -261,11 +268,10 @@ def _paired_part(
     differences of their windows, with its interval (``analysis.estimate``)."""
     wa = window(np.atleast_2d(returns[a]), which, _greedy(greedy_final, a))
     wb = window(np.atleast_2d(returns[b]), which, _greedy(greedy_final, b))
-    n = min(wa.size, wb.size)
+    n = min(wa.size, wb.size)  # seeds 0..n-1 of both
     both = np.isfinite(wa[:n]) & np.isfinite(wb[:n])
-    wa, wb = wa[:n][both], wb[:n][both]
-    e = estimate(wa - wb)
-    return Part(label_text, rule, e, verdict(rule, e), wa, wb, paired=True)
+    e = paired_difference(wa[:n], wb[:n])
+    return Part(label_text, rule, e, verdict(rule, e), wa[:n][both], wb[:n][both], paired=True)
 
 
 def future_findings(
