@@ -171,7 +171,7 @@ def test_the_committed_study_belongs_to_the_current_configurations():
 
     study = Path(__file__).resolve().parents[2] / "runs" / "paper"
     saved = json.loads((study / "study.json").read_text())["configs"]
-    configs = study_configs(["quick", "best"], 600)
+    configs = study_configs(["quick", "best"], 600, future_work=True)  # and Section VI's
     assert sorted(saved) == sorted(configs)
     for name, config in configs.items():
         assert saved[name]["hash"] == config_hash(config), name
