@@ -379,3 +379,23 @@ def test_a_stream_reports_blocks_and_a_cancelled_job_ends_early(base, workers):
 
 def _executing(dask_worker) -> int:
     return dask_worker.state.executing_count
+
+
+@pytest.mark.slow
+def test_a_stopped_tuning_counts_the_experiments_it_ran(tmp_path, monkeypatch):
+    """A call stopped before its end (Ctrl-C, SIGTERM: KeyboardInterrupt) still enters the
+    manifest's runs with the experiments it ran, marked stopped, and the report counts it."""
+
+    def stop(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    out = tmp_path / "out"
+    monkeypatch.setattr(search, "_confirm", stop)  # the search ran; stopped at confirming
+    assert _tune(tmp_path, out, "--trials", "1", "--confirm", "2") == 130
+    runs = json.loads((out / "tune.json").read_text())["runs"]
+    assert runs == [{**runs[0], "experiments": 2, "stopped": True}]
+    monkeypatch.undo()
+    assert _tune(tmp_path, out, "--trials", "1", "--confirm", "2") == 0
+    report = (out / "tuning.md").read_text()
+    # 2 searched (stopped), then 2 confirming (the one trial is the start: its runs are one)
+    assert "Experiments run: 4 in" in report and "2 call(s) (1 stopped before the end)" in report

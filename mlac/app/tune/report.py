@@ -110,7 +110,12 @@ def write_report(result: Result, out: str | Path, command: str = "mlac tune") ->
         f"(stopped runs, asked again); study `{manifest['study']}` in `{manifest['storage']}`.",
         f"- Experiments run: {sum(r['experiments'] for r in manifest.get('runs', []))} in "
         f"{sum(r['wall_time_s'] for r in manifest.get('runs', [])) / 60:.1f} min over "
-        f"{len(manifest.get('runs', []))} call(s).",
+        f"{len(manifest.get('runs', []))} call(s)"
+        + (
+            f" ({stopped} stopped before the end)."
+            if (stopped := sum(bool(r.get("stopped")) for r in manifest.get("runs", [])))
+            else "."
+        ),
         "",
     ]
     confirmation = result.confirmation

@@ -560,11 +560,17 @@ def tune(
             start = time.perf_counter()
             store = Store(out / "experiments", request.evaluation)
             total = _episodes_left(study, request)
-            with execute.stream(workers, None, total, progress, stream, connected) as s:
-                connected = None  # the stream closes it
-                runner = _Runner(request, store, s)
-                _search(study, handle, url, request, runner)
-                confirmation = _confirm(study, request, runner)
+            runner = None
+            try:
+                with execute.stream(workers, None, total, progress, stream, connected) as s:
+                    connected = None  # the stream closes it
+                    runner = _Runner(request, store, s)
+                    _search(study, handle, url, request, runner)
+                    confirmation = _confirm(study, request, runner)
+            except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: count what ran
+                if runner is not None:
+                    _note_run(out, runner.ran, time.perf_counter() - start, None, stopped=True)
+                raise
             wall = time.perf_counter() - start
             _note_run(out, runner.ran, wall, confirmation)
             return Result(study, runner.ran, wall, confirmation)
@@ -805,12 +811,15 @@ def _write_manifest(out: Path, request: Request, url: str, study_name: str) -> N
     atomic_write_text(path, json.dumps(data, indent=1) + "\n")
 
 
-def _note_run(out: Path, ran: int, wall: float, confirmation: Confirmation | None) -> None:
+def _note_run(
+    out: Path, ran: int, wall: float, confirmation: Confirmation | None, stopped: bool = False
+) -> None:
+    """Adds this call to the manifest's runs (the experiments it ran, its wall time, whether
+    it was stopped before the end) and the confirmation where it has one."""
     path = out / MANIFEST
     data = json.loads(path.read_text())
-    data.setdefault("runs", []).append(
-        {"experiments": ran, "wall_time_s": round(wall, 1), "cpu_count": os.cpu_count()}
-    )
+    run = {"experiments": ran, "wall_time_s": round(wall, 1), "cpu_count": os.cpu_count()}
+    data.setdefault("runs", []).append({**run, "stopped": True} if stopped else run)
     if confirmation is not None:
         data["confirmation"] = {
             "trial": confirmation.trial,
