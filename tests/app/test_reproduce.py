@@ -181,3 +181,26 @@ def test_the_committed_study_belongs_to_the_current_configurations():
     assert not list(study.glob("*/seed-*.npz"))
     jobs, _ = store.pending(study, configs, 30, stored=stored)
     assert jobs == []
+
+
+@pytest.mark.slow
+def test_the_future_work_joins_the_study_with_its_variants(tmp_path, monkeypatch):
+    import mlac.app.reproduce as reproduce
+    from mlac.app import paper
+
+    monkeypatch.setattr(reproduce, "COMBINATIONS", [("rmac", "llr")])
+    monkeypatch.setattr(
+        paper, "FUTURE_CONFIGURATIONS", ("quick_switch_llr", "best_switch_llr@fixed50")
+    )
+    names = reproduce.study_names(["quick"], future_work=True)
+    assert names == ["quick_rmac_llr", "quick_switch_llr"]  # a variant of best: not in quick
+    result = run_study(tmp_path, ["quick", "best"], 2, 5, workers=1, progress=False,
+                       future_work=True)  # fmt: skip
+    assert sorted(result.returns) == sorted(
+        ["quick_rmac_llr", "best_rmac_llr", "quick_switch_llr", "best_switch_llr@fixed50"]
+    )
+    configs = json.loads((tmp_path / "study.json").read_text())["configs"]
+    agent = configs["best_switch_llr@fixed50"]["config"]["agent"]
+    assert (agent["switch_rule"], agent["switch_episode"]) == ("episode", 50)
+    assert configs["quick_switch_llr"]["config"]["agent"]["switch_rule"] == "plateau"
+    assert paper.label_of("best_switch_llr@fixed50") == "RMAC→MLAC-LLR (switch at episode 50)"
