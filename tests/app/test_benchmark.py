@@ -334,3 +334,19 @@ def test_the_targets_are_judged_by_their_intervals():
     assert reached is False
     lines = "\n".join(targets.section([clear, tied]))
     assert "**T1** **not reached**" in lines and "**T2** **not measured**" in lines
+
+
+def test_t2_is_not_measured_where_no_agent_file_can_be_replayed():
+    from types import SimpleNamespace
+
+    from mlac.app.benchmark import targets
+
+    def task(holds):
+        return SimpleNamespace(task=SimpleNamespace(env=targets.HOLD_TASK), holds=holds)
+
+    assert targets.t2([task({targets.LEARNER: (0, 0)})])[0] is None  # a fresh clone
+    assert targets.t2([task({targets.LEARNER: (7, 10)})]) == (
+        True,
+        f"MLAC-LLR holds the pole in 7 of 10 greedy final episodes (needed: "
+        f"{targets.HOLDS_NEEDED} of 10)",
+    )

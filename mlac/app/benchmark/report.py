@@ -552,7 +552,10 @@ def _task_section(task: TaskResults) -> list[str]:
             -2,
             f"Greedy final episodes that hold ({test.element} within {test.limit:g} of 0 for "
             f"the last {test.seconds:g} s), replayed from the agent files: "
-            + ", ".join(f"{label(k)} {h} of {n}" for k, (h, n) in task.holds.items())
+            + ", ".join(
+                f"{label(k)} {h} of {n}" if n else f"{label(k)} not replayed (no agent files)"
+                for k, (h, n) in task.holds.items()
+            )
             + ".\n",
         )
     for r in task_rows(task):

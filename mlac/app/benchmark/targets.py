@@ -68,6 +68,8 @@ def t2(results: Sequence[TaskResults]) -> tuple[bool | None, str]:
     if task is None or LEARNER not in task.holds:
         return None, f"no `{HOLD_TASK}` MLAC-LLR cell"
     held, tested = task.holds[LEARNER]
+    if tested == 0:  # agent files are not committed: a fresh clone has none to replay
+        return None, "no MLAC-LLR agent files here to replay the greedy final episodes from"
     return held >= HOLDS_NEEDED and tested >= 10, (
         f"MLAC-LLR holds the pole in {held} of {tested} greedy final episodes (needed: "
         f"{HOLDS_NEEDED} of 10)"
