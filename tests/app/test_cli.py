@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from mlac import registry
 from mlac.app.cli import main
 
 
@@ -135,12 +136,9 @@ def test_bench_names(capsys):
     assert costs["step/mlac-llr"] > costs["step/env"]
     assert costs["llr5/query/N=20000"] > costs["llr5/query/N=2000"] > 0
     cartpole = step_costs(warmup_episodes=1, rounds=1, env="cartpole/swingup")
-    assert set(cartpole) == {
-        "step/cartpole/swingup/env",
-        "step/cartpole/swingup/sac-llr",
-        "step/cartpole/swingup/mlac-llr",
-        "step/cartpole/swingup/rmac-llr",
-    }
+    assert set(cartpole) == {"step/cartpole/swingup/env"} | {
+        f"step/cartpole/swingup/{a}-llr" for a in registry.algorithm_names()
+    }  # every registered algorithm (the switching agent too)
 
 
 # ----------------------------------------------------------------------------- run folders

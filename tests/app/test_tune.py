@@ -255,8 +255,13 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
     assert len(complete) == 3
     assert {t.number: (t.params, t.value) for t in complete if t.number in before} == before
     assert all(t.state != TrialState.RUNNING for t in study.trials)
-    for t in study.get_trials(states=(TrialState.FAIL,)):  # left running: asked again
-        assert any(c.params == t.params for c in complete if c.number > t.number)
+    # left running: asked again -- run by a later trial, or still waiting where more were in
+    # flight at the kill than the trials the resumed call still needed
+    waiting = [w.system_attrs.get("fixed_params") for w in study.get_trials(
+        states=(TrialState.WAITING,))]  # fmt: skip
+    for t in study.get_trials(states=(TrialState.FAIL,)):
+        rerun = any(c.params == t.params for c in complete if c.number > t.number)
+        assert rerun or t.params in waiting, t.number
 
 
 @pytest.mark.slow
