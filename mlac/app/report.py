@@ -313,9 +313,11 @@ def _what_was_run(returns, table, manifest, env, sticks, seconds) -> list[str]:
     greedy = {m["windows"].greedy_final for m in table.values()}
     w: Windows = max((m["windows"] for m in table.values()), key=lambda w: w.episodes)
     steps = ys.episode_steps(sticks.task)
+    future = sum(n in returns for n in paper.FUTURE_CONFIGURATIONS)
+    also = f", and {future} of the paper's future work" if future else ""
     lines = [
         f"{len(returns)} configuration{'s' if len(returns) != 1 else ''} "
-        f"({' and '.join(tunings)} tuning of Table I) × "
+        f"({' and '.join(tunings)} tuning of Table I{also}) × "
         f"{experiments} experiments × {episodes} episodes on `{env}` (the paper: "
         f"{len(paper.CONFIGURATIONS)} configurations × {paper.EXPERIMENTS} experiments × "
         f"{paper.EPISODES} episodes).  An episode is {seconds:g} s of simulated time "
