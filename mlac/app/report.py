@@ -288,7 +288,14 @@ def write_report(
         corrected, second_corrected, future_corrected = judged[:n], judged[n], judged[n + 1 :]
         family = sum(len(f.parts) for f in [*findings, second, *future])
         lines += paper.text.findings_markdown(findings, corrected, second, second_corrected, family)
-        if future:
+        if future:  # the tally depends on the family: the table's parts alone, beside it
+            alone = paper.holm([*findings, second])[:n]
+            lines += [
+                f"Under the same correction over the table's own "
+                f"{family - sum(len(f.parts) for f in future)} parts (the study without the "
+                f"future work): {paper.tally_line(alone)}.",
+                "",
+            ]
             lines += paper.future.future_markdown(
                 future, future_corrected, family, returns, table, manifest, sticks
             )

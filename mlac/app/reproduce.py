@@ -93,9 +93,9 @@ def study_configs(
 
         def apply(config: ExperimentConfig) -> ExperimentConfig:
             config = cfg.set_field(config, "episodes", episodes)
-            for field, value in fields.items():
-                config = cfg.set_field(config, field, value)
             for field, value in _present(config, overrides):
+                config = cfg.set_field(config, field, value)
+            for field, value in fields.items():  # a variant's fields last: what its name says
                 config = cfg.set_field(config, field, value)
             return config
 

@@ -178,6 +178,23 @@ def test_regression_teaches_the_actor_rmacs_actions_and_zero_leaves_it_untouched
     assert gap < 0.5 * gap_zero  # the actor acts much as RMAC does, where it visited
 
 
+def test_greedy_and_evaluation_episodes_never_switch():
+    """A switch is due at episode 2, which is greedy: the agent stays RMAC in it (it acts with
+    the policy learning ended with) and switches at the next learning episode."""
+    config = switching({"agent.switch_rule": "episode", "agent.switch_episode": 2})
+    env = make_environment(config, 2)
+    agent = make_agent(config, task_info(env), np.random.default_rng(2))
+    loop = EnvironmentLoop(env, agent)
+    loop.run_episode()
+    loop.run_episode()
+    loop.run_episode(greedy=True)
+    assert not agent.switched
+    loop.run_episode(greedy=True, learn=False)  # an evaluation episode
+    assert not agent.switched
+    loop.run_episode()
+    assert agent.switched and agent.switched_at == 4
+
+
 def test_a_saved_switching_agent_keeps_its_phase_and_returns():
     config = switching({"agent.switch_rule": "episode", "agent.switch_episode": 2})
     env = make_environment(config, 1)

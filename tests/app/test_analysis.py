@@ -525,6 +525,8 @@ def test_the_future_work_has_its_findings_switching_episodes_gap_and_figure(tmp_
     assert "| F1 |" in report and "| F2 |" in report and "paired" in report
     parts = sum(len(f.parts) for f in paper.check_findings(returns)) + 3 + 4 + 2
     assert f"correction over all {parts} parts of the report" in report
+    assert f"over the table's own {parts - 6} parts (the study without the future work)" in report
+    assert "Issue 23's weaker target for that part" in report
     assert "switched at episode median 10, range 10-10 (6 of 6)" in report
     assert "**The optimum gap.**" in report and "J* = -750.00" in report
     assert (tmp_path / "fig3a.png").is_file() and (tmp_path / "fig3b.png").is_file()

@@ -85,9 +85,12 @@ class Switch(Agent):
     # ------------------------------------------------------------------ the acme protocol
 
     def observe_first(self, timestep: dm_env.TimeStep) -> None:
-        """Starts an episode: switches to MLAC first if ``switch_due``."""
+        """Starts an episode: switches to MLAC first if ``switch_due`` -- only at the start of
+        a learning episode (a greedy or evaluation episode acts with the policy learning
+        ended with)."""
         self.episode += 1
-        if not self.switched and switch_due(self.settings, self.episode, self.returns):
+        due = self.exploring and not self.switched  # greedy and evaluation episodes: never
+        if due and switch_due(self.settings, self.episode, self.returns):
             self.acting, self.switched_at = self.mlac, self.episode
         for approximator in self.approximators.values():
             approximator.reset_traces()  # the roles the acting agent does not have too

@@ -44,7 +44,8 @@ class SwitchReference(ReferenceStep):
         return "models" if self.acting is self.mlac else "none"
 
     def start_episode(self, episode: int, exploring: bool) -> None:
-        if self.acting is self.rmac and switch_due(self.settings, episode, self.returns):
+        due = exploring and self.acting is self.rmac  # only a learning episode switches
+        if due and switch_due(self.settings, episode, self.returns):
             self.acting, self.switched_at = self.mlac, episode
 
     def end_episode(self, episode_return: float, exploring: bool) -> None:

@@ -15,7 +15,8 @@ class SwitchConfig(MLACConfig, RMACConfig):
     and how to switch.
 
     The agent starts as RMAC (its reference model and inverse process model act) and becomes
-    MLAC (its actor acts) at the start of an episode, once (``mlac.agents.switch.rule``):
+    MLAC (its actor acts) at the start of a learning episode, once
+    (``mlac.agents.switch.rule``; a greedy or evaluation episode never switches):
 
     Attributes:
       switch_rule: "plateau": at the first episode boundary at which the agent's own learning

@@ -2,7 +2,7 @@
 interval, judged by a rule (``RULES``), never by the point estimate: "holds", "contradicted"
 or "not confirmed".
 
-Each part's verdict is a claim at 95 % on its own.  Over the 26 parts together, some claims
+Each part's verdict is a claim at 95 % on its own.  Over the parts together, some claims
 at 95 % hold by chance; ``holm`` judges the same parts under Holm's step-down correction
 (Holm 1979, "A simple sequentially rejective multiple test procedure") with a family-wise
 error of 5 %: each part's p-value is that of its verdict, read off the same seeded BCa
@@ -86,7 +86,11 @@ def _within_start_margin(e: Estimate) -> str:
 
 
 def _not_worse_by_end_margin(e: Estimate) -> str:
-    return HOLDS if e.high > -END_MARGIN else CONTRADICTED
+    if e.low > -END_MARGIN:
+        return HOLDS
+    if e.high < -END_MARGIN:
+        return CONTRADICTED
+    return NOT_CONFIRMED
 
 
 #: Rule -> (verdict of the 95 % interval of a difference A - B, what it means).
@@ -111,11 +115,10 @@ RULES: dict[str, tuple[Callable[[Estimate], str], str]] = {
         f"holds if the low end > -{START_MARGIN:.0f}; contradicted if the high end < "
         f"-{START_MARGIN:.0f}",
     ),
-    "not worse": (
+    f"not {END_MARGIN:.0f} worse": (
         _not_worse_by_end_margin,
-        f"holds if the high end > -{END_MARGIN:.0f} (the interval reaches above "
-        f"-{END_MARGIN:.0f}: a shortfall of more than {END_MARGIN:.0f} is not shown); "
-        "contradicted otherwise",
+        f"holds if the low end > -{END_MARGIN:.0f} (a shortfall of {END_MARGIN:.0f} or more is "
+        f"excluded: non-inferiority); contradicted if the high end < -{END_MARGIN:.0f}",
     ),
 }
 
@@ -255,6 +258,14 @@ def _part(label: str, a: np.ndarray, b: np.ndarray, rule: str) -> Part:
     return Part(label, rule, e, verdict(rule, e), a, b)
 
 
+def _finished_or_nan(returns: np.ndarray) -> np.ndarray:
+    """The returns with every row of an experiment that did not finish set to NaN (its seed
+    then drops out of a paired comparison, as a diverged experiment drops out of C1-C8's)."""
+    r = np.array(np.atleast_2d(returns), dtype=np.float64)
+    r[~finished(r)] = np.nan
+    return r
+
+
 def _paired_part(
     label_text: str,
     returns: dict[str, np.ndarray],
@@ -266,8 +277,8 @@ def _paired_part(
 ) -> Part:
     """A part on the seeds both configurations finished: the mean of the per-seed
     differences of their windows, with its interval (``analysis.estimate``)."""
-    wa = window(np.atleast_2d(returns[a]), which, _greedy(greedy_final, a))
-    wb = window(np.atleast_2d(returns[b]), which, _greedy(greedy_final, b))
+    wa = window(_finished_or_nan(returns[a]), which, _greedy(greedy_final, a))
+    wb = window(_finished_or_nan(returns[b]), which, _greedy(greedy_final, b))
     n = min(wa.size, wb.size)  # seeds 0..n-1 of both
     both = np.isfinite(wa[:n]) & np.isfinite(wb[:n])
     e = paired_difference(wa[:n], wb[:n])
@@ -286,9 +297,11 @@ def future_findings(
     better, < ``MUCH``).  Independent samples, as C1-C8.
 
     F2: switching keeps quick RMAC-LLR's start (first 50 at most ``START_MARGIN`` worse) and
-    reaches best MLAC-LLR's last 50 (not worse: the interval of the difference reaches above
-    -``END_MARGIN``).  Paired by seed: switching shares its parts' seeds, and up to its
-    switch its episodes are quick RMAC-LLR's, exactly.
+    reaches best MLAC-LLR's last 50 (not ``END_MARGIN`` worse: the interval's low end above
+    -``END_MARGIN``, a non-inferiority test; issue 23's weaker target, the high end above
+    -``END_MARGIN``, is reported beside it by ``mlac.app.paper.future``).  Paired by seed:
+    switching shares its parts' seeds, and up to its switch its episodes are quick RMAC-LLR's,
+    exactly.
     """
     w = lambda name, which: _window(returns, greedy_final, name, which)  # noqa: E731
     mix = "mlac_rbf+llr"
@@ -312,7 +325,8 @@ def future_findings(
                      greedy_final, switch, "quick_rmac_llr", "first50",
                      f"at most {START_MARGIN:.0f} worse"),
         _paired_part(f"{label_of(switch)} - MLAC-LLR (best), last 50, paired", returns,
-                     greedy_final, switch, "best_mlac_llr", "last50", "not worse"),
+                     greedy_final, switch, "best_mlac_llr", "last50",
+                     f"not {END_MARGIN:.0f} worse"),
     ]  # fmt: skip
     return [
         Finding(
@@ -326,8 +340,8 @@ def future_findings(
         Finding(
             "F2",
             "Switching (best tuning) keeps quick RMAC-LLR's start (first 50 at most "
-            f"{START_MARGIN:.0f} worse) and reaches best MLAC-LLR's last 50 (not worse by "
-            f"{END_MARGIN:.0f}).",
+            f"{START_MARGIN:.0f} worse) and reaches best MLAC-LLR's last 50 (not "
+            f"{END_MARGIN:.0f} worse).",
             combine(p.verdict for p in f2),
             tuple(f2),
         ),

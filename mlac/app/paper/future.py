@@ -12,6 +12,7 @@ from mlac.agents.switch.rule import switching_episode
 from mlac.app import analysis
 from mlac.app.paper.findings import CORRECTION, HOLDS, NOT_CONFIRMED, Finding, tally_line
 from mlac.app.paper.study import (
+    END_MARGIN,
     FUTURE_CONFIGURATIONS,
     FUTURE_FIGURES,
     SWITCH_FINAL_AIM,
@@ -32,7 +33,13 @@ def switching_episodes(returns: np.ndarray, agent: Mapping) -> np.ndarray:
     greedy = bool(agent.get("greedy_final_episode", True))
     rows = np.atleast_2d(returns)
     learning = rows[:, :-1] if greedy else rows
-    return np.array([switching_episode(settings, [float(r) for r in row]) for row in learning])
+    episodes = []
+    for row in learning:
+        done = row[: np.argmax(~np.isfinite(row))] if not np.isfinite(row).all() else row
+        found = switching_episode(settings, [float(r) for r in done])
+        # a diverged experiment: only a switch within its finished episodes counts
+        episodes.append(found if found < len(done) or np.isfinite(row).all() else -1)
+    return np.array(episodes)
 
 
 def _switching_lines(returns, manifest: Mapping) -> list[str]:
@@ -138,6 +145,15 @@ def future_markdown(
         *_switching_lines(returns, manifest),
         "",
     ]
+    end = future[-1].parts[-1]  # F2's last-50 part
+    if end.estimate.has_interval:
+        met = "met" if end.estimate.high > -END_MARGIN else "not met"
+        lines += [
+            f"Issue 23's weaker target for that part, the interval's high end above "
+            f"-{END_MARGIN:.0f} (a shortfall of {END_MARGIN:.0f} or more not shown), is {met}: "
+            f"{end.estimate}.",
+            "",
+        ]
     switch = table.get("best_switch_llr")
     if switch is not None and switch.get("final_mean") is not None:
         e = switch["final_mean"]
