@@ -10,7 +10,7 @@ import numpy as np
 from mlac import config as cfg
 from mlac.agents.switch.rule import switching_episode
 from mlac.app import analysis
-from mlac.app.paper.findings import CORRECTION, HOLDS, NOT_CONFIRMED, Finding, tally_line
+from mlac.app.paper.findings import CORRECTION, Finding, tally_line
 from mlac.app.paper.study import (
     END_MARGIN,
     FUTURE_CONFIGURATIONS,
@@ -19,7 +19,7 @@ from mlac.app.paper.study import (
     label_of,
     parse,
 )
-from mlac.app.paper.text import _p
+from mlac.app.paper.text import verdict_table
 
 #: The optimum gap's target and moonshot (issue 23): the best mean final greedy return of
 #: any configuration within this share of J*.
@@ -35,10 +35,11 @@ def switching_episodes(returns: np.ndarray, agent: Mapping) -> np.ndarray:
     learning = rows[:, :-1] if greedy else rows
     episodes = []
     for row in learning:
-        done = row[: np.argmax(~np.isfinite(row))] if not np.isfinite(row).all() else row
-        found = switching_episode(settings, [float(r) for r in done])
+        finite = np.isfinite(row)
+        done = row if finite.all() else row[: np.argmax(~finite)]  # up to a divergence
+        found = switching_episode(settings, done.tolist())
         # a diverged experiment: only a switch within its finished episodes counts
-        episodes.append(found if found < len(done) or np.isfinite(row).all() else -1)
+        episodes.append(found if finite.all() or found < done.size else -1)
     return np.array(episodes)
 
 
@@ -121,19 +122,7 @@ def future_markdown(
         f"**{tally_line(future)}** (each part at 95 % on its own); **under the {CORRECTION} "
         f"correction over the report's {family} parts: {tally_line(corrected)}.**",
         "",
-        "| | finding | verdict | corrected | part (A - B) | rule | measured: difference of "
-        "means [95 % CI] | part | p | part, corrected |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for f, g in zip(future, corrected, strict=True):
-        mark = f"**{f.verdict}**" if f.verdict != HOLDS else f.verdict
-        fixed = f"**{g.verdict}**" if g.verdict != HOLDS else g.verdict
-        for i, (p, q) in enumerate(zip(f.parts, g.parts, strict=True)):
-            head = f"| {f.key} | {f.statement} | {mark} | {fixed} " if i == 0 else "| | | | "
-            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} | "
-                         f"{_p(q.p_value) if p.verdict != NOT_CONFIRMED else '-'} | "
-                         f"{q.verdict} |")  # fmt: skip
-    lines += [
+        *verdict_table(future, corrected),
         "",
         "F1's parts are differences of independent samples, as C1-C8's; F2's are paired by "
         "seed (the mean of the per-seed differences, BCa), because switching shares its "

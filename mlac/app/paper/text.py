@@ -42,6 +42,25 @@ def _p(value: float | None) -> str:
     return f"< {P_FLOOR:g}" if value <= P_FLOOR else f"{value:.2g}"
 
 
+def verdict_table(findings: list[Finding], corrected: list[Finding]) -> list[str]:
+    """The findings part by part: each part's verdict at 95 % on its own, its p-value, and
+    the same part under ``findings.holm`` (``corrected``, in the same order)."""
+    lines = [
+        "| | finding | verdict | corrected | part (A - B) | rule | measured: difference of "
+        "means [95 % CI] | part | p | part, corrected |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for f, g in zip(findings, corrected, strict=True):
+        mark = f"**{f.verdict}**" if f.verdict != HOLDS else f.verdict
+        fixed = f"**{g.verdict}**" if g.verdict != HOLDS else g.verdict
+        for i, (p, q) in enumerate(zip(f.parts, g.parts, strict=True)):
+            head = f"| {f.key} | {f.statement} | {mark} | {fixed} " if i == 0 else "| | | | "
+            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} | "
+                         f"{_p(q.p_value) if p.verdict != NOT_CONFIRMED else '-'} | "
+                         f"{q.verdict} |")  # fmt: skip
+    return lines
+
+
 def findings_markdown(
     findings: list[Finding],
     corrected: list[Finding],
@@ -70,19 +89,7 @@ def findings_markdown(
         f"(family-wise error {FAMILY_ALPHA * 100:g} %): {tally_line(corrected)}** (with C8's "
         f"second reading: {tally_line(swapped_corrected)}).",
         "",
-        "| | finding | verdict | corrected | part (A - B) | rule | measured: difference of "
-        "means [95 % CI] | part | p | part, corrected |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for f, g in zip([*findings, second], [*corrected, second_corrected], strict=True):
-        mark = f"**{f.verdict}**" if f.verdict != HOLDS else f.verdict
-        fixed = f"**{g.verdict}**" if g.verdict != HOLDS else g.verdict
-        for i, (p, q) in enumerate(zip(f.parts, g.parts, strict=True)):
-            head = f"| {f.key} | {f.statement} | {mark} | {fixed} " if i == 0 else "| | | | "
-            lines.append(f"{head}| {p.label} | {p.rule} | {p.estimate} | {p.verdict} | "
-                         f"{_p(q.p_value) if p.verdict != NOT_CONFIRMED else '-'} | "
-                         f"{q.verdict} |")  # fmt: skip
-    lines += [
+        *verdict_table([*findings, second], [*corrected, second_corrected]),
         "",
         f"p: the p-value of the part's verdict, the smallest α at which the two-sided "
         f"(1 - α) interval of the same seeded bootstrap gives that verdict ({P_FLOOR:g} is "
