@@ -161,6 +161,11 @@ class SwingUp(base.Task):
         """Which observation entries are angles."""
         return {"position": False, "angle": True, "velocity": False}
 
+    def translation_observations(self) -> dict[str, np.ndarray | bool]:
+        """Which observation elements are translational coordinates: the cart's position and
+        velocity (the slide joint's)."""
+        return {"position": True, "angle": False, "velocity": np.array([True, False])}
+
     def observation_ranges(self) -> dict[str, tuple]:
         """The angle's range and the documented bounds of the others (``POSITION_BOUND``...)."""
         speeds = np.array([VELOCITY_BOUND, ANGULAR_VELOCITY_BOUND])

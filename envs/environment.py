@@ -36,6 +36,9 @@ class ModelInfo:
       angle_mask: Bool per flattened observation element: True where it is an angle
         (wrapped to [-pi, pi), so differences must be wrapped too).
       observation_names: Name of the observation entry each flattened element comes from.
+      translation_mask: Bool per flattened observation element: True where it is a
+        translational coordinate (a slide joint's position or velocity, e.g. a cart's), as
+        the task states it; all False where the task does not (the suite's tasks).
       reward_input_gradient: ``(observation, action) -> dr/du``, shape (m,): the derivative of
         the reward r(x_k, u_k) with respect to the input, at the flattened observation x_k and
         the action u_k (e.g. ``-2 P u`` for the quadratic reward of eq. (8)); None when the
@@ -56,6 +59,11 @@ class ModelInfo:
     observation_high: np.ndarray
     control_timestep: float = math.nan
     step_limit: float = math.inf
+    translation_mask: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.translation_mask is None:
+            object.__setattr__(self, "translation_mask", np.zeros_like(self.angle_mask))
 
 
 #: dm-control's bound of an unlimited actuator (MuJoCo's mjMAXVAL): read as no bound.
@@ -66,11 +74,12 @@ def model_info(env: control.Environment) -> ModelInfo:
     """Describes any dm-control environment for a model-based agent.
 
     Tasks may implement ``angle_observations() -> Mapping[str, bool | array]`` (which
-    observation entries are angles), ``observation_ranges() -> Mapping[str, (low, high)]``
+    observation entries are angles), ``translation_observations()`` (of the same form: which
+    are translational coordinates), ``observation_ranges() -> Mapping[str, (low, high)]``
     (the range of an entry, NaN where unknown) and ``reward_input_gradient(observation,
     action)`` (dr/du at a flattened observation and an action).  Tasks that do not are
-    described with no angles, the ranges of bounded observation specs only, and no reward
-    gradient.
+    described with no angles, no translations, the ranges of bounded observation specs only,
+    and no reward gradient.
 
     Args:
       env: A dm-control ``control.Environment`` (the suite's or this package's).
@@ -85,11 +94,13 @@ def model_info(env: control.Environment) -> ModelInfo:
     low[low <= -UNBOUNDED], high[high >= UNBOUNDED] = -math.inf, math.inf
     task = env.task
     angles = task.angle_observations() if hasattr(task, "angle_observations") else {}
+    slides = task.translation_observations() if hasattr(task, "translation_observations") else {}
     ranges = task.observation_ranges() if hasattr(task, "observation_ranges") else {}
-    mask, names, lows, highs = [], [], [], []
+    mask, translation, names, lows, highs = [], [], [], [], []
     for name, obs_spec in env.observation_spec().items():
         size = int(np.prod(obs_spec.shape))
         mask.append(np.broadcast_to(np.asarray(angles.get(name, False), np.bool_), (size,)))
+        translation.append(np.broadcast_to(np.asarray(slides.get(name, False), np.bool_), (size,)))
         names.extend([name] * size)
         if name in ranges:
             entry_low, entry_high = ranges[name]
@@ -113,6 +124,7 @@ def model_info(env: control.Environment) -> ModelInfo:
         observation_high=_finite_or_nan(np.concatenate(highs) if highs else np.zeros(0)),
         control_timestep=float(env.control_timestep()),
         step_limit=float(step_limit) if math.isfinite(step_limit) else math.inf,
+        translation_mask=np.concatenate(translation) if translation else np.zeros(0, np.bool_),
     )
 
 

@@ -273,6 +273,7 @@ class MjcfTask(base.Task):
         self._angles = physics.angle_indices()
         self._angle_mask = np.zeros(n, dtype=bool)
         self._angle_mask[list(self._angles)] = True
+        self._slide_mask = model.jnt_type == SLIDE
         if target is None:
             self._target = np.zeros(2 * n)
         else:
@@ -349,6 +350,12 @@ class MjcfTask(base.Task):
     def angle_observations(self) -> dict[str, np.ndarray | bool]:
         """Which observation elements are angles: the positions of unlimited hinges."""
         return {"position": self._angle_mask.copy(), "velocity": False}
+
+    def translation_observations(self) -> dict[str, np.ndarray]:
+        """Which observation elements are translational coordinates: the positions and
+        velocities of slide joints."""
+        slide = self._slide_mask.copy()
+        return {"position": slide, "velocity": slide.copy()}
 
     def observation_ranges(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """(low, high) per observation entry: (-pi, pi) for an unlimited hinge, ``jnt_range``

@@ -100,12 +100,36 @@ class Rules:
     sparse: str = "red"
     beta: float = 2.0
     sparse_share: float = 0.5
+    memory_growth: float = math.sqrt(10.0)
+    memory_cap: float = 10.0
+    translation_weight: float = 0.1
+
+    def memory_factor(self, excess: int) -> float:
+        """The LLR memory's factor for ``excess`` more inputs than the role has on the
+        pendulum: ``memory_growth`` per input, at most ``memory_cap`` (1 for no more)."""
+        return min(self.memory_cap, self.memory_growth ** max(0, excess))
 
 
 #: The rules of ``carry_over`` by default.
 RULES = Rules()
 #: The rules of the carry-over before the benchmark (issue 20): the benchmark's "before".
-ISSUE_20 = Rules(sparse="paper")
+ISSUE_20 = Rules(sparse="paper", memory_growth=1.0, translation_weight=1.0)
+#: The rules of the benchmark's first run (the sparse rule only): the "before" of the
+#: memory and translation rules.
+SPARSE_ONLY = Rules(memory_growth=1.0, translation_weight=1.0)
+#: Named rule sets, for measuring one rule's effect (``mlac benchmark --rules``).
+RULE_SETS = {
+    "default": RULES,
+    "sparse-only": SPARSE_ONLY,
+    "issue-20": ISSUE_20,
+    "no-memory": Rules(memory_growth=1.0),
+    "no-translation": Rules(translation_weight=1.0),
+}
+#: The roles whose outputs are a value or a policy, where the translation rule applies
+#: (not the process and reward models: they predict the translational inputs too).
+VALUE_POLICY_ROLES = ("critic", "actor", "reference")
+#: Each role's inputs on the paper's pendulum: the state (2), with the action (3).
+PAPER_STATE_DIM = 2
 #: The pendulum's time constant as a share of its episode: 0.985 s of 3 s.
 HORIZON_SHARE = -PAPER_TIMESTEP / math.log(0.97) / (PAPER_TIMESTEP * PAPER_STEPS)
 
@@ -155,8 +179,13 @@ def carry_over(
     episode_ratio = steps / PAPER_STEPS if math.isfinite(steps) else 1.0
     n, m = task.state_dim, task.action_dim
     for role in config.roles:  # each kind's rule (ApproximatorConfig.carry_over)
-        inputs = n + m if role in STATE_ACTION_ROLES else n
-        getattr(config, role).carry_over(inputs, episode_ratio)
+        with_action = role in STATE_ACTION_ROLES
+        inputs = n + m if with_action else n
+        paper_inputs = PAPER_STATE_DIM + 1 if with_action else PAPER_STATE_DIM
+        translation = rules.translation_weight if role in VALUE_POLICY_ROLES else 1.0
+        getattr(config, role).carry_over(
+            inputs, episode_ratio, rules.memory_factor(inputs - paper_inputs), translation
+        )
     config.ranges.low, config.ranges.high = (), ()
     return config
 
@@ -203,7 +232,11 @@ def resolve(
         np.concatenate((state_low, task.action_low)),
         np.concatenate((state_high, task.action_high)),
     )
+    slides = np.asarray(task.translation_mask, np.bool_)
+    slides_with_action = np.concatenate((slides, np.zeros(task.action_dim, np.bool_)))
     for role in config.roles:  # each kind's rule (ApproximatorConfig.resolve)
-        lo, hi = with_action if role in STATE_ACTION_ROLES else (state_low, state_high)
-        getattr(config, role).resolve(role, lo, hi)
+        if role in STATE_ACTION_ROLES:
+            getattr(config, role).resolve(role, *with_action, slides_with_action)
+        else:
+            getattr(config, role).resolve(role, state_low, state_high, slides)
     return config

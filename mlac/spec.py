@@ -1,4 +1,5 @@
-"""What agents know of a task besides its time steps: action bounds, angles, dr/du."""
+"""What agents know of a task besides its time steps: action bounds, angles, dr/du, and
+which inputs are translational (for the carry-over of distance weights)."""
 
 from __future__ import annotations
 
@@ -23,12 +24,17 @@ class TaskInfo:
       reward_input_gradient: ``(x, u) -> dr/du`` of shape (m,), or None (then MLAC takes
         dr/du from a learned reward model, ``agent.reward_gradient``, or uses
         ``agent.gradient = "eq3"``).
+      translation_mask: Bool per element of the flattened observation: True for a
+        translational coordinate (a slide joint's position or velocity); None: none known
+        (all False).  Only the defaults read it (``mlac.defaults.resolve``); agents do not,
+        and it is not saved.
     """
 
     action_low: np.ndarray
     action_high: np.ndarray
     angle_mask: np.ndarray
     reward_input_gradient: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    translation_mask: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         low = np.asarray(self.action_low, np.float64).reshape(-1)
@@ -45,6 +51,18 @@ class TaskInfo:
         object.__setattr__(self, "action_low", low)
         object.__setattr__(self, "action_high", high)
         object.__setattr__(self, "angle_mask", np.asarray(self.angle_mask, np.bool_).reshape(-1))
+        slides = (
+            np.zeros_like(self.angle_mask)
+            if self.translation_mask is None
+            else self.translation_mask
+        )
+        slides = np.asarray(slides, np.bool_).reshape(-1)
+        if slides.shape != self.angle_mask.shape:
+            raise ValueError(
+                f"translation_mask must have one element per state element "
+                f"({self.angle_mask.size}), got {slides.size}"
+            )
+        object.__setattr__(self, "translation_mask", slides)
 
     @property
     def state_dim(self) -> int:
@@ -59,8 +77,15 @@ class TaskInfo:
     @classmethod
     def from_model_info(cls, info) -> TaskInfo:
         """From any object with ``action_low``, ``action_high``, ``angle_mask`` and
-        ``reward_input_gradient`` attributes (e.g. ``envs.ModelInfo``)."""
-        return cls(info.action_low, info.action_high, info.angle_mask, info.reward_input_gradient)
+        ``reward_input_gradient`` attributes, and optionally ``translation_mask`` (e.g.
+        ``envs.ModelInfo``)."""
+        return cls(
+            info.action_low,
+            info.action_high,
+            info.angle_mask,
+            info.reward_input_gradient,
+            getattr(info, "translation_mask", None),
+        )
 
     def to_json(self) -> str:
         """The bounds and angle mask as JSON (the reward gradient is not saved)."""

@@ -111,6 +111,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _benchmark(args: argparse.Namespace) -> int:
     """Runs (or resumes) the benchmark over tasks and learners, then writes its report."""
+    from mlac import defaults
     from mlac.app.benchmark import report, run, tasks
 
     chosen = tasks.parse_tasks(args.tasks)
@@ -127,6 +128,7 @@ def _benchmark(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         force=args.force,
         progress=not args.quiet,
+        rules=defaults.RULE_SETS[args.rules],
     )
     command = " ".join(["mlac benchmark", *sys.argv[2:]]) if sys.argv[1:2] == ["benchmark"] else ""
     print(f"report: {report.write_report(args.out, command or 'mlac benchmark')}")
@@ -530,6 +532,15 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--out", default="runs/benchmark", help="output folder (runs/benchmark)")
     ben.add_argument(
         "--force", action="store_true", help="recompute cells stored for other configurations"
+    )
+    from mlac import defaults as carry
+
+    ben.add_argument(
+        "--rules",
+        choices=list(carry.RULE_SETS),
+        default="default",
+        help="the carry-over rules (default: the defaults'); another set measures a rule's "
+        "effect (docs/other-plants.md)",
     )
     _executor_options(ben)
     ben.add_argument("--quiet", action="store_true", help="no progress bar")

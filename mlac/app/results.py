@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mlac.agents.settings import ROLES
 from mlac.config import SPEED_ONLY_FIELDS, ExperimentConfig, to_dict
 
 #: Fields added after results were committed, with their defaults: left out of the digest
@@ -20,6 +21,7 @@ LATER_FIELDS: dict[str, object] = {
     "agent.exploration.beta": 1.0,
     "agent.exploration.length": 0,
     "agent.reward_shift": 0.0,
+    **{f"{role}.translation_weight": 1.0 for role in ROLES},
 }
 
 

@@ -86,11 +86,26 @@ class ApproximatorConfig(Settings):
         which has the process model's input (x, u): a copy by default."""
         return copy.deepcopy(self)
 
-    def carry_over(self, inputs: int, episode_ratio: float) -> None:
+    def carry_over(
+        self,
+        inputs: int,
+        episode_ratio: float,
+        memory_factor: float = 1.0,
+        translation_weight: float = 1.0,
+    ) -> None:
         """Moves settings tuned on the paper's pendulum to a task with ``inputs`` inputs
         for this role and episodes ``episode_ratio`` times as long (``mlac.defaults``); empties
-        the sizes ``resolve`` then fills from the task.  Nothing by default."""
+        the sizes ``resolve`` then fills from the task.  ``memory_factor`` and
+        ``translation_weight`` are the rules of a memory-based kind (``mlac.defaults.Rules``).
+        Nothing by default."""
 
-    def resolve(self, name: str, low: np.ndarray, high: np.ndarray) -> None:
+    def resolve(
+        self,
+        name: str,
+        low: np.ndarray,
+        high: np.ndarray,
+        translation: np.ndarray | None = None,
+    ) -> None:
         """Fills what the task implies and these settings leave empty, from the inputs'
-        finite ranges [low, high] (``mlac.defaults.resolve``).  Nothing by default."""
+        finite ranges [low, high] and the inputs that are translational (``translation``,
+        ``mlac.defaults.resolve``).  Nothing by default."""

@@ -198,7 +198,11 @@ def test_resolve_derives_ranges_weights_and_centres_and_records_them(tmp_path):
     assert config.critic.lower == config.ranges.low and config.critic.upper == config.ranges.high
     llr = resolve_config(preset_for("mlac", "llr", env="cartpole/swingup"))
     spans = np.array(llr.ranges.high) - np.array(llr.ranges.low)
-    np.testing.assert_allclose(llr.critic.distance_weights, 1 / spans)
+    # The cart's position and velocity are translational: a tenth of 1 / span in the critic
+    # and the actor (defaults.Rules.translation_weight); the process model keeps 1 / span.
+    share = np.array([0.1, 1.0, 0.1, 1.0])
+    np.testing.assert_allclose(llr.critic.distance_weights, share / spans)
+    np.testing.assert_allclose(llr.actor.distance_weights, share / spans)
     np.testing.assert_allclose(llr.process.distance_weights, 1 / np.append(spans, 2.0))
     assert resolve_config(llr) == llr  # idempotent
     out = tmp_path / "run"
@@ -492,7 +496,10 @@ def test_the_carried_over_action_repeat_brings_the_step_nearest_the_papers():
     assert defaults.action_repeat(0.01) == 3 and defaults.action_repeat(0.05) == 1
     config = preset_for("mlac", "llr", env="dm_control:cartpole/balance")  # a dense reward
     assert config.action_repeat == 3 and config.agent.gamma == pytest.approx(0.97)
-    assert config.critic.memory_size == round(2000 * 334 / 100)
+    # 334 agent steps per episode, and 3 inputs more than the pendulum's 2 (sqrt(10) per
+    # input, at most 10x: defaults.Rules.memory_factor)
+    assert config.critic.memory_size == round(2000 * 334 / 100 * 10)
+    assert config.process.memory_size == round(100 * 334 / 100 * 10)
     result = run_experiment(cfg.set_field(short(config, 0.3), "episodes", 2), 0)
     assert len(result.returns) == 2 and np.isfinite(result.returns).all()
 
@@ -544,3 +551,42 @@ def test_a_task_starting_at_its_target_gets_a_bounded_reward_scale(tmp_path):
     env = f"mjcf:{tmp_path / 'double.xml'}"
     noisy = preset_for("sac", "llr", env=env, task_kwargs={"initial_noise": 0.01})
     assert noisy.agent.reward_scale < 1e4  # not 5 pi^2 / (a tiny zero-action reward)
+
+
+def test_the_memory_grows_with_the_inputs_and_translations_weigh_a_tenth():
+    """The rules of issue 21 (``defaults.Rules``): an LLR memory sqrt(10) times larger per
+    input beyond the pendulum's (at most 10x), translational inputs at a tenth of 1 / span
+    in the critic and actor only; the rules before them leave both as they were."""
+    rules = defaults.Rules()
+    assert rules.memory_factor(0) == 1.0 and rules.memory_factor(-1) == 1.0
+    assert rules.memory_factor(1) == pytest.approx(math.sqrt(10))
+    assert rules.memory_factor(2) == pytest.approx(10) and rules.memory_factor(5) == 10
+    preset = cfg.preset("mlac", "llr")
+    task = TaskInfo([-1.0], [1.0], [False] * 4, None, [True, False, True, False])
+    carried = defaults.carry_over(preset, task, 0.05, 100)
+    assert carried.critic.memory_size == 10 * preset.critic.memory_size
+    assert carried.process.memory_size == 10 * preset.process.memory_size  # 5 inputs, not 3
+    low, high = -np.arange(1.0, 5.0), np.arange(1.0, 5.0)
+    resolved = defaults.resolve(carried, task, low, high)
+    share = np.array([0.1, 1.0, 0.1, 1.0])
+    np.testing.assert_allclose(resolved.critic.distance_weights, share / (high - low))
+    np.testing.assert_allclose(resolved.actor.distance_weights, share / (high - low))
+    np.testing.assert_allclose(resolved.process.distance_weights, 1 / np.append(high - low, 2.0))
+    before = defaults.resolve(
+        defaults.carry_over(preset, task, 0.05, 100, 1.0, defaults.SPARSE_ONLY), task, low, high
+    )
+    assert before.critic.memory_size == preset.critic.memory_size
+    np.testing.assert_allclose(before.critic.distance_weights, 1 / (high - low))
+
+
+def test_the_tasks_state_which_inputs_are_translational():
+    import envs
+
+    cartpole = envs.model_info(envs.make("cartpole/swingup"))
+    assert cartpole.translation_mask.tolist() == [True, False, True, False]
+    assert not envs.model_info(envs.make("pendulum/swingup")).translation_mask.any()
+    suite = envs.model_info(envs.make("dm_control:cartpole/balance"))
+    assert suite.translation_mask.shape == suite.angle_mask.shape
+    assert not suite.translation_mask.any()  # the suite states none
+    with pytest.raises(ValueError, match="translation_mask"):
+        TaskInfo([-1.0], [1.0], [False, True], None, [True])

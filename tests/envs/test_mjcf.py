@@ -138,6 +138,7 @@ def test_limited_and_unlimited_hinges_with_one_actuator(tmp_path):
     angles = env.task.angle_observations()
     np.testing.assert_array_equal(angles["position"], [False, True])
     np.testing.assert_array_equal(envs.model_info(env).angle_mask, [False, True, False, False])
+    assert not envs.model_info(env).translation_mask.any()  # hinges only
 
     ranges = env.task.observation_ranges()
     assert list(ranges) == ["position", "velocity"]
@@ -162,6 +163,8 @@ def test_slide_and_hinge_with_two_actuators(tmp_path):
     np.testing.assert_array_equal(info.action_low, [-10.0, -0.5])
     np.testing.assert_array_equal(info.action_high, [10.0, 1.5])
     np.testing.assert_array_equal(info.angle_mask, [False, True, False, False])
+    # the slide's position and velocity are translational (defaults.Rules.translation_weight)
+    np.testing.assert_array_equal(info.translation_mask, [True, False, True, False])
     low, high = env.task.observation_ranges()["position"]
     assert np.isnan(low[0]) and np.isnan(high[0])  # an unlimited slide
     assert (low[1], high[1]) == (-math.pi, math.pi)

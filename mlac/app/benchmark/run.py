@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mlac import registry
+from mlac import defaults, registry
 from mlac.app import results, store
 from mlac.app.benchmark.tasks import (
     HOLDS,
@@ -88,14 +88,22 @@ class Cell:
 
 
 def cells(
-    tasks: Sequence[BenchmarkTask], learners: Sequence[str], steps: int | None = None
+    tasks: Sequence[BenchmarkTask],
+    learners: Sequence[str],
+    steps: int | None = None,
+    rules: defaults.Rules = defaults.RULES,
 ) -> list[Cell]:
-    """The resolved cells of a benchmark (each configuration built once, here).
+    """The resolved cells of a benchmark (each configuration built once, here), carried over
+    by ``rules`` (``mlac.defaults``).
 
     Raises:
       ValueError: For a budget shorter than one episode or a task that cannot be built.
     """
-    return [Cell(t, name, configuration(t, name, steps)) for t in tasks for name in learners]
+    return [
+        Cell(t, name, configuration(t, name, steps, rules=rules))
+        for t in tasks
+        for name in learners
+    ]
 
 
 def run_benchmark(
@@ -109,9 +117,11 @@ def run_benchmark(
     force: bool = False,
     progress: bool = True,
     stream=None,
+    rules: defaults.Rules = defaults.RULES,
 ) -> list[Cell]:
     """Runs every (task, learner, seed 0..experiments-1) not on disk, and the baselines of
-    every task on those seeds; returns the cells.
+    every task on those seeds; returns the cells.  ``rules`` are the carry-over rules
+    (``mlac.defaults.RULE_SETS``: another set measures a rule's effect).
 
     Raises:
       BenchmarkError: For an output folder of something else, or a cell whose stored
@@ -123,7 +133,7 @@ def run_benchmark(
         raise BenchmarkError(f"--experiments must be >= 1, got {experiments}")
     stream = stream or sys.stderr
     out = Path(out)
-    found = cells(tasks, learners, steps)
+    found = cells(tasks, learners, steps, rules)
     connected = DaskExecutor(scheduler) if scheduler is not None else None
     try:
         _claim(out, found, force)

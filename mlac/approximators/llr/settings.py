@@ -26,7 +26,11 @@ class LLRConfig(ApproximatorConfig):
       lam: Trace decay lambda; the traces decay by gamma*lambda per update.
       memory_size: N, the number of samples kept.
       neighbours: k, the number of nearest neighbours of a local fit.
-      distance_weights: Weights of the L1 distance per input dimension; empty: all ones.
+      distance_weights: Weights of the L1 distance per input dimension; empty: all ones
+        (on a task other than the paper's: filled by ``resolve``).
+      translation_weight: Where ``resolve`` fills the distance weights: a translational
+        input's weight (a slide joint's position or velocity, as the task flags it) as a
+        share of 1 / span; other inputs get 1 / span (``mlac.defaults.Rules``).
       nearest_fallback: Fall back to the nearest neighbour outside the neighbours' bounding
         box (the authors' "robust" flag).
       score: Redundancy score deciding which sample a full memory replaces: "distance"
@@ -44,6 +48,7 @@ class LLRConfig(ApproximatorConfig):
     memory_size: int = 2000
     neighbours: int = 20
     distance_weights: tuple[float, ...] = ()
+    translation_weight: float = 1.0
     nearest_fallback: bool = True
     score: Literal["distance", "residual"] = "distance"
     rcond: float = RCOND
@@ -56,6 +61,7 @@ class LLRConfig(ApproximatorConfig):
         self.need(self.memory_size >= 1, "memory_size", ">= 1")
         self.need(1 <= self.neighbours <= self.memory_size, "neighbours", "in [1, memory_size]")
         self.need(all(w >= 0 for w in self.distance_weights), "distance_weights", ">= 0")
+        self.need(self.translation_weight > 0, "translation_weight", "> 0")
         self.need(0 <= self.rcond < 1, "rcond", "in [0, 1)")
         self.need(self.cache_size >= 0, "cache_size", ">= 0")
 
@@ -82,15 +88,32 @@ class LLRConfig(ApproximatorConfig):
             cache_size=self.cache_size,
         )
 
-    def carry_over(self, inputs: int, episode_ratio: float) -> None:
-        """The same number of episodes remembered (N' = N * episode_ratio), at least
-        2 (d + 1) neighbours for d inputs (twice a local linear fit's unknowns); the distance
-        weights come from the new task (``resolve``)."""
-        self.memory_size = max(1, round(self.memory_size * episode_ratio))
+    def carry_over(
+        self,
+        inputs: int,
+        episode_ratio: float,
+        memory_factor: float = 1.0,
+        translation_weight: float = 1.0,
+    ) -> None:
+        """The same number of episodes remembered, times ``memory_factor`` (N' = N *
+        episode_ratio * memory_factor), at least 2 (d + 1) neighbours for d inputs (twice a
+        local linear fit's unknowns); the distance weights come from the new task
+        (``resolve``), translational inputs at ``translation_weight`` of 1 / span."""
+        self.memory_size = max(1, round(self.memory_size * episode_ratio * memory_factor))
         self.neighbours = min(self.memory_size, max(self.neighbours, 2 * (inputs + 1)))
         self.distance_weights = ()
+        self.translation_weight = float(translation_weight)
 
-    def resolve(self, name: str, low: np.ndarray, high: np.ndarray) -> None:
-        """Distance weights 1 / span per input, where empty."""
+    def resolve(
+        self,
+        name: str,
+        low: np.ndarray,
+        high: np.ndarray,
+        translation: np.ndarray | None = None,
+    ) -> None:
+        """Distance weights 1 / span per input, where empty; ``translation_weight`` / span
+        for the inputs ``translation`` flags."""
         if not self.distance_weights:
-            self.distance_weights = tuple((1.0 / (high - low)).tolist())
+            share = np.ones(low.size) if translation is None else np.asarray(translation)
+            share = np.where(share, self.translation_weight, 1.0)
+            self.distance_weights = tuple((share / (high - low)).tolist())

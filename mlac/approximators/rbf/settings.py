@@ -88,11 +88,24 @@ class RBFConfig(ApproximatorConfig):
         model.learning_rate = 0.5
         return model
 
-    def carry_over(self, inputs: int, episode_ratio: float) -> None:
-        """The grid and its range come from the new task (``resolve``)."""
+    def carry_over(
+        self,
+        inputs: int,
+        episode_ratio: float,
+        memory_factor: float = 1.0,
+        translation_weight: float = 1.0,
+    ) -> None:
+        """The grid and its range come from the new task (``resolve``); the memory rules do
+        not apply."""
         self.centres, self.lower, self.upper = (), (), ()
 
-    def resolve(self, name: str, low: np.ndarray, high: np.ndarray) -> None:
+    def resolve(
+        self,
+        name: str,
+        low: np.ndarray,
+        high: np.ndarray,
+        translation: np.ndarray | None = None,
+    ) -> None:
         """``DEFAULT_CENTRES`` per input and the inputs' ranges as the outer centres, where
         empty; refuses a grid beyond the feature budget."""
         if not self.centres:
