@@ -23,10 +23,15 @@ reward scale           the agent learns from c r, c = 5 pi^2 (the pendulum's rew
                        step doing nothing) / the task's per agent step (suite: R, its
                        rewards lie in [0, 1] per step), so that TD errors, values and
                        actor steps keep Table I's scale (``mlac.app.tasks.reward_scale``)
-LLR memory N           the same number of episodes remembered: N' = N * steps' / 100
+LLR memory N           the same number of episodes remembered, and sqrt(10) times more per
+                       input beyond the role's on the pendulum (2 states, 3 with the action),
+                       at most 10x: N' = N * steps' / 100 * min(10, sqrt(10) ** (d' - d))
 LLR neighbours k       at least 2 (d + 1) for d inputs (twice a local linear fit's unknowns)
 sizes                  left to ``resolve``: RBF centres and ranges, LLR distance weights
                        (each kind's ``carry_over`` and ``resolve``, in its settings class)
+LLR translation        the critic's, actor's and reference model's distance weight of a
+                       translational input (a slide's position or velocity, as the task
+                       flags it) a tenth of 1 / span (``LLRConfig.translation_weight``)
 =====================  ==================================================================
 
 ``resolve`` fills what a task implies and a configuration leaves empty: the input ranges
@@ -95,6 +100,16 @@ class Rules:
         seconds away is within the horizon; or "paper", the dense task's rules.
       beta: The red rule's exponent (2: red, Brownian-like; 1 would be pink).
       sparse_share: The share of equal warm-up rewards from which a reward is sparse.
+    memory_growth: The LLR memory's factor per input beyond the role's on the pendulum
+      (sqrt(10): a decade per two inputs).  A nearest-neighbour memory covers a space of
+      more dimensions thinly: on this package's cart-pole (4 states against the pendulum's
+      2) the tunings of issue 22 chose memories of 15,000-25,000 against the carried 2,000.
+    memory_cap: The largest memory factor (10: the search is linear in N).
+    translation_weight: The critic's, actor's and reference model's distance weight of a
+      translational input (``TaskInfo.translation_mask``) as a share of 1 / span.  1 / span
+      treats a cart's position like a pole's angle, while the value and the policy of a
+      cart-pole depend on the pole far more: the tunings chose about a twentieth for the
+      cart's position and a tenth for its velocity, relative to the angle.
     """
 
     sparse: str = "red"
