@@ -62,6 +62,8 @@ __all__ = [
     "PAPER_STEPS",
     "PAPER_TIMESTEP",
     "RULES",
+    "RULE_SETS",
+    "SPARSE_ONLY",
     "Rules",
     "action_repeat",
     "carry_over",

@@ -80,6 +80,17 @@ def test_budgets_are_counted_in_environment_steps():
     assert config_hash(paper) == config_hash(table_i)
 
 
+def test_another_rule_set_measures_a_rules_effect_and_leaves_the_paper_alone():
+    from mlac import defaults
+
+    cartpole, paper = tasks.parse_tasks("cartpole/swingup,pendulum/swingup")
+    now = run.cells([cartpole, paper], ["mlac-llr"])
+    before = run.cells([cartpole, paper], ["mlac-llr"], rules=defaults.RULE_SETS["sparse-only"])
+    assert now[0].config.critic.memory_size == 10 * before[0].config.critic.memory_size
+    assert now[0].digest != before[0].digest
+    assert now[1].digest == before[1].digest  # Table I, whatever the rules
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
