@@ -245,15 +245,13 @@ def resolve(
     if explore.kind == "colored" and explore.length == 0 and math.isfinite(steps):
         explore.length = max(2, math.ceil(steps / explore.interval))  # draws per episode
     state_low, state_high = np.array(config.ranges.low), np.array(config.ranges.high)
+    state = (state_low, state_high, task.translation_mask)
     with_action = (
         np.concatenate((state_low, task.action_low)),
         np.concatenate((state_high, task.action_high)),
+        np.concatenate((task.translation_mask, np.zeros(task.action_dim, np.bool_))),
     )
-    slides = np.asarray(task.translation_mask, np.bool_)
-    slides_with_action = np.concatenate((slides, np.zeros(task.action_dim, np.bool_)))
     for role in config.roles:  # each kind's rule (ApproximatorConfig.resolve)
-        if role in STATE_ACTION_ROLES:
-            getattr(config, role).resolve(role, *with_action, slides_with_action)
-        else:
-            getattr(config, role).resolve(role, state_low, state_high, slides)
+        inputs = with_action if role in STATE_ACTION_ROLES else state
+        getattr(config, role).resolve(role, *inputs)
     return config

@@ -114,6 +114,6 @@ class LLRConfig(ApproximatorConfig):
         """Distance weights 1 / span per input, where empty; ``translation_weight`` / span
         for the inputs ``translation`` flags."""
         if not self.distance_weights:
-            share = np.ones(low.size) if translation is None else np.asarray(translation)
-            share = np.where(share, self.translation_weight, 1.0)
+            flags = np.zeros(low.size, np.bool_) if translation is None else translation
+            share = np.where(flags, self.translation_weight, 1.0)
             self.distance_weights = tuple((share / (high - low)).tolist())
