@@ -260,8 +260,32 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
     waiting = [w.system_attrs.get("fixed_params") for w in study.get_trials(
         states=(TrialState.WAITING,))]  # fmt: skip
     for t in study.get_trials(states=(TrialState.FAIL,)):
+        if not t.params:  # killed between ask and sampling: nothing to repeat
+            assert {} not in waiting
+            continue
         rerun = any(c.params == t.params for c in complete if c.number > t.number)
         assert rerun or t.params in waiting, t.number
+
+
+def test_resume_asks_again_a_trial_left_running_with_its_values_and_drops_one_never_sampled(
+    tmp_path,
+):
+    """A kill can land between Optuna's ask and the sampling: that trial has no values, so
+    it is failed and nothing is enqueued for it; a sampled one is enqueued with its values."""
+    import io
+
+    url = f"sqlite:///{tmp_path / 'tuning.db'}"
+    study = optuna.create_study(storage=url, study_name="s", direction="maximize")
+    sampled = study.ask()
+    sampled.suggest_float("alpha", 0.1, 1.0)
+    study.ask()  # killed before sampling
+    stream = io.StringIO()
+    search._resume(study, study._storage, url, stream)
+    states = [t.state for t in study.get_trials()]
+    assert states[:2] == [TrialState.FAIL, TrialState.FAIL]
+    waiting = study.get_trials(states=(TrialState.WAITING,))
+    assert [w.system_attrs["fixed_params"] for w in waiting] == [sampled.params]
+    assert "2 trial(s) left running" in stream.getvalue()
 
 
 @pytest.mark.slow

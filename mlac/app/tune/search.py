@@ -388,7 +388,8 @@ def load_study(request: Request, storage, name: str):
 def _resume(study, storage, url: str, stream) -> None:
     """Trials a killed tuning left running: failed and asked again with their values (an
     SQLite study: this process holds its lock, so they are nobody's), or by their heartbeat
-    (a shared database)."""
+    (a shared database). A trial killed between Optuna's ask and its sampling has no values
+    and is only failed: the resumed search samples a new one in its place."""
     import optuna
     from optuna.trial import TrialState
 
@@ -398,7 +399,8 @@ def _resume(study, storage, url: str, stream) -> None:
     left = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
     for trial in left:
         study.tell(trial.number, state=TrialState.FAIL)
-        study.enqueue_trial(trial.params, user_attrs=_retry_attrs(trial))
+        if trial.params:  # killed before sampling: nothing to ask again
+            study.enqueue_trial(trial.params, user_attrs=_retry_attrs(trial))
     if left:
         print(f"mlac: {len(left)} trial(s) left running by a stopped tuning are asked again "
               f"(their finished experiments are kept)", file=stream)  # fmt: skip
