@@ -132,6 +132,7 @@ def test_a_space_fixes_components_and_ties_one_field_to_another(tmp_path, base):
         ('"critic.lam" = { each = { low = 0.1, high = 0.5 } }', "draws the components of a list"),
         ('"critic.neighbours" = { low = 2.5, high = 9, int = true }', "needs whole ends"),
         ("", "names no field"),
+        ('"critic.translation_weight" = { low = 0.05, high = 0.5 }', "changes nothing"),
     ],
 )
 def test_a_bad_space_is_one_message_naming_what_is_wrong(tmp_path, base, text, message):

@@ -268,9 +268,28 @@ def load(path: str | Path, base: ExperimentConfig) -> Space:
                 f"fields {'of ' + table if table and near is not names else 'are'}: "
                 f"{', '.join(near)}"
             )
+        _check_acts(path, field, base)
         parameters.append(_parameter(path, field, spec, base))
     _check_ties(path, parameters, base)
     return Space(tuple(parameters))
+
+
+#: Fields read only while resolving a configuration, to fill another that is empty: in a
+#: resolved starting configuration that one is filled, so drawing them would change nothing.
+FILLS = {"translation_weight": "distance_weights"}
+
+
+def _check_acts(path: Path, field: str, base: ExperimentConfig) -> None:
+    """Refuses a field that cannot change the resolved starting configuration ``base``."""
+    role, _, name = field.rpartition(".")
+    filled = FILLS.get(name)
+    value = cfg.get_field(base, f"{role}.{filled}") if filled else None
+    if value:
+        raise SpaceError(
+            f"space file {path}: {field!r} only fills {role}.{filled} where it is empty, and "
+            f"the starting configuration's is filled ({value!r}), so drawing it changes "
+            f"nothing; draw '{role}.{filled}' instead (e.g. with each = [...])"
+        )
 
 
 def _check_ties(path: Path, parameters: list[Parameter], base: ExperimentConfig) -> None:
