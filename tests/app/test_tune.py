@@ -182,6 +182,7 @@ def test_a_small_tuning_writes_its_study_report_best_toml_and_confirmation(tuned
     report = (tuned / "tuning.md").read_text()
     assert "Confirmed on 2 fresh seeds (1000-1001): quote these" in report
     assert "best - start (paired)" in report
+    assert "Verdict on the fresh seeds: " in report
     confirmation = json.loads((tuned / "tune.json").read_text())["confirmation"]
     assert confirmation["seeds"] == [1000, 1001]
     assert confirmation["trial"] == study.best_trial.number
@@ -287,6 +288,21 @@ def test_resume_asks_again_a_trial_left_running_with_its_values_and_drops_one_ne
     waiting = study.get_trials(states=(TrialState.WAITING,))
     assert [w.system_attrs["fixed_params"] for w in waiting] == [sampled.params]
     assert "2 trial(s) left running" in stream.getvalue()
+
+
+@pytest.mark.parametrize(
+    "shift, words",
+    [(+50.0, "use best.toml"), (-50.0, "keep the start"), (0.0, "includes 0")],
+)
+def test_the_verdict_follows_the_paired_interval_of_the_confirmation(shift, words):
+    from mlac.app.tune import report
+
+    rng = np.random.default_rng(0)
+    start = rng.normal(-900.0, 30.0, 10)
+    noise = rng.normal(0.0, 10.0, 10)
+    best = start + shift + (noise - noise.mean())
+    c = search.Confirmation(0, {}, tuple(range(1000, 1010)), best, start, best, start, -800.0)
+    assert words in report.verdict(c)
 
 
 @pytest.mark.slow

@@ -164,6 +164,20 @@ def write_report(result: Result, out: str | Path, command: str = "mlac tune") ->
     return path
 
 
+def verdict(c: Confirmation) -> str:
+    """What the confirmation says of the best trial against the start: by the 95 % interval
+    of their paired difference in the criterion over the fresh seeds."""
+    _, ci = stats.bootstrap_interval(np.asarray(c.best - c.start, np.float64))
+    if ci.low > 0:
+        return "the best trial improves on the starting configuration: use best.toml"
+    if ci.high < 0:
+        return "the best trial is worse than the starting configuration: keep the start"
+    return (
+        "the interval of the difference includes 0: the confirmation shows no improvement "
+        "over the starting configuration"
+    )
+
+
 def _confirmation(c: Confirmation, manifest: dict) -> list[str]:
     difference = c.best - c.start
     final_difference = c.best_final - c.start_final
@@ -197,6 +211,8 @@ def _confirmation(c: Confirmation, manifest: dict) -> list[str]:
         f"0-{manifest['experiments'] - 1}) is the maximum over the trials and so biased "
         f"upwards; the confirmed values are what a reader may quote.",
         "",
+        f"Verdict on the fresh seeds: {verdict(c)}.",
+        "",
     ]
 
 
@@ -213,6 +229,7 @@ def _write_best(out: Path, manifest: dict, best, result: Result) -> None:
             f"confirmed on {len(confirmation.seeds)} fresh seeds: "
             f"{_interval(confirmation.best)} (start {_interval(confirmation.start)})"
         )
+        header.append(verdict(confirmation))
     atomic_write_text(out / "best.toml", toml.dumps(values, header))
 
 
