@@ -187,8 +187,8 @@ def _tune(args: argparse.Namespace) -> int:
     if c is not None:
         confirmed = (
             f"; confirmed on {len(c.seeds)} fresh seeds: best {c.best.mean():.1f}, start "
-            f"{c.start.mean():.1f}, paired difference {(c.best - c.start).mean():+.1f}: "
-            f"{report.verdict(c)}"
+            f"{c.start.mean():.1f}, paired difference {(c.best - c.start).mean():+.1f} "
+            f"(verdict: {report.verdict(c)})"
         )
     print(
         f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; best trial "

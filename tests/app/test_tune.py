@@ -132,7 +132,11 @@ def test_a_space_fixes_components_and_ties_one_field_to_another(tmp_path, base):
         ('"critic.lam" = { each = { low = 0.1, high = 0.5 } }', "draws the components of a list"),
         ('"critic.neighbours" = { low = 2.5, high = 9, int = true }', "needs whole ends"),
         ("", "names no field"),
-        ('"critic.translation_weight" = { low = 0.05, high = 0.5 }', "changes nothing"),
+        (
+            '"critic.translation_weight" = { low = 0.05, high = 0.5 }\n"critic.distance_weights"'
+            " = { each = { low = 0.1, high = 1.0 } }",
+            "changes nothing",
+        ),
     ],
 )
 def test_a_bad_space_is_one_message_naming_what_is_wrong(tmp_path, base, text, message):
@@ -262,32 +266,38 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
     waiting = [w.system_attrs.get("fixed_params") for w in study.get_trials(
         states=(TrialState.WAITING,))]  # fmt: skip
     for t in study.get_trials(states=(TrialState.FAIL,)):
-        if not t.params:  # killed between ask and sampling: nothing to repeat
-            assert {} not in waiting
+        values = {**t.system_attrs.get("fixed_params", {}), **t.params}
+        if not values:  # killed inside ask, neither sampled nor enqueued: nothing to repeat
             continue
-        rerun = any(c.params == t.params for c in complete if c.number > t.number)
-        assert rerun or t.params in waiting, t.number
+        rerun = any(c.params == values for c in complete if c.number > t.number)
+        assert rerun or values in waiting, t.number
 
 
 def test_resume_asks_again_a_trial_left_running_with_its_values_and_drops_one_never_sampled(
     tmp_path,
 ):
-    """A kill can land between Optuna's ask and the sampling: that trial has no values, so
-    it is failed and nothing is enqueued for it; a sampled one is enqueued with its values."""
+    """A kill can land inside Optuna's ask, before the values are suggested: an enqueued
+    trial (the start) is asked again with its enqueued values and keeps its start mark; one
+    neither sampled nor enqueued is failed and nothing is enqueued for it; a sampled one is
+    enqueued with its values."""
     import io
 
     url = f"sqlite:///{tmp_path / 'tuning.db'}"
     study = optuna.create_study(storage=url, study_name="s", direction="maximize")
+    study.enqueue_trial({"alpha": 0.5}, user_attrs={"start": True})
+    study._pop_waiting_trial_id()  # the start, killed inside ask
     sampled = study.ask()
     sampled.suggest_float("alpha", 0.1, 1.0)
     study.ask()  # killed before sampling
     stream = io.StringIO()
     search._resume(study, study._storage, url, stream)
-    states = [t.state for t in study.get_trials()]
-    assert states[:2] == [TrialState.FAIL, TrialState.FAIL]
+    assert [t.state for t in study.get_trials()][:3] == [TrialState.FAIL] * 3
     waiting = study.get_trials(states=(TrialState.WAITING,))
-    assert [w.system_attrs["fixed_params"] for w in waiting] == [sampled.params]
-    assert "2 trial(s) left running" in stream.getvalue()
+    assert [w.system_attrs["fixed_params"] for w in waiting] == [{"alpha": 0.5}, sampled.params]
+    assert waiting[0].user_attrs == {"retry_of": 0, "start": True}
+    assert "3 trial(s) left running by a stopped tuning are failed and 2 asked again" in (
+        stream.getvalue()
+    )
 
 
 @pytest.mark.parametrize(
@@ -303,6 +313,8 @@ def test_the_verdict_follows_the_paired_interval_of_the_confirmation(shift, word
     best = start + shift + (noise - noise.mean())
     c = search.Confirmation(0, {}, tuple(range(1000, 1010)), best, start, best, start, -800.0)
     assert words in report.verdict(c)
+    one = search.Confirmation(0, {}, (1000,), best[:1], start[:1], best[:1], start[:1], -800.0)
+    assert "no verdict" in report.verdict(one)
 
 
 @pytest.mark.slow

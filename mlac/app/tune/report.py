@@ -168,6 +168,8 @@ def verdict(c: Confirmation) -> str:
     """What the confirmation says of the best trial against the start: by the 95 % interval
     of their paired difference in the criterion over the fresh seeds."""
     _, ci = stats.bootstrap_interval(np.asarray(c.best - c.start, np.float64))
+    if not (math.isfinite(ci.low) and math.isfinite(ci.high)):
+        return "too few fresh seeds for an interval (--confirm 2 or more): no verdict"
     if ci.low > 0:
         return "the best trial improves on the starting configuration: use best.toml"
     if ci.high < 0:

@@ -388,8 +388,9 @@ def load_study(request: Request, storage, name: str):
 def _resume(study, storage, url: str, stream) -> None:
     """Trials a killed tuning left running: failed and asked again with their values (an
     SQLite study: this process holds its lock, so they are nobody's), or by their heartbeat
-    (a shared database). A trial killed between Optuna's ask and its sampling has no values
-    and is only failed: the resumed search samples a new one in its place."""
+    (a shared database). A trial killed inside Optuna's ask, before its values were
+    suggested, is asked again with its enqueued values if it had any (the start, a retry),
+    else only failed: the resumed search samples a new one in its place."""
     import optuna
     from optuna.trial import TrialState
 
@@ -397,13 +398,19 @@ def _resume(study, storage, url: str, stream) -> None:
         optuna.storages.fail_stale_trials(study)
         return
     left = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    again = 0
     for trial in left:
         study.tell(trial.number, state=TrialState.FAIL)
-        if trial.params:  # killed before sampling: nothing to ask again
-            study.enqueue_trial(trial.params, user_attrs=_retry_attrs(trial))
+        # An enqueued trial (the start, a retry) holds its values in fixed_params until
+        # Optuna's ask has suggested them one by one into params: a kill may land between.
+        values = {**trial.system_attrs.get("fixed_params", {}), **trial.params}
+        if values:  # else never sampled nor enqueued: the search samples a new one
+            study.enqueue_trial(values, user_attrs=_retry_attrs(trial))
+            again += 1
     if left:
-        print(f"mlac: {len(left)} trial(s) left running by a stopped tuning are asked again "
-              f"(their finished experiments are kept)", file=stream)  # fmt: skip
+        print(f"mlac: {len(left)} trial(s) left running by a stopped tuning are failed and "
+              f"{again} asked again with their values (their finished experiments are kept)",
+              file=stream)  # fmt: skip
 
 
 # ----------------------------------------------------------------------------- search
@@ -668,14 +675,14 @@ def _search(study, storage, url: str, request: Request, runner: _Runner) -> None
 
     def ask() -> None:
         trial = _quietly(lambda: study.ask(distributions))  # heartbeats outside optimize
+        if shared:  # alive from the start: a trial killed early is stale, and retried
+            storage.record_heartbeat(trial._trial_id)
         config = request.make(request.space.values(trial.params))
         digest = config_hash(config)
         if digest not in failures:
             failures[digest] = failure_level(config, request.experiments)
         t = _Trial(trial, config, [], failures[digest])
         trial.set_user_attr("config_hash", digest)
-        if shared:  # alive from the start: a trial killed early is stale, and retried
-            storage.record_heartbeat(trial._trial_id)
         active.append(t)
         for i in range(request.experiments):
             key, found = runner.start(config, i)

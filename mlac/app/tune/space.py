@@ -268,28 +268,28 @@ def load(path: str | Path, base: ExperimentConfig) -> Space:
                 f"fields {'of ' + table if table and near is not names else 'are'}: "
                 f"{', '.join(near)}"
             )
-        _check_acts(path, field, base)
         parameters.append(_parameter(path, field, spec, base))
+    _check_fills(path, list(entries))
     _check_ties(path, parameters, base)
     return Space(tuple(parameters))
 
 
-#: Fields read only while resolving a configuration, to fill another that is empty: in a
-#: resolved starting configuration that one is filled, so drawing them would change nothing.
+#: Fields read only while resolving a configuration, to fill another where it is empty (a
+#: carried-over task's distance weights): a space drawing both draws the first for nothing.
 FILLS = {"translation_weight": "distance_weights"}
 
 
-def _check_acts(path: Path, field: str, base: ExperimentConfig) -> None:
-    """Refuses a field that cannot change the resolved starting configuration ``base``."""
-    role, _, name = field.rpartition(".")
-    filled = FILLS.get(name)
-    value = cfg.get_field(base, f"{role}.{filled}") if filled else None
-    if value:
-        raise SpaceError(
-            f"space file {path}: {field!r} only fills {role}.{filled} where it is empty, and "
-            f"the starting configuration's is filled ({value!r}), so drawing it changes "
-            f"nothing; draw '{role}.{filled}' instead (e.g. with each = [...])"
-        )
+def _check_fills(path: Path, fields: list[str]) -> None:
+    """Refuses a field the space makes inert by also drawing the field it fills."""
+    for field in fields:
+        role, _, name = field.rpartition(".")
+        filled = f"{role}.{FILLS[name]}" if name in FILLS else None
+        if filled in fields:
+            raise SpaceError(
+                f"space file {path}: {field!r} only fills {filled} where it is empty, and "
+                f"the space draws {filled!r} too, so drawing {field!r} changes nothing; "
+                f"draw one of them"
+            )
 
 
 def _check_ties(path: Path, parameters: list[Parameter], base: ExperimentConfig) -> None:
