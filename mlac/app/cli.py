@@ -118,10 +118,11 @@ def _benchmark(args: argparse.Namespace) -> int:
     learners = tasks.parse_learners(args.algos)
     if args.steps is not None and args.steps < 1:
         raise UsageError(f"--steps must be >= 1, got {args.steps}")
+    out = args.out or default_benchmark_out(args.steps, args.rules)
     run.run_benchmark(
         chosen,
         learners,
-        args.out,
+        out,
         steps=args.steps,
         experiments=args.experiments,
         workers=args.workers,
@@ -131,8 +132,18 @@ def _benchmark(args: argparse.Namespace) -> int:
         rules=defaults.RULE_SETS[args.rules],
     )
     command = " ".join(["mlac benchmark", *sys.argv[2:]]) if sys.argv[1:2] == ["benchmark"] else ""
-    print(f"report: {report.write_report(args.out, command or 'mlac benchmark')}")
+    print(f"report: {report.write_report(out, command or 'mlac benchmark')}")
     return 0
+
+
+def default_benchmark_out(steps: int | None, rules: str) -> str:
+    """``mlac benchmark``'s folder when ``--out`` is not given: ``runs/benchmark`` for the
+    default budgets and rules (the committed run), else a folder of their own, so that a smoke
+    run (``--steps 2000``) or another rule set never meets the committed results:
+    ``runs/benchmark-steps2000``, ``runs/benchmark-rules/no-memory``,
+    ``runs/benchmark-rules/no-memory-steps2000``."""
+    folder = "runs/benchmark" if rules == "default" else f"runs/benchmark-rules/{rules}"
+    return folder if steps is None else f"{folder}-steps{steps}"
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -530,7 +541,11 @@ def build_parser() -> argparse.ArgumentParser:
         "the paper's 600 episodes on this package's)",
     )
     ben.add_argument("--experiments", type=_count, default=10, help="seeds per cell (10)")
-    ben.add_argument("--out", default="runs/benchmark", help="output folder (runs/benchmark)")
+    ben.add_argument(
+        "--out",
+        help="output folder (runs/benchmark; with --steps N runs/benchmark-stepsN, with --rules "
+        "NAME runs/benchmark-rules/NAME[-stepsN])",
+    )
     ben.add_argument(
         "--force", action="store_true", help="recompute cells stored for other configurations"
     )

@@ -175,6 +175,15 @@ def test_learners_and_baselines_are_evaluated_from_the_same_fresh_initial_states
 # ----------------------------------------------------------------------------- a small run
 
 
+def test_a_smoke_run_or_another_rule_set_gets_a_folder_of_its_own_by_default():
+    from mlac.app.cli import default_benchmark_out
+
+    assert default_benchmark_out(None, "default") == "runs/benchmark"  # the committed run
+    assert default_benchmark_out(2000, "default") == "runs/benchmark-steps2000"
+    assert default_benchmark_out(None, "no-memory") == "runs/benchmark-rules/no-memory"
+    assert default_benchmark_out(2000, "no-memory") == "runs/benchmark-rules/no-memory-steps2000"
+
+
 @pytest.mark.slow
 def test_a_small_benchmark_runs_resumes_and_reports(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(report, "AGGREGATE_REPS", 200)  # the statistics are tested below
