@@ -510,7 +510,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--future-work",
         action="store_true",
         help="the paper's future work too (Section VI): mixed approximators and RMAC->MLAC "
-        "switching, 12 more configurations, findings F1 and F2 and Fig. 3",
+        "switching in both tunings, their variants and tuned configurations, findings F1 "
+        "and F2 and Fig. 3",
     )
     rep.add_argument("--quiet", action="store_true", help="no progress line")
     rep.set_defaults(func=_reproduce)

@@ -26,10 +26,14 @@ MIXED_LINE_STYLE = "-."
 
 
 #: The line styles of the future work's variants (``paper.VARIANTS``).
-VARIANT_LINE_STYLES = {"fixed50": ":", "zero": "--"}
+VARIANT_LINE_STYLES: dict[str, str | tuple] = {
+    "fixed50": ":",
+    "zero": "--",
+    "tuned": (0, (3, 1, 1, 1, 1, 1)),  # dash-dot-dot
+}
 
 
-def style(algo: str, approx: str, variant: str = "") -> dict[str, str]:
+def style(algo: str, approx: str, variant: str = "") -> dict[str, str | tuple]:
     """A curve's style in the figures: the algorithm's colour and the approximator's line
     style (``mlac.registry``); a mixed approximator's is dash-dot, a variant's its own."""
     first, second = registry.mix_parts(approx)
@@ -297,7 +301,7 @@ def write_report(
                 "",
             ]
             lines += paper.future.future_markdown(
-                future, future_corrected, family, returns, table, manifest, sticks
+                future, future_corrected, family, returns, table, manifest, sticks, greedy_final
             )
     else:
         lines += paper.text.missing_text(missing)

@@ -531,6 +531,13 @@ def test_the_future_work_has_its_findings_switching_episodes_gap_and_figure(tmp_
     assert "**The optimum gap.**" in report and "J* = -750.00" in report
     assert (tmp_path / "fig3a.png").is_file() and (tmp_path / "fig3b.png").is_file()
     assert "![fig3b](fig3b.png)" in report
+    # F1 judges the tuned mix; the carried-over one and the tuned switch are reported beside
+    assert "| quick, first 50: MLAC-RBF+LLR (tuned) - MLAC-RBF | better |" in report
+    assert "F1 on the carried-over mix (each role its own Table I row" in report
+    assert "**The tuned configurations**" in report
+    assert "| MLAC-RBF+LLR (tuned) (best) | `pendulum-mlac-rbf+llr-best` |" in report
+    assert "F2's rule on RMAC→MLAC-LLR (tuned) (switching to the tuned MLAC-LLR" in report
+    assert "Against the tuned MLAC-LLR it switches to (its own MLAC part): " in report
     del returns["best_switch_llr@zero"]  # the future work incomplete: no section, no Fig. 3
     report = write_report(tmp_path, returns).read_text()
     assert "future work (Section VI)" not in report and not (tmp_path / "fig3b.png").exists()

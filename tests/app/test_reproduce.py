@@ -204,3 +204,27 @@ def test_the_future_work_joins_the_study_with_its_variants(tmp_path, monkeypatch
     assert (agent["switch_rule"], agent["switch_episode"]) == ("episode", 50)
     assert configs["quick_switch_llr"]["config"]["agent"]["switch_rule"] == "plateau"
     assert paper.label_of("best_switch_llr@fixed50") == "RMAC→MLAC-LLR (switch at episode 50)"
+
+
+def test_the_tuned_configurations_are_the_committed_tunings_best_trials():
+    """Each ``@tuned`` configuration of the study is its preset with the best trial's values
+    of its committed ``mlac tune`` run (``runs/tuning/<folder>/best.toml``), the tuning's
+    episodes aside: the study runs the paper's 600."""
+    from pathlib import Path
+
+    from mlac import config as cfg
+    from mlac.app import paper
+    from mlac.app.tasks import resolve
+
+    assert {"quick_mlac_rbf+llr", "best_mlac_rbf+llr"} <= set(paper.TUNED)
+    runs = Path(__file__).resolve().parents[2] / "runs" / "tuning"
+    configs = study_configs(["quick", "best"], 600, future_work=True)
+    for base, (folder, _) in paper.TUNED.items():
+        tuning, algo, approx = paper.parse(base)
+        best = runs / folder / "best.toml"
+        assert "search value" in best.read_text()  # written by mlac tune
+        expected = cfg.set_field(cfg.load_toml(best, cfg.preset(algo, approx, tuning)),
+                                 "episodes", 600)  # fmt: skip
+        assert configs[f"{base}@tuned"] == resolve(expected).config, base
+        assert configs[f"{base}@tuned"] != configs[base]
+        assert paper.label_of(f"{base}@tuned").endswith("(tuned)")

@@ -29,6 +29,7 @@ from mlac.app.paper.study import (
     END_MARGIN,
     MUCH,
     START_MARGIN,
+    VARIANTS,
     label,
     label_of,
 )
@@ -285,6 +286,60 @@ def _paired_part(
     return Part(label_text, rule, e, verdict(rule, e), wa[:n][both], wb[:n][both], paired=True)
 
 
+def _judged_mix(tuning: str) -> str:
+    """The configuration F1 judges for ``tuning``: the mixed MLAC tuned by ``mlac tune``
+    (``paper.TUNED``) where the study has it, else its carried-over preset."""
+    tuned = f"{tuning}_mlac_rbf+llr@tuned"
+    return tuned if tuned in VARIANTS else f"{tuning}_mlac_rbf+llr"
+
+
+def f1_parts(
+    returns: dict[str, np.ndarray],
+    greedy_final: bool | Mapping[str, bool] = True,
+    tuned: bool = True,
+) -> list[Part]:
+    """F1's four parts (``future_findings``): the mixed MLAC against MLAC-RBF and MLAC-LLR in
+    each tuning's own window; the mix tuned (``_judged_mix``), or with ``tuned`` False its
+    carried-over preset."""
+    w = lambda name, which: _window(returns, greedy_final, name, which)  # noqa: E731
+    parts = []
+    for tuning, which in (("quick", "first50"), ("best", "last50")):
+        span = "first 50" if which == "first50" else "last 50"
+        mix = _judged_mix(tuning) if tuned else f"{tuning}_mlac_rbf+llr"
+        text = label_of(mix)
+        parts.append(
+            _part(
+                f"{tuning}, {span}: {text} - MLAC-RBF",
+                w(mix, which),
+                w(f"{tuning}_mlac_rbf", which),
+                "better",
+            )
+        )
+        parts.append(_part(f"{tuning}, {span}: MLAC-LLR - {text}",
+                           w(f"{tuning}_mlac_llr", which), w(mix, which),
+                           "not much better"))  # fmt: skip
+    return parts
+
+
+def f2_parts(
+    returns: dict[str, np.ndarray],
+    greedy_final: bool | Mapping[str, bool] = True,
+    switch: str = "best_switch_llr",
+    mlac: str = "best_mlac_llr",
+) -> list[Part]:
+    """F2's two parts (``future_findings``) for the switching configuration ``switch``,
+    paired by seed: its first 50 against quick RMAC-LLR's, its last 50 against those of
+    ``mlac`` (best MLAC-LLR)."""
+    return [
+        _paired_part(f"{label_of(switch)} - RMAC-LLR (quick), first 50, paired", returns,
+                     greedy_final, switch, "quick_rmac_llr", "first50",
+                     f"at most {START_MARGIN:.0f} worse"),
+        _paired_part(f"{label_of(switch)} - {label_of(mlac)} (best), last 50, paired",
+                     returns, greedy_final, switch, mlac, "last50",
+                     f"not {END_MARGIN:.0f} worse"),
+    ]  # fmt: skip
+
+
 def future_findings(
     returns: dict[str, np.ndarray], greedy_final: bool | Mapping[str, bool] = True
 ) -> list[Finding]:
@@ -294,7 +349,8 @@ def future_findings(
     F1: the mixed MLAC (RBF actor and critic, LLR process model) learns better than
     MLAC-RBF and approaches MLAC-LLR -- in each tuning's own window (quick: first 50; best:
     last 50), better than MLAC-RBF and not much worse than MLAC-LLR (MLAC-LLR not much
-    better, < ``MUCH``).  Independent samples, as C1-C8.
+    better, < ``MUCH``).  Independent samples, as C1-C8.  The mix is judged tuned, as Table
+    I's configurations were, where the study has its tuning (``_judged_mix``).
 
     F2: switching keeps quick RMAC-LLR's start (first 50 at most ``START_MARGIN`` worse) and
     reaches best MLAC-LLR's last 50 (not ``END_MARGIN`` worse: the interval's low end above
@@ -303,31 +359,7 @@ def future_findings(
     switching shares its parts' seeds, and up to its switch its episodes are quick RMAC-LLR's,
     exactly.
     """
-    w = lambda name, which: _window(returns, greedy_final, name, which)  # noqa: E731
-    mix = "mlac_rbf+llr"
-    f1 = []
-    for tuning, which in (("quick", "first50"), ("best", "last50")):
-        span = "first 50" if which == "first50" else "last 50"
-        f1.append(
-            _part(
-                f"{tuning}, {span}: MLAC-RBF+LLR - MLAC-RBF",
-                w(f"{tuning}_{mix}", which),
-                w(f"{tuning}_mlac_rbf", which),
-                "better",
-            )
-        )
-        f1.append(_part(f"{tuning}, {span}: MLAC-LLR - MLAC-RBF+LLR",
-                        w(f"{tuning}_mlac_llr", which), w(f"{tuning}_{mix}", which),
-                        "not much better"))  # fmt: skip
-    switch = "best_switch_llr"
-    f2 = [
-        _paired_part(f"{label_of(switch)} - RMAC-LLR (quick), first 50, paired", returns,
-                     greedy_final, switch, "quick_rmac_llr", "first50",
-                     f"at most {START_MARGIN:.0f} worse"),
-        _paired_part(f"{label_of(switch)} - MLAC-LLR (best), last 50, paired", returns,
-                     greedy_final, switch, "best_mlac_llr", "last50",
-                     f"not {END_MARGIN:.0f} worse"),
-    ]  # fmt: skip
+    f1, f2 = f1_parts(returns, greedy_final), f2_parts(returns, greedy_final)
     return [
         Finding(
             "F1",

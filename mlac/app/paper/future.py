@@ -10,12 +10,21 @@ import numpy as np
 from mlac import config as cfg
 from mlac.agents.switch.rule import switching_episode
 from mlac.app import analysis
-from mlac.app.paper.findings import CORRECTION, Finding, tally_line
+from mlac.app.paper.findings import (
+    CORRECTION,
+    Finding,
+    Part,
+    combine,
+    f1_parts,
+    f2_parts,
+    tally_line,
+)
 from mlac.app.paper.study import (
     END_MARGIN,
     FUTURE_CONFIGURATIONS,
     FUTURE_FIGURES,
     SWITCH_FINAL_AIM,
+    TUNED,
     label_of,
     parse,
 )
@@ -91,8 +100,85 @@ def _optimum_gap_lines(table: Mapping[str, Mapping], optimum: float | None) -> l
         f"this study is {label_of(best)}'s ({parse(best)[0]}): {e} over "
         f"{table[best]['finished']} experiments, {gap:.1f} % from J* = {optimum:.2f}; the "
         f"target is {GAP_TARGET:g} % (>= {target:.1f}), the moonshot {GAP_MOONSHOT:g} % "
-        f"(>= {moon:.1f}): {verdict} (judged on the mean, its interval beside it).",
+        f"(>= {moon:.1f}): {verdict} (judged on the mean, its interval beside it)."
+        + _tuned_note(best),
     ]
+
+
+def _tuned_note(name: str) -> str:
+    base, _, variant = name.partition("@")
+    if variant != "tuned":
+        return ""
+    return (
+        f"  It is a tuned configuration, searched on a few of these seeds: its confirmation "
+        f"on 30 fresh seeds is in `runs/tuning/{TUNED[base][0]}/tuning.md`."
+    )
+
+
+def _parts_text(parts: list[Part]) -> str:
+    return "; ".join(f"{p.label}: {p.estimate} ({p.verdict})" for p in parts)
+
+
+def _tuned_lines(
+    returns: Mapping[str, np.ndarray],
+    greedy_final: bool | Mapping[str, bool],
+    table: Mapping[str, Mapping],
+) -> list[str]:
+    """The configurations tuned by ``mlac tune`` (``TUNED``) beside their presets; F1 on the
+    carried-over mix; F2's rule and the aim on switching to the tuned MLAC-LLR."""
+    shown = [n for base in TUNED for n in (base, f"{base}@tuned") if n in table]
+    if not shown:
+        return []
+    lines = [
+        "**The tuned configurations** (`mlac tune`, `mlac.app.paper.TUNED`), each beside its "
+        "preset: means over the experiments with 95 % intervals.  Each tuning searched on "
+        "seeds 0-4 (the MLAC-LLR tuning) or 0-2 (the best mixes) of these 30, so its mean "
+        "here leans its way; the figure to quote is its confirmation on 30 fresh seeds, in "
+        "`runs/tuning/<folder>/tuning.md`.",
+        "",
+        "| configuration | tuning folder | first 50 | last 50 | final greedy |",
+        "|---|---|---:|---:|---:|",
+    ]
+    for name in shown:
+        m = table[name]
+        base, _, variant = name.partition("@")
+        folder = f"`{TUNED[base][0]}`" if variant else "(preset)"
+        cells = [str(m[f"{w}_mean"]) if m.get(f"{w}_mean") is not None else "-"
+                 for w in ("first50", "last50", "final")]  # fmt: skip
+        lines.append(f"| {label_of(name)} ({parse(name)[0]}) | {folder} | {' | '.join(cells)} |")
+    lines.append("")
+    mix_parts = ("rbf+llr", "rbf", "llr")
+    if all(f"{t}_mlac_{x}" in returns for t in ("quick", "best") for x in mix_parts):
+        parts = f1_parts(dict(returns), greedy_final, tuned=False)
+        lines += [
+            f"F1 on the carried-over mix (each role its own Table I row; F1 judges the tuned "
+            f"one): {combine(p.verdict for p in parts)} ({_parts_text(parts)}).",
+            "",
+        ]
+    switch = "best_switch_llr@tuned"
+    if switch in returns and "quick_rmac_llr" in returns and "best_mlac_llr" in returns:
+        parts = f2_parts(dict(returns), greedy_final, switch)
+        lines += [
+            f"F2's rule on {label_of(switch)} (switching to the tuned MLAC-LLR, chosen after "
+            f"F2 was judged): {combine(p.verdict for p in parts)} ({_parts_text(parts)}).",
+            "",
+        ]
+        if "best_mlac_llr@tuned" in returns:
+            end = f2_parts(dict(returns), greedy_final, switch, "best_mlac_llr@tuned")[1]
+            lines += [
+                f"Against the tuned MLAC-LLR it switches to (its own MLAC part): "
+                f"{_parts_text([end])}.",
+                "",
+            ]
+        final = table.get(switch, {}).get("final_mean")
+        if final is not None:
+            reached = "reached" if final.value >= SWITCH_FINAL_AIM else "not reached"
+            lines += [
+                f"Its mean final greedy return: {final}, against the aim >= "
+                f"{SWITCH_FINAL_AIM:.0f}: {reached} (on the mean).",
+                "",
+            ]
+    return lines
 
 
 def future_markdown(
@@ -103,17 +189,21 @@ def future_markdown(
     table: Mapping[str, Mapping],
     manifest: Mapping,
     sticks,
+    greedy_final: bool | Mapping[str, bool] = True,
 ) -> list[str]:
     """The section: F1 and F2 part by part (each at 95 % on its own and under the report's
     one correction), the switching episodes, switching's final return against its aim, the
-    optimum gap and Fig. 3."""
+    tuned configurations beside their presets, the optimum gap and Fig. 3."""
     lines = [
         "## The paper's future work (Section VI)",
         "",
         "Two experiments the paper's conclusion leaves undone, run by the same protocol: the "
         "mixed approximators (the critic and the actor, or RMAC's reference model, of one "
         "kind and the process model of the other, each role with its own row of Table I: "
-        "`rbf+llr` is the paper's suggestion, `llr+rbf` the control), and RMAC→MLAC "
+        "`rbf+llr` is the paper's suggestion, `llr+rbf` the control; the paper's suggestion "
+        "also tuned, as Table I's configurations were, by `mlac tune` for each tuning's "
+        "criterion, marked (tuned): `runs/tuning/pendulum-<algo>-rbf+llr-<tuning>/`; F1 judges "
+        "the tuned mix), and RMAC→MLAC "
         "switching (`mlac.agents.switch`: quick RMAC-LLR's critic, reference and process "
         "models act first; MLAC's actor of the tuning acts from the switch on; the critic "
         "and the process model carry over).  F1 and F2 were stated before they were "
@@ -152,6 +242,7 @@ def future_markdown(
             f">= {SWITCH_FINAL_AIM:.0f}: {reached} (on the mean).",
             "",
         ]
+    lines += _tuned_lines(returns, greedy_final, table)
     lines += [*_optimum_gap_lines(table, sticks.optimum), ""]
     for fig, (title, names) in FUTURE_FIGURES.items():
         shown = ", ".join(f"{label_of(n)} ({parse(n)[0]})" for n in names)

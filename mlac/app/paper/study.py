@@ -27,21 +27,102 @@ FUTURE_COMBINATIONS = (
     ("rmac", "llr+rbf"),
     ("switch", "llr"),
 )
-#: Variants of a future-work configuration, ``<name>@<variant>``: (the configuration, the
-#: fields they set, their label).  Switching's control (a fixed switching episode, the end
-#: of the first-50 window) and its alternative start (the actor from zero at the switch).
-VARIANTS = {
-    "fixed50": (
-        "best_switch_llr",
+#: Configurations of the study tuned by ``mlac tune``, each beside its preset as
+#: ``<name>@tuned``: configuration -> (the committed tuning in ``runs/tuning/``, the best
+#: trial's values, its ``best.toml`` without the tuning's episodes: the study runs 600).
+#: The paper's method tuned every configuration, so F1 judges the paper's suggested mix, RBF
+#: actor (or reference model) and critic with an LLR process model, tuned for each tuning's
+#: criterion (quick: the first 50 episodes' mean, best: the last 50's; the space beside each,
+#: ``runs/tuning/pendulum-<algo>-rbf+llr.toml``); the reverse mixes (the controls) keep
+#: their carried-over rows.  Best MLAC-LLR tuned for the final return (issue 22's tuning,
+#: searched on seeds 0-4 of these 30), and switching to it (the switch's shared critic,
+#: discount and exploration take its values too, so its RMAC phase changes): measured after
+#: F2, beside it, not in its place.
+TUNED: dict[str, tuple[str, dict[str, object]]] = {
+    "quick_mlac_rbf+llr": (
+        "pendulum-mlac-rbf+llr-quick",
+        {
+            "actor.learning_rate": 0.2532417050584347,
+            "actor.centres": (10, 20),
+            "actor.isect": 0.7,
+            "agent.zero_gradient_near_bounds": True,
+            "critic.learning_rate": 0.3848118278738477,
+            "critic.centres": (10, 10),
+            "critic.isect": 0.5,
+            "process.memory_size": 452,
+            "process.neighbours": 9,
+        },
+    ),
+    "best_mlac_rbf+llr": (
+        "pendulum-mlac-rbf+llr-best",
+        {
+            "actor.learning_rate": 0.0926220546240629,
+            "actor.centres": (10, 15),
+            "actor.isect": 0.7,
+            "agent.zero_gradient_near_bounds": True,
+            "critic.learning_rate": 0.24469481237022225,
+            "critic.centres": (10, 10),
+            "critic.isect": 0.5,
+            "process.memory_size": 473,
+            "process.neighbours": 14,
+        },
+    ),
+    "quick_rmac_rbf+llr": (
+        "pendulum-rmac-rbf+llr-quick",
+        {
+            "critic.learning_rate": 0.5846168400693642,
+            "critic.centres": (15, 10),
+            "critic.isect": 0.5,
+            "process.memory_size": 97,
+            "process.neighbours": 12,
+            "reference.learning_rate": 0.9732749882574088,
+            "reference.centres": (10, 10),
+            "reference.isect": 0.7,
+        },
+    ),
+    "best_mlac_llr": (
+        "pendulum-mlac-llr-best",
+        {
+            "actor.learning_rate": 0.08111949384209204,
+            "actor.neighbours": 28,
+            "actor.memory_size": 4011,
+            "agent.gamma": 0.9770179213203393,
+            "agent.exploration.sigma": 0.6876742782427666,
+            "critic.learning_rate": 0.5360850145940981,
+            "critic.neighbours": 13,
+            "critic.lam": 0.5656079219244003,
+        },
+    ),
+    "best_switch_llr": (
+        "pendulum-mlac-llr-best",
+        {
+            "actor.learning_rate": 0.08111949384209204,
+            "actor.neighbours": 28,
+            "actor.memory_size": 4011,
+            "agent.gamma": 0.9770179213203393,
+            "agent.exploration.sigma": 0.6876742782427666,
+            "critic.learning_rate": 0.5360850145940981,
+            "critic.neighbours": 13,
+            "critic.lam": 0.5656079219244003,
+        },
+    ),
+}
+#: Variants of a future-work configuration by name, ``<name>@<variant>``: (the fields they
+#: set, their label).  Switching's control (a fixed switching episode, the end of the
+#: first-50 window) and its alternative start (the actor from zero at the switch); each
+#: tuned configuration (``TUNED``) beside its preset.
+VARIANTS: dict[str, tuple[dict[str, object], str]] = {
+    "best_switch_llr@fixed50": (
         {"agent.switch_rule": "episode", "agent.switch_episode": 50},
         "switch at episode 50",
     ),
-    "zero": ("best_switch_llr", {"agent.actor_start": "zero"}, "actor from zero"),
+    "best_switch_llr@zero": ({"agent.actor_start": "zero"}, "actor from zero"),
+    **{f"{base}@tuned": (fields, "tuned") for base, (_, fields) in TUNED.items()},
 }
 #: The future work's configurations by name: each combination in both tunings, then the
 #: variants.
 FUTURE_CONFIGURATIONS = tuple(f"{t}_{a}_{x}" for t in TUNINGS for a, x in FUTURE_COMBINATIONS) + (
-    tuple(f"{base}@{variant}" for variant, (base, _, _) in VARIANTS.items())
+    tuple(VARIANTS)
 )
 
 #: The paper's protocol: experiments per configuration and episodes per experiment.
@@ -75,15 +156,22 @@ TUNING_TEXT = {
 FUTURE_FIGURES = {
     "fig3a": (
         "mixed approximators (MLAC), tuned for best final performance",
-        ("best_mlac_rbf", "best_mlac_llr", "best_mlac_rbf+llr", "best_mlac_llr+rbf"),
+        (
+            "best_mlac_rbf",
+            "best_mlac_llr",
+            "best_mlac_rbf+llr",
+            *(n for n in VARIANTS if n.startswith("best_mlac_rbf+llr@")),
+            "best_mlac_llr+rbf",
+        ),
     ),
     "fig3b": (
         "RMAC→MLAC switching",
         (
             "quick_rmac_llr",
             "best_mlac_llr",
+            *(n for n in VARIANTS if n.startswith("best_mlac_llr@")),
             "best_switch_llr",
-            *(f"{base}@{variant}" for variant, (base, _, _) in VARIANTS.items()),
+            *(n for n in VARIANTS if n.startswith("best_switch_llr@")),
         ),
     ),
 }
@@ -110,8 +198,7 @@ def parse(configuration: str) -> tuple[str, str, str]:
 
 def variant_fields(configuration: str) -> dict[str, object]:
     """The fields a variant's name sets (``VARIANTS``); none for a plain name."""
-    variant = configuration.partition("@")[2]
-    return dict(VARIANTS[variant][1]) if variant else {}
+    return dict(VARIANTS[configuration][0]) if "@" in configuration else {}
 
 
 def label(algo: str, approx: str) -> str:
@@ -122,9 +209,8 @@ def label(algo: str, approx: str) -> str:
 def label_of(configuration: str) -> str:
     """The label of a configuration's name: "quick_mlac_llr" -> "MLAC-LLR"; a variant's
     with its own in brackets: "RMAC→MLAC-LLR (switch at episode 50)"."""
-    variant = configuration.partition("@")[2]
     text = label(*parse(configuration)[1:])
-    return f"{text} ({VARIANTS[variant][2]})" if variant else text
+    return f"{text} ({VARIANTS[configuration][1]})" if "@" in configuration else text
 
 
 def names(tunings=TUNINGS, combinations=COMBINATIONS) -> list[str]:
