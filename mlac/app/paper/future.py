@@ -132,7 +132,7 @@ def _tuned_lines(
     lines = [
         "**The tuned configurations** (`mlac tune`, `mlac.app.paper.TUNED`), each beside its "
         "preset: means over the experiments with 95 % intervals.  Each tuning searched on "
-        "seeds 0-4 (the MLAC-LLR tuning) or 0-2 (the best mixes) of these 30, so its mean "
+        "the first few of these 30 seeds (0-4, or 0-2: its `tuning.md` says), so its mean "
         "here leans its way; the figure to quote is its confirmation on 30 fresh seeds, in "
         "`runs/tuning/<folder>/tuning.md`.",
         "",
