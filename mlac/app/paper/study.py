@@ -33,11 +33,12 @@ FUTURE_COMBINATIONS = (
 #: The paper's method tuned every configuration, so F1 judges the paper's suggested mix, RBF
 #: actor (or reference model) and critic with an LLR process model, tuned for each tuning's
 #: criterion (quick: the first 50 episodes' mean, best: the last 50's; the space beside each,
-#: ``runs/tuning/pendulum-<algo>-rbf+llr.toml``); the reverse mixes (the controls) keep
-#: their carried-over rows.  Best MLAC-LLR tuned for the final return (issue 22's tuning,
-#: searched on seeds 0-4 of these 30), and switching to it (the switch's shared critic,
-#: discount and exploration take its values too, so its RMAC phase changes): measured after
-#: F2, beside it, not in its place.
+#: ``runs/tuning/pendulum-<algo>-rbf+llr.toml``); the reverse mixes (the controls) tuned
+#: quick the same way.  RMAC's suggested mix tuned best showed no gain on fresh seeds
+#: (``runs/tuning/pendulum-rmac-rbf+llr-best``), so it has no entry.  Best MLAC-LLR tuned
+#: for the final return (issue 22's tuning, searched on seeds 0-4 of these 30), and
+#: switching to it (the switch's shared critic, discount and exploration take its values
+#: too, so its RMAC phase changes): measured after F2, beside it, not in its place.
 TUNED: dict[str, tuple[str, dict[str, object]]] = {
     "quick_mlac_rbf+llr": (
         "pendulum-mlac-rbf+llr-quick",
@@ -78,6 +79,31 @@ TUNED: dict[str, tuple[str, dict[str, object]]] = {
             "reference.learning_rate": 0.9732749882574088,
             "reference.centres": (10, 10),
             "reference.isect": 0.7,
+        },
+    ),
+    "quick_mlac_llr+rbf": (
+        "pendulum-mlac-llr+rbf-quick",
+        {
+            "actor.learning_rate": 0.16426169822060613,
+            "actor.neighbours": 32,
+            "agent.zero_gradient_near_bounds": False,
+            "critic.learning_rate": 0.2332659104366814,
+            "critic.neighbours": 25,
+            "process.learning_rate": 0.8364990549793626,
+            "process.centres": (15, 10, 5),
+            "process.isect": 0.5,
+        },
+    ),
+    "quick_rmac_llr+rbf": (
+        "pendulum-rmac-llr+rbf-quick",
+        {
+            "critic.learning_rate": 0.29218825584436314,
+            "critic.neighbours": 28,
+            "process.learning_rate": 0.9028231283755656,
+            "process.centres": (15, 10, 10),
+            "process.isect": 0.7,
+            "reference.learning_rate": 0.3821844861620206,
+            "reference.neighbours": 22,
         },
     ),
     "best_mlac_llr": (
