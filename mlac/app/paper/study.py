@@ -27,6 +27,20 @@ FUTURE_COMBINATIONS = (
     ("rmac", "llr+rbf"),
     ("switch", "llr"),
 )
+#: Best MLAC-LLR tuned for the final return (issue 22's tuning) and its best trial's values.
+_MLAC_LLR_TUNED = (
+    "pendulum-mlac-llr-best",
+    {
+        "actor.learning_rate": 0.08111949384209204,
+        "actor.neighbours": 28,
+        "actor.memory_size": 4011,
+        "agent.gamma": 0.9770179213203393,
+        "agent.exploration.sigma": 0.6876742782427666,
+        "critic.learning_rate": 0.5360850145940981,
+        "critic.neighbours": 13,
+        "critic.lam": 0.5656079219244003,
+    },
+)
 #: Configurations of the study tuned by ``mlac tune``, each beside its preset as
 #: ``<name>@tuned``: configuration -> (the committed tuning in ``runs/tuning/``, the best
 #: trial's values, its ``best.toml`` without the tuning's episodes: the study runs 600).
@@ -106,32 +120,8 @@ TUNED: dict[str, tuple[str, dict[str, object]]] = {
             "reference.neighbours": 22,
         },
     ),
-    "best_mlac_llr": (
-        "pendulum-mlac-llr-best",
-        {
-            "actor.learning_rate": 0.08111949384209204,
-            "actor.neighbours": 28,
-            "actor.memory_size": 4011,
-            "agent.gamma": 0.9770179213203393,
-            "agent.exploration.sigma": 0.6876742782427666,
-            "critic.learning_rate": 0.5360850145940981,
-            "critic.neighbours": 13,
-            "critic.lam": 0.5656079219244003,
-        },
-    ),
-    "best_switch_llr": (
-        "pendulum-mlac-llr-best",
-        {
-            "actor.learning_rate": 0.08111949384209204,
-            "actor.neighbours": 28,
-            "actor.memory_size": 4011,
-            "agent.gamma": 0.9770179213203393,
-            "agent.exploration.sigma": 0.6876742782427666,
-            "critic.learning_rate": 0.5360850145940981,
-            "critic.neighbours": 13,
-            "critic.lam": 0.5656079219244003,
-        },
-    ),
+    "best_mlac_llr": _MLAC_LLR_TUNED,
+    "best_switch_llr": _MLAC_LLR_TUNED,  # switching to the tuned MLAC-LLR
 }
 #: Variants of a future-work configuration by name, ``<name>@<variant>``: (the fields they
 #: set, their label).  Switching's control (a fixed switching episode, the end of the
