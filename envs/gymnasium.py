@@ -16,18 +16,18 @@ name (``envs.make``, with ``envs.ActionRepeat`` where ``action_repeat`` > 1):
   episode's last step ``terminated`` where its discount is 0 (a terminal state), else
   ``truncated`` (the time limit); ``info`` holds the step's ``discount``.
 
-Seeds: a dm_env task draws its initial states from the random state it was built with
-(``task_kwargs["random"]``, an int seed or a ``numpy.random.RandomState``; none: seeded by the
-operating system), so **the seed to give is ``task_kwargs["random"]``**.  ``reset(seed=s)``
-re-creates nothing: it seeds only Gymnasium's own ``np_random`` (which this view does not use)
-and leaves the task's random state as it is.  Stable-Baselines3 passes its ``seed`` to the
-first ``reset`` of its environment; with this view that seed changes nothing of the task, so a
-learner's initial states are those of ``task_kwargs["random"]`` alone, as they are for mlac's
-learners (``mlac.app.tasks.task_seed``, ``evaluation_seed``).  Hence Gymnasium's
-``check_env`` passes for tasks with a fixed initial state (this package's pendulum and
-cart-pole) and fails its step-determinism check ("Deterministic step observations are not
-equivalent for the same seed and action") on tasks with random initial states (the dm-control
-suite's), by this design.
+Seeds: a dm_env task draws its initial states from its random state (``task.random``, a
+``numpy.random.RandomState`` made from ``task_kwargs["random"]``: an int seed, a RandomState,
+or none: seeded by the operating system).  ``reset(seed=s)`` seeds that random state with
+``s`` (and Gymnasium's own ``np_random``), as Gymnasium's API asks: the episode it starts,
+and every later one until the next seed, is the one a task built with
+``task_kwargs={"random": s}`` starts with, and ``reset(seed=s)`` twice gives the same
+observation.  ``reset()`` without a seed draws on from the random state as it is, so
+``task_kwargs["random"]`` alone still seeds a view that is never given a seed (mlac's own
+learners seed their tasks that way: ``mlac.app.tasks.task_seed``, ``evaluation_seed``).
+Stable-Baselines3 passes its ``seed`` to the first ``reset``, which then decides the initial
+states.  Gymnasium's ``check_env`` passes on every task of the benchmark
+(``tests/envs/test_gymnasium.py``).
 
 With a CUDA build of torch (which brings Triton), a program that learns on this view with
 torch must either set ``MUJOCO_GL=disable`` before it imports ``envs`` (physics needs no
@@ -65,8 +65,8 @@ def make(
     Args:
       name: An environment name of ``envs.make``: ``DOMAIN/TASK``, ``dm_control:DOMAIN/TASK``
         or ``mjcf:PATH``.
-      task_kwargs: Keyword arguments of the task; ``random`` seeds its initial states (the
-        module's docstring: ``reset(seed=...)`` does not).
+      task_kwargs: Keyword arguments of the task; ``random`` seeds its initial states until
+        ``reset(seed=...)`` seeds them anew (the module's docstring).
       environment_kwargs: Keyword arguments of the environment.
       action_repeat: Control steps per action, >= 1.
 
@@ -128,9 +128,20 @@ class DmEnvView(gymnasium.Env):
     def reset(
         self, *, seed: int | None = None, options: dict | None = None
     ) -> tuple[np.ndarray, dict]:
-        """A new episode: ``(observation, {})``.  ``seed`` seeds Gymnasium's ``np_random``
-        only, not the task (the module's docstring); ``options`` are ignored."""
+        """A new episode: ``(observation, {})``.  ``seed`` (0 <= seed < 2**32) seeds the
+        task's random state, and Gymnasium's ``np_random`` (the module's docstring);
+        ``options`` are ignored.
+
+        Raises:
+          ValueError: For a seed outside [0, 2**32), which a RandomState does not take.
+        """
         super().reset(seed=seed)
+        if seed is not None:
+            if not 0 <= int(seed) < 2**32:
+                raise ValueError(f"{self.name}: seed must be in [0, 2**32), got {seed!r}")
+            random = getattr(getattr(self.environment, "task", None), "random", None)
+            if random is not None:  # a dm-control task's RandomState, seeded in place
+                random.seed(int(seed))
         timestep = self.environment.reset()
         self._needs_reset = False
         return self._observation(timestep), {}

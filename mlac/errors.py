@@ -1,5 +1,7 @@
 """The errors the algorithms raise for a bad configuration and for a diverged experiment, and
-the executors' for workers lost."""
+the executors' for workers lost, and the interruption of a command."""
+
+import signal
 
 
 class ConfigError(ValueError):
@@ -17,3 +19,19 @@ class NonFiniteError(DivergenceError, ValueError):
 
 class WorkersLost(RuntimeError):
     """An experiment's workers died more often than the scheduler retries it."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) or SIGTERM, raised in the main thread by ``mlac``'s signal handlers.
+
+    A runner the interruption passes through may say what it keeps (a plain
+    ``KeyboardInterrupt`` takes the same attributes): ``finished``, the experiments this call
+    finished; ``kept``, what is kept, in words (``mlac.app.cli`` prints it).
+
+    Attributes:
+      signum: The signal.
+    """
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum

@@ -6,26 +6,48 @@ Commands: ``train``, ``reproduce``, ``benchmark``, ``tune``, ``sweep``, ``sensit
 ``ValueError`` for what a user can fix (``ConfigError``, ``SweepError``, ``StudyError``,
 ``RunFolderError``, ``RenderError``, ``TuneError``, ``SpaceError``, ``SchedulerUnreachable``,
 an environment that cannot be built), printed as one line with exit status 2; ``WorkersLost``
-exits 1; Ctrl-C and SIGTERM exit 130, the runners keeping every result finished before.
+exits 1; Ctrl-C exits 130 and SIGTERM 143, the runners keeping every result finished before
+and the last line saying what was kept and the command that resumes.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 
 class UsageError(ValueError):
     """A user error the CLI itself finds: printed as one line, exit status 2."""
 
 
+#: Where the commands write when ``--out`` is not given (``mlac train``: ``runs/train``): a
+#: folder git ignores, so that no default run meets the results committed in ``runs/``,
+#: which only an explicit ``--out`` writes.
+LOCAL = "runs/local"
+
+
 # ----------------------------------------------------------------------------- commands
+
+
+@contextlib.contextmanager
+def _keeps(out) -> Iterator[None]:
+    """An interruption inside says that the experiments finished so far are kept in ``out``
+    (unless a runner said what it keeps): the last line of an interrupted command."""
+    try:
+        yield
+    except KeyboardInterrupt as e:
+        if not getattr(e, "kept", ""):
+            finished = getattr(e, "finished", None)
+            by = f" ({finished} by this call)" if finished is not None else ""
+            e.kept = f"every experiment finished{by} is kept in {out}"
+        raise
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -34,7 +56,7 @@ def _train(args: argparse.Namespace) -> int:
 
     config = _configure(args)
     seeds = [args.seed] if args.seed is not None else list(range(args.seeds))
-    out = args.out or run_folder(config, args.tuning)
+    out = args.out or run_folder(config, args.tuning, config_file=args.config)
     result = train(
         config,
         seeds,
@@ -92,11 +114,12 @@ def _reproduce(args: argparse.Namespace) -> int:
     from mlac.app.reproduce import reproduce
 
     tunings = list(paper.TUNINGS) if args.tuning == "both" else [args.tuning]
-    result, report = reproduce(
+    with _keeps(args.out):
+        result, report = reproduce(
         args.out, tunings, args.experiments, args.episodes, args.reference,
-        workers=args.workers, force=args.force, progress=not args.quiet,
-        overrides=args.set or (), scheduler=args.scheduler, future_work=args.future_work,
-    )  # fmt: skip
+            workers=args.workers, force=args.force, progress=not args.quiet,
+            overrides=args.set or (), scheduler=args.scheduler, future_work=args.future_work,
+        )  # fmt: skip
     diverged = [(n, e) for n, seeds in result.errors.items() for e in seeds.values()]
     for name, error in diverged:
         print(f"mlac: {name}: {error} (counted in the report)", file=sys.stderr)
@@ -119,31 +142,33 @@ def _benchmark(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps < 1:
         raise UsageError(f"--steps must be >= 1, got {args.steps}")
     out = args.out or default_benchmark_out(args.steps, args.rules)
-    run.run_benchmark(
-        chosen,
-        learners,
-        out,
-        steps=args.steps,
-        experiments=args.experiments,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        force=args.force,
-        progress=not args.quiet,
-        rules=defaults.RULE_SETS[args.rules],
-    )
+    with _keeps(out):
+        run.run_benchmark(
+            chosen,
+            learners,
+            out,
+            steps=args.steps,
+            experiments=args.experiments,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            force=args.force,
+            progress=not args.quiet,
+            rules=defaults.RULE_SETS[args.rules],
+        )
     command = " ".join(["mlac benchmark", *sys.argv[2:]]) if sys.argv[1:2] == ["benchmark"] else ""
     print(f"report: {report.write_report(out, command or 'mlac benchmark')}")
     return 0
 
 
 def default_benchmark_out(steps: int | None, rules: str) -> str:
-    """``mlac benchmark``'s folder when ``--out`` is not given: ``runs/benchmark`` for the
-    default budgets and rules (the committed run), else a folder of their own, so that a smoke
-    run (``--steps 2000``) or another rule set never meets the committed results:
-    ``runs/benchmark-steps2000``, ``runs/benchmark-rules/no-memory``,
-    ``runs/benchmark-rules/no-memory-steps2000``."""
-    folder = "runs/benchmark" if rules == "default" else f"runs/benchmark-rules/{rules}"
-    return folder if steps is None else f"{folder}-steps{steps}"
+    """``mlac benchmark``'s folder when ``--out`` is not given, under ``LOCAL`` (git ignores
+    it: the committed run, ``runs/benchmark``, is written only by ``--out runs/benchmark``):
+    ``runs/local/benchmark`` for the default budgets and rules, else a folder of their own,
+    so that a smoke run (``--steps 2000``) or another rule set never meets a full run's
+    cells: ``runs/local/benchmark-steps2000``, ``runs/local/benchmark-rules/no-memory``,
+    ``runs/local/benchmark-rules/no-memory-steps2000``."""
+    folder = "benchmark" if rules == "default" else f"benchmark-rules/{rules}"
+    return f"{LOCAL}/{folder}" if steps is None else f"{LOCAL}/{folder}-steps{steps}"
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -186,7 +211,7 @@ def _tune(args: argparse.Namespace) -> int:
         confirm=args.confirm,
         seed=args.seed,
     )
-    out = Path(args.out or Path("runs/tuning") / f"{env_folder(base.env)}-{args.algo}-"
+    out = Path(args.out or Path(LOCAL, "tuning") / f"{env_folder(base.env)}-{args.algo}-"
                f"{args.approx}")  # fmt: skip
     result = search.tune(
         request, out, args.storage, args.study, args.workers, args.scheduler, not args.quiet
@@ -220,7 +245,7 @@ def _sweep(args: argparse.Namespace) -> int:
         raise UsageError("give --grid FILE.toml (a sweep to run) or --out DIR (one to plot)")
     if args.grid is not None:
         grid = sw.load_grid(args.grid)
-        out = Path(args.out or f"runs/sweeps/{Path(args.grid).stem}")
+        out = Path(args.out or f"{LOCAL}/sweeps/{Path(args.grid).stem}")
     else:  # the results on disk, nothing run
         out = Path(args.out)
         grid, _ = sw.load_sweep(out)
@@ -254,7 +279,9 @@ def _sensitivity(args: argparse.Namespace) -> int:
         args.algo, args.approx, args.tuning, fixed, args.episodes, args.params or (), args.factors
     )
     config = sw.base_config(sweep, args.episodes)
-    out = Path(args.out or run_folder(config, args.tuning, "runs/sensitivity"))
+    out = Path(
+        args.out or run_folder(config, args.tuning, f"{LOCAL}/sensitivity", args.config)
+    )
     result = _run_points(args, sweep, out)
     _report_divergences(result)
     table, plot = ranking.write_sensitivity(result, out)
@@ -265,16 +292,17 @@ def _sensitivity(args: argparse.Namespace) -> int:
 def _run_points(args: argparse.Namespace, sweep, out):
     from mlac.app.sweep import run_sweep
 
-    result = run_sweep(
-        sweep,
-        out,
-        args.experiments,
-        args.episodes,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        force=args.force,
-        progress=not args.quiet,
-    )
+    with _keeps(out):
+        result = run_sweep(
+            sweep,
+            out,
+            args.experiments,
+            args.episodes,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            force=args.force,
+            progress=not args.quiet,
+        )
     print(
         f"{result.ran} experiment(s) run in {result.wall_time / 60:.1f} min; "
         f"{len(result.returns)} of {len(result.points)} point(s) complete"
@@ -312,7 +340,7 @@ def _render(args: argparse.Namespace) -> int:
             " (the switching agent's first MLAC episode)" if episode == "switch" else ""
         )
     ret, duration = video.trajectory.episode_return, video.trajectory.duration
-    print(f"wrote {video.path}: {what}, return {ret!r} over {duration:.2f} s")
+    print(f"wrote {video.path}: seed {video.seed}'s {what}, return {ret!r} over {duration:.2f} s")
     return 0
 
 
@@ -437,8 +465,18 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: What every ``--set`` help says of its values.
+SET_VALUES = (
+    "; repeatable. VALUE is read as TOML (0.3, [10, 5], true, \"down\"); anything else is "
+    "taken as a plain string (down: no quotes needed). A name inside a table sets that key and "
+    "keeps the others (task_kwargs.keyframe=down, then task_kwargs.time_limit=8 gives both)"
+)
+
+
 def _set_option(parser: argparse.ArgumentParser, help: str) -> None:
-    parser.add_argument("--set", action="append", type=_assignment, metavar="NAME=VALUE", help=help)
+    parser.add_argument(
+        "--set", action="append", type=_assignment, metavar="NAME=VALUE", help=help + SET_VALUES
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -470,7 +508,8 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"output folder (default {RUN_FOLDER}, from the resolved configuration: ENV the "
         "environment, e.g. pendulum-swingup, dm_control-cartpole-balance or the model file's "
         "name; APPROX the approximator kind of its roles, e.g. llr, or rbf+llr where they "
-        "differ). A rerun of the same configuration resumes it",
+        "differ; CONFIG the --config file's name, e.g. -best for best.toml). A rerun of the "
+        "same configuration resumes it",
     )
     train.add_argument(
         "--force", action="store_true", help="replace an earlier run in --out, not resume it"
@@ -497,7 +536,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--tuning", default="both", choices=[*TUNINGS, "both"])
     rep.add_argument("--experiments", type=_count, default=30, help="per configuration (30)")
     rep.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
-    rep.add_argument("--out", default="runs/paper", help="output folder (runs/paper)")
+    rep.add_argument(
+        "--out",
+        default=f"{LOCAL}/paper",
+        help=f"output folder ({LOCAL}/paper; the committed study: --out runs/paper)",
+    )
     _set_option(rep, "set a field, by its dotted name, in every configuration that has it")
     _executor_options(rep)
     rep.add_argument("--force", action="store_true", help="discard results of other configs")
@@ -544,8 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--experiments", type=_count, default=10, help="seeds per cell (10)")
     ben.add_argument(
         "--out",
-        help="output folder (runs/benchmark; with --steps N runs/benchmark-stepsN, with --rules "
-        "NAME runs/benchmark-rules/NAME[-stepsN])",
+        help=f"output folder ({LOCAL}/benchmark; with --steps N {LOCAL}/benchmark-stepsN, with "
+        f"--rules NAME {LOCAL}/benchmark-rules/NAME[-stepsN]; the committed run: --out "
+        "runs/benchmark)",
     )
     ben.add_argument(
         "--force", action="store_true", help="recompute cells stored for other configurations"
@@ -596,7 +640,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tun.add_argument("--seed", type=_seed, default=0, help="the sampler's seed (0)")
     _executor_options(tun)
-    tun.add_argument("--out", help="output folder (default runs/tuning/ENV-ALGO-APPROX)")
+    tun.add_argument("--out", help=f"output folder (default {LOCAL}/tuning/ENV-ALGO-APPROX)")
     tun.add_argument("--quiet", action="store_true", help="no progress bar")
     tun.set_defaults(func=_tune)
 
@@ -604,7 +648,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--grid", metavar="FILE.toml", help="the grid file (algo, approx, [grid])")
     swp.add_argument("--experiments", type=_count, default=30, help="per grid point (30)")
     swp.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
-    swp.add_argument("--out", help="output folder (default runs/sweeps/GRID-FILE-NAME)")
+    swp.add_argument("--out", help=f"output folder (default {LOCAL}/sweeps/GRID-FILE-NAME)")
     swp.add_argument("--force", action="store_true", help="discard another sweep's results")
     swp.add_argument(
         "--plot", nargs=2, metavar=("A", "B"), help="a heat-map over two grid parameters"
@@ -637,7 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
     sen.add_argument("--experiments", type=_count, default=30, help="per point (30)")
     sen.add_argument("--episodes", type=_count, default=600, help="per experiment (600)")
     sen.add_argument(
-        "--out", help="output folder (default runs/sensitivity/ENV/ALGO-APPROX-TUNING)"
+        "--out", help=f"output folder (default {LOCAL}/sensitivity/ENV/ALGO-APPROX-TUNING)"
     )
     sen.add_argument("--force", action="store_true", help="discard another study's results")
     _executor_options(sen)
@@ -646,7 +690,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     ren = sub.add_parser("render", help="video of an episode of a saved agent")
     ren.add_argument("--agent", required=True, help="agent-seed<S>.npz, or a run folder")
-    ren.add_argument("--out", default="swingup.mp4", help="output .mp4 or .gif (swingup.mp4)")
+    ren.add_argument(
+        "--out",
+        help="output .mp4 or .gif (default: beside the agent file, agent-seed<S>.mp4, or "
+        "agent-seed<S>-episode<N>.mp4 with --episode)",
+    )
     ren.add_argument(
         "--camera", help="camera name (default: 'fixed', else the model's first, else free)"
     )
@@ -688,10 +736,55 @@ def build_parser() -> argparse.ArgumentParser:
 # ----------------------------------------------------------------------------- entry point
 
 
-def _terminate(signum, frame) -> None:
-    """SIGTERM ends the command as Ctrl-C does: the executor's workers are closed and the
-    results written so far stay."""
-    raise KeyboardInterrupt
+class _Signals:
+    """``mlac``'s handlers of SIGINT (Ctrl-C) and SIGTERM, installed for one command: the
+    first signal raises ``Interrupted`` in the main thread, so that the runners keep every
+    result finished before, stop their workers and say what they kept; a second, while they
+    do, is ignored (stopping takes at most the running episode), also after the command
+    returned, while the process ends; a third ends the process at once, with the same exit
+    status."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.previous: dict[int, object] = {}
+
+    def __enter__(self) -> _Signals:
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self.previous[signum] = signal.signal(signum, self.handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.count:  # interrupted: a signal that follows, while the process ends, counts
+            return
+        for signum, handler in self.previous.items():
+            signal.signal(signum, handler)
+
+    def handle(self, signum, frame) -> None:
+        from mlac.errors import Interrupted
+
+        self.count += 1
+        if self.count == 1:
+            raise Interrupted(signum)
+        if self.count >= 3:
+            print(f"mlac: stopped at once by {_signal_name(signum)}", file=sys.stderr)
+            sys.stderr.flush()
+            os._exit(128 + signum)
+
+
+def _signal_name(signum: int) -> str:
+    return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+
+
+def interruption_line(error: KeyboardInterrupt, command: str) -> str:
+    """The one line an interrupted command ends with: what stopped it, what it kept (a
+    runner's ``kept``), and the command that resumes it."""
+    signum = getattr(error, "signum", signal.SIGINT)
+    line = f"mlac: interrupted by {_signal_name(signum)}"
+    kept = getattr(error, "kept", "")
+    if not kept:
+        return f"{line}; nothing was written that a rerun needs"
+    return f"{line}; {kept}; the same command resumes: {command}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -699,29 +792,30 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     The one place errors become messages: argparse's usage errors (status 2, as argparse
     prints them), a ``ValueError`` from the package -- a user error -- as one line, status
-    2; ``WorkersLost`` as one line, status 1; an interruption (Ctrl-C, SIGTERM) status 130.
-    ``MLAC_TRACEBACK=1`` in the environment shows the traceback of a user error instead.
+    2; ``WorkersLost`` as one line, status 1; an interruption, Ctrl-C or SIGTERM, as one
+    line saying what was kept and the command that resumes, status 130 (SIGINT) or 143
+    (SIGTERM).  ``MLAC_TRACEBACK=1`` in the environment shows the traceback of a user error
+    instead.
     """
+    import shlex
+
     from mlac.errors import WorkersLost
 
-    main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
-    try:
-        args = build_parser().parse_args(argv)
-        return args.func(args)
-    except SystemExit as e:  # argparse: --help, or a usage error it has printed
-        return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
-    except KeyboardInterrupt:
-        print("mlac: interrupted", file=sys.stderr)
-        return 130
-    except (ValueError, WorkersLost) as e:
-        if os.environ.get("MLAC_TRACEBACK"):
-            raise
-        print(f"mlac: error: {e}", file=sys.stderr)
-        return 1 if isinstance(e, WorkersLost) else 2
-    finally:
-        if main_thread:
-            signal.signal(signal.SIGTERM, previous)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    with _Signals():
+        try:
+            args = build_parser().parse_args(argv)
+            return args.func(args)
+        except SystemExit as e:  # argparse: --help, or a usage error it has printed
+            return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
+        except KeyboardInterrupt as e:
+            print(interruption_line(e, shlex.join(["mlac", *argv])), file=sys.stderr)
+            return 128 + getattr(e, "signum", signal.SIGINT)
+        except (ValueError, WorkersLost) as e:
+            if os.environ.get("MLAC_TRACEBACK"):
+                raise
+            print(f"mlac: error: {e}", file=sys.stderr)
+            return 1 if isinstance(e, WorkersLost) else 2
 
 
 if __name__ == "__main__":

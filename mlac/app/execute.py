@@ -32,6 +32,7 @@ import contextlib
 import logging
 import os
 import queue
+import signal
 import sys
 import threading
 import time
@@ -311,15 +312,19 @@ class DaskExecutor(Executor):
         self.cluster = None
         if scheduler is None:
             self.workers = workers or os.cpu_count() or 1
-            self.cluster = LocalCluster(
-                n_workers=self.workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",
-                silence_logs=logging.ERROR,
-            )
+            with _spawning_without_interrupts():
+                self.cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )
             try:
                 self.client = Client(self.cluster)
+                from mlac.app.dask_worker import IgnoreInterrupts
+
+                self.client.register_plugin(IgnoreInterrupts())
             except BaseException:
                 self.cluster.close()
                 raise
@@ -384,6 +389,22 @@ class DaskExecutor(Executor):
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+@contextlib.contextmanager
+def _spawning_without_interrupts() -> Iterator[None]:
+    """SIGINT ignored while a local cluster starts its worker processes, which inherit that
+    (``mlac.app.dask_worker``: Ctrl-C signals the terminal's whole process group, and a
+    worker would print its own traceback; a worker the nanny restarts later ignores it from
+    its plugin).  A Ctrl-C in these seconds is lost: the next one stops the command."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def quiet() -> None:
@@ -473,14 +494,20 @@ def run_jobs(
     """Runs ``jobs`` (costlier first) on the executor ``executor`` picks (or ``connected``,
     one opened before) and hands each output to ``on_result`` (in this process) as it
     arrives; returns the executor used (closed).  An error in a job stops the run with that
-    error; the outputs handed over before it stay handed over."""
+    error; the outputs handed over before it stay handed over (an interruption carries their
+    number as ``finished``)."""
     jobs = sorted(jobs, key=lambda job: -job.cost)
     total = sum(job.config["episodes"] for job in jobs)
     bar = Progress(total, stream, enabled=progress and bool(jobs))
+    finished = 0
     try:
         with connected or executor(len(jobs), workers, scheduler) as chosen:
             for job, output in chosen.map(jobs, bar):
                 on_result(job, output)
+                finished += 1
+    except KeyboardInterrupt as e:  # the command says what it kept (``mlac.errors``)
+        e.finished = finished
+        raise
     finally:
         bar.close()
     return chosen
@@ -621,8 +648,14 @@ class _ThreadStream(Stream):
             self._events.put(Done(job, output))
 
     def close(self) -> None:
+        """Stops the running job at the end of its episode and waits for the thread: an
+        interpreter that exits while the thread is inside MuJoCo or a numba kernel can crash
+        (a segmentation fault), so the thread never outlives the stream."""
         self._closing = True
         self._jobs.put(None)
+        while self._thread.is_alive():
+            with contextlib.suppress(KeyboardInterrupt):  # stopping already: wait
+                self._thread.join()
 
 
 class _DaskStream(Stream):

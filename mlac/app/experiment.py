@@ -261,7 +261,7 @@ def load_agent(
 
 
 def agent_file(path: str | Path) -> Path:
-    """An agent file, or a run folder's first one (``agent-seed<S>.npz``, by name).
+    """An agent file, or a run folder's first one (``agent-seed<S>.npz``, the lowest S).
 
     Raises:
       ValueError: For a folder without agent files.
@@ -269,7 +269,12 @@ def agent_file(path: str | Path) -> Path:
     path = Path(path)
     if not path.is_dir():
         return path
-    found = sorted(path.glob("agent-seed*.npz"))
+
+    def seed(file: Path) -> int:  # agent-seed3, agent-seed-03: 3
+        digits = file.stem[len("agent-seed") :].lstrip("-")
+        return int(digits) if digits.isdigit() else -1
+
+    found = sorted(path.glob("agent-seed*.npz"), key=lambda file: (seed(file), file.name))
     if not found:
         raise ValueError(f"{path} holds no agent-seed<S>.npz file")
     return found[0]

@@ -18,16 +18,28 @@ class Video(NamedTuple):
       final: Whether the episode is the training's final (greedy) episode, whose return is
         the experiment's final return in ``returns.csv``; False for an agent file of an
         earlier version, or of a training whose final episode was not greedy.
+      seed: The experiment's seed.
     """
 
     path: Path
     trajectory: Trajectory
     final: bool
+    seed: int
+
+
+def default_video(agent_path: str | Path, episode: int | str | None = None) -> Path:
+    """Where ``mlac render`` writes without ``--out``: beside the agent file, named after it
+    (``agent-seed3.mp4``; ``agent-seed3-episode12.mp4``, ``agent-seed3-switch.mp4`` for
+    another episode), so a video lies beside the run it shows (git ignores it there, as it
+    ignores the agent files)."""
+    path = agent_file(agent_path)
+    which = "" if episode is None else "-switch" if episode == "switch" else f"-episode{episode}"
+    return path.with_name(f"{path.stem}{which}.mp4")
 
 
 def render_agent(
     agent_path: str | Path,
-    out: str | Path,
+    out: str | Path | None = None,
     camera: str | None = None,
     size: tuple[int, int] = (640, 480),
     fps: float = 30.0,
@@ -35,7 +47,8 @@ def render_agent(
     episode: int | str | None = None,
 ) -> Video:
     """Replays the greedy final episode of a saved agent (``agent-seed<S>.npz``, or a run
-    folder: its first seed) and writes the video (MP4 or GIF, by ``out``'s suffix);
+    folder: its first seed) and writes the video (MP4 or GIF, by ``out``'s suffix; default
+    ``default_video``);
     ``episode`` (a 0-based index, or "switch": a switching agent's first MLAC episode) replays
     that episode of the experiment instead, as it ran in training (``replay_episode``).
 
@@ -51,6 +64,7 @@ def render_agent(
         options or no way to render here.
     """
     agent_path = agent_file(agent_path)
+    out = default_video(agent_path, episode) if out is None else out
     saved = read_agent_file(agent_path)
     config = saved.config
     recorders: list[Recorder] = []
@@ -68,7 +82,7 @@ def render_agent(
         final = int(index) == config.episodes - 1 and config.agent.greedy_final_episode
     trajectory = recorders[0].trajectory(config.env, config.task_kwargs, config.environment_kwargs)
     frames = render_frames(trajectory, camera, size, fps, slow_motion)
-    return Video(write_video(frames, out, fps), trajectory, final)
+    return Video(write_video(frames, out, fps), trajectory, final, saved.seed)
 
 
 def switching_episode(path: str | Path, arrays: dict) -> int:

@@ -6,6 +6,7 @@ import csv
 import dataclasses
 import io
 import json
+import math
 import platform
 import shutil
 import sys
@@ -55,7 +56,7 @@ RUN_FILES = ("returns.csv", "config.json", "curve.png")
 #: result file per seed, written as each experiment finishes; a rerun resumes from it.
 STORE = "seeds"
 #: The default output folder of ``mlac train`` (``run_folder``).
-RUN_FOLDER = "runs/train/ENV/ALGO-APPROX-TUNING"
+RUN_FOLDER = "runs/train/ENV/ALGO-APPROX-TUNING[-CONFIG]"
 
 
 class RunFolderError(ValueError):
@@ -152,7 +153,8 @@ def train(
             for s in held
             if s not in waiting
         }
-        _write_config(out, config, held, done, 0.0)  # "finished": false until all ran
+        earlier_wall = _earlier_wall_time(out) if done else 0.0  # a resumed run's calls
+        _write_config(out, config, held, done, earlier_wall)  # "finished": false until all ran
     except BaseException:
         if connected is not None:
             connected.close()
@@ -172,10 +174,15 @@ def train(
             write_agent_file(out / f"agent-seed{job.seed}.npz", output.agent)
         write_result(paths[job.key], output.result)  # last: a result means its agent is there
 
+    interrupted: KeyboardInterrupt | None = None
     try:
         run_jobs(jobs, keep, workers, scheduler, progress, stream, connected)
+    except KeyboardInterrupt as e:  # Ctrl-C, SIGTERM: the command's last line says it
+        interrupted = e
+        raise
     finally:  # an error stops the run; the seeds finished before it keep their results
         wall = time.perf_counter() - start
+        total_wall = earlier_wall + wall
         for seed, output in outcomes.items():
             done[seed] = (output.returns, output.wall_time, output.error)
         returns = {seed: done[seed][0] for seed in sorted(done)}
@@ -183,13 +190,18 @@ def train(
         missing = [seed for seed in held if seed not in done]
         if returns:
             _write_outputs(out, config, returns, x_axis)
-            _write_config(out, config, held, done, wall)
+            _write_config(out, config, held, done, total_wall)
         if missing:
-            print(
-                f"mlac: {out} is unfinished ({len(returns)} of {len(held)} seed(s) done; "
-                f'config.json says "finished": false); the same command runs the rest',
-                file=stream,
+            done_note = (
+                f'{len(returns)} of {len(held)} seed(s) done; config.json says "finished": false'
             )
+            if interrupted is not None:
+                interrupted.kept = f"{out} is unfinished and kept ({done_note})"
+            else:
+                print(
+                    f"mlac: {out} is unfinished ({done_note}); the same command runs the rest",
+                    file=stream,
+                )
     resumed = sorted(set(done) - set(outcomes))
     result = TrainResult(returns, errors, wall, out, missing, resumed)
     first = out / f"agent-seed{seeds[0]}.npz"
@@ -198,6 +210,15 @@ def train(
 
         result.video = render_agent(first, first.with_suffix(".mp4")).path
     return result
+
+
+def _earlier_wall_time(out: Path) -> float:
+    """The seconds the earlier calls of a resumed run spent (``config.json``), else 0."""
+    try:
+        wall = json.loads((out / "config.json").read_text()).get("wall_time_s", 0.0)
+        return float(wall) if isinstance(wall, (int, float)) and math.isfinite(wall) else 0.0
+    except (OSError, ValueError, AttributeError):
+        return 0.0
 
 
 def _stored_seeds(out: Path) -> set[int]:
@@ -225,17 +246,27 @@ def _earlier_run(out: Path, digest: str) -> tuple[bool | None, list[Path]]:
         return None, earlier
 
 
-def run_folder(config: ExperimentConfig, tuning: str, root: str | Path = "runs/train") -> Path:
+def run_folder(
+    config: ExperimentConfig,
+    tuning: str,
+    root: str | Path = "runs/train",
+    config_file: str | Path | None = None,
+) -> Path:
     """The default output folder of ``mlac train`` (``RUN_FOLDER``):
-    ``<root>/ENV/ALGO-APPROX-TUNING``, from the resolved configuration.
+    ``<root>/ENV/ALGO-APPROX-TUNING[-FILE]``, from the resolved configuration.
 
     ENV is the environment as a folder name (``pendulum-swingup``,
     ``dm_control-cartpole-balance``, a model file's stem); ALGO the algorithm; APPROX the
     approximator kind of its roles (kinds joined by "+" where they differ, in role order);
-    TUNING the preset the configuration started from.
+    TUNING the preset the configuration started from; FILE the stem of the ``--config``
+    file applied, if any (``best.toml``: ``mlac-llr-quick-best``), so that a tuning's
+    result never meets the untuned run.
     """
     kinds = dict.fromkeys(getattr(config, role).kind for role in config.roles)
-    return Path(root) / env_folder(config.env) / f"{config.algo}-{'+'.join(kinds)}-{tuning}"
+    name = f"{config.algo}-{'+'.join(kinds)}-{tuning}"
+    if config_file is not None:
+        name += f"-{Path(config_file).stem}"
+    return Path(root) / env_folder(config.env) / name
 
 
 def env_folder(env: str) -> str:
@@ -259,7 +290,7 @@ def _write_config(out, config, seeds, done, wall) -> None:
         "finished": all(seed in done for seed in seeds),
         "seeds": sorted(done),
         "missing_seeds": [seed for seed in seeds if seed not in done],
-        "wall_time_s": wall,
+        "wall_time_s": wall,  # every call's, a resumed run's earlier ones too
         "seed_wall_time_s": {str(s): done[s][1] for s in sorted(done)},
         "errors": {str(s): done[s][2] for s in sorted(done) if done[s][2]},
         "versions": versions(),

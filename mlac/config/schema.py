@@ -252,6 +252,8 @@ def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:
         current = getattr(obj, key)
         if dataclasses.is_dataclass(current):
             setattr(obj, key, _merge(current, value, f"{prefix}{key}."))
+        elif isinstance(current, dict) and isinstance(value, dict):  # task_kwargs: a table
+            setattr(obj, key, _merge_table(current, value))
         else:
             setattr(obj, key, _coerce(value, hints[key], f"{prefix}{key}"))
     if isinstance(obj, Settings):
@@ -260,6 +262,19 @@ def _merge(obj: Any, data: dict[str, Any], prefix: str) -> Any:
         except FieldError as e:
             raise e.within(prefix) from None
     return obj
+
+
+def _merge_table(current: dict[str, Any], value: dict[str, Any]) -> dict[str, Any]:
+    """A table-valued field (``task_kwargs``, ``environment_kwargs``) with ``value``'s keys
+    set, the others kept, tables within merged alike: so ``--set task_kwargs.keyframe=down``
+    and ``--set task_kwargs.time_limit=8`` give both keys, whatever their order, as a TOML
+    file's ``[task_kwargs]`` does."""
+    merged = dict(current)
+    for key, item in value.items():
+        earlier = merged.get(key)
+        both = isinstance(earlier, dict) and isinstance(item, dict)
+        merged[key] = _merge_table(earlier, item) if both else item
+    return merged
 
 
 #: Values of earlier versions that a field no longer takes, with what to write instead.
@@ -320,7 +335,8 @@ def load_toml(path: str | Path, base: ExperimentConfig) -> ExperimentConfig:
 
 def set_field(config: ExperimentConfig, dotted: str, value: Any) -> ExperimentConfig:
     """Returns a copy of ``config`` with the field named by a dotted name set, e.g.
-    ``set_field(c, "critic.learning_rate", 0.2)``."""
+    ``set_field(c, "critic.learning_rate", 0.2)``; a name within a table-valued field sets
+    that key and keeps the others (``task_kwargs.keyframe``)."""
     data: dict[str, Any] = {}
     node = data
     *parents, last = dotted.split(".")

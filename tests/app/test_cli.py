@@ -210,7 +210,11 @@ def test_an_interrupted_train_says_it_is_unfinished_and_a_rerun_runs_only_the_re
     _interrupt_seed(monkeypatch, 1, ran)
     assert main(argv) == 130
     err = capsys.readouterr().err
-    assert "is unfinished (1 of 3 seed(s) done" in err and "interrupted" in err
+    lines = err.strip().splitlines()  # one line: what was kept, the command that resumes
+    assert lines == [
+        f"mlac: interrupted by Ctrl-C; {out} is unfinished and kept (1 of 3 seed(s) done; "
+        f'config.json says "finished": false); the same command resumes: mlac ' + " ".join(argv)
+    ]
     meta = json.loads((out / "config.json").read_text())
     assert meta["finished"] is False and meta["seeds"] == [0] and meta["missing_seeds"] == [1, 2]
     assert sorted(read_returns(out)) == [(0, e) for e in range(3)]
@@ -258,10 +262,11 @@ def test_sigterm_leaves_train_unfinished_and_marked_so(tmp_path):
         time.sleep(0.05)
     client.send_signal(signal.SIGTERM)
     _, err = client.communicate(timeout=60)
-    assert client.returncode == 130, err
+    assert client.returncode == 143, err  # 128 + SIGTERM
     meta = json.loads((out / "config.json").read_text())
     assert meta["finished"] is False and 0 in meta["seeds"] and 2 in meta["missing_seeds"]
-    assert "is unfinished" in err and "the same command runs the rest" in err
+    assert "mlac: interrupted by SIGTERM; " in err and "is unfinished and kept" in err
+    assert "the same command resumes: mlac train --algo sac" in err and "Traceback" not in err
 
 
 # ----------------------------------------------------------------------------- compiling

@@ -273,6 +273,103 @@ def test_a_tuning_killed_mid_trial_resumes_without_repeating_finished_trials(tmp
         assert rerun or values in waiting, t.number
 
 
+def _stderr_until(client: subprocess.Popen, text: str, timeout: float) -> str:
+    """``client``'s stderr, read line by line until a line holds ``text`` (or it ends)."""
+    seen, deadline = [], time.time() + timeout
+    while time.time() < deadline:
+        line = client.stderr.readline()
+        if not line:
+            break
+        seen.append(line)
+        if text in line:
+            break
+    return "".join(seen)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "workers, how",
+    [
+        (1, "ctrl-c"),
+        (1, "ctrl-c twice"),
+        (1, "sigterm"),
+        pytest.param(2, "ctrl-c", marks=pytest.mark.dask),
+        pytest.param(2, "ctrl-c twice", marks=pytest.mark.dask),
+        pytest.param(2, "sigterm", marks=pytest.mark.dask),
+    ],
+)
+def test_an_interrupted_tuning_ends_with_one_line_and_its_status_and_resumes_saying_so(
+    tmp_path, workers, how
+):
+    """Ctrl-C reaches the terminal's whole process group (the client and a local cluster's
+    worker processes), SIGTERM the client: either ends ``mlac tune`` with 130 or 143, one
+    line saying what was kept and the command that resumes -- no traceback, no crash (the
+    in-process run once died of a segmentation fault, its job thread still in a kernel) --
+    and the resumed call says how many trials were failed and are asked again."""
+    import os
+
+    out = tmp_path / "out"
+    argv = [*TUNE[:-4], "--episodes", "300", "--experiments", "2", "--space"]
+    argv += [str(_space(tmp_path)), "--trials", "4", "--confirm", "0", "--workers", str(workers)]
+    argv += ["--quiet", "--out", str(out)]
+    command = [sys.executable, "-m", "mlac.app.cli", *argv]
+    client = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              text=True, start_new_session=True)  # fmt: skip
+    deadline, running = time.time() + 180, []
+    while time.time() < deadline and not running and client.poll() is None:
+        time.sleep(0.2)
+        if (out / "tune.json").is_file():  # the database is made (read it, not create it)
+            try:
+                running = _study(out).get_trials(states=(TrialState.RUNNING,))
+            except Exception:  # being created
+                running = []
+    assert running, client.communicate()[1]
+    time.sleep(1.0)  # its experiments are running
+    if how == "sigterm":
+        client.send_signal(signal.SIGTERM)
+    else:
+        os.killpg(client.pid, signal.SIGINT)
+        if how == "ctrl-c twice":
+            time.sleep(0.2)
+            with __import__("contextlib").suppress(ProcessLookupError):
+                os.killpg(client.pid, signal.SIGINT)
+    _, err = client.communicate(timeout=180)
+    # a second Ctrl-C in the interpreter's last moments ends it by SIGINT itself (a shell
+    # reports 130 for both)
+    expected = {143} if how == "sigterm" else {130, -signal.SIGINT}
+    assert client.returncode in expected, err
+    assert "Traceback" not in err and "Segmentation" not in err and "rror" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    name = "SIGTERM" if how == "sigterm" else "Ctrl-C"
+    study = _study(out)
+    finished = len(study.get_trials(states=(TrialState.COMPLETE,)))
+    assert lines[0].startswith(
+        f"mlac: interrupted by {name}; the study ({finished} finished trial(s)) and its "
+        "experiments ("
+    )
+    assert f"are kept in {out}; the same command resumes: mlac tune --algo mlac" in lines[0]
+    stopped = study.get_trials(states=(TrialState.FAIL,))
+    assert stopped and not study.get_trials(states=(TrialState.RUNNING,))
+    again = [
+        t for t in study.get_trials(states=(TrialState.WAITING,)) if "retry_of" in t.user_attrs
+    ]
+    assert len(again) == len(stopped)  # each asked again with its values
+    if how != "ctrl-c":
+        return
+    resumed = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)  # fmt: skip
+    seen = _stderr_until(resumed, "resuming the study", 120)
+    resumed.send_signal(signal.SIGTERM)
+    rest = resumed.communicate(timeout=180)[1]
+    assert resumed.returncode == 143, seen + rest
+    assert (
+        f"mlac: resuming the study: {finished} finished trial(s) kept; {len(stopped)} failed "
+        "(stopped "
+        f"before their end), {len(again)} waiting to be asked again with their values"
+    ) in seen
+
+
 def test_resume_asks_again_a_trial_left_running_with_its_values_and_drops_one_never_sampled(
     tmp_path,
 ):
@@ -295,8 +392,10 @@ def test_resume_asks_again_a_trial_left_running_with_its_values_and_drops_one_ne
     waiting = study.get_trials(states=(TrialState.WAITING,))
     assert [w.system_attrs["fixed_params"] for w in waiting] == [{"alpha": 0.5}, sampled.params]
     assert waiting[0].user_attrs == {"retry_of": 0, "start": True}
-    assert "3 trial(s) left running by a stopped tuning are failed and 2 asked again" in (
-        stream.getvalue()
+    assert stream.getvalue() == (
+        "mlac: resuming the study: 0 finished trial(s) kept; 3 failed (stopped before their "
+        "end), 2 waiting to be asked again with their values (their finished experiments are "
+        "kept)\n"
     )
 
 

@@ -386,30 +386,35 @@ def load_study(request: Request, storage, name: str):
 
 
 def _resume(study, storage, url: str, stream) -> None:
-    """Trials a killed tuning left running: failed and asked again with their values (an
+    """Trials a stopped tuning left running: failed and asked again with their values (an
     SQLite study: this process holds its lock, so they are nobody's), or by their heartbeat
     (a shared database). A trial killed inside Optuna's ask, before its values were
     suggested, is asked again with its enqueued values if it had any (the start, a retry),
-    else only failed: the resumed search samples a new one in its place."""
+    else only failed: the resumed search samples a new one in its place.  A study that
+    holds trials already says what it resumes: its finished trials, and how many trials
+    an earlier call left unfinished were failed and are asked again."""
     import optuna
     from optuna.trial import TrialState
 
     if sqlite_file(url) is None:
         optuna.storages.fail_stale_trials(study)
-        return
-    left = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-    again = 0
-    for trial in left:
-        study.tell(trial.number, state=TrialState.FAIL)
-        # An enqueued trial (the start, a retry) holds its values in fixed_params until
-        # Optuna's ask has suggested them one by one into params: a kill may land between.
-        values = {**trial.system_attrs.get("fixed_params", {}), **trial.params}
-        if values:  # else never sampled nor enqueued: the search samples a new one
-            study.enqueue_trial(values, user_attrs=_retry_attrs(trial))
-            again += 1
-    if left:
-        print(f"mlac: {len(left)} trial(s) left running by a stopped tuning are failed and "
-              f"{again} asked again with their values (their finished experiments are kept)",
+    else:
+        for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            study.tell(trial.number, state=TrialState.FAIL)
+            # An enqueued trial (the start, a retry) holds its values in fixed_params until
+            # Optuna's ask has suggested them one by one into params: a kill may land
+            # between.
+            values = {**trial.system_attrs.get("fixed_params", {}), **trial.params}
+            if values:  # else never sampled nor enqueued: the search samples a new one
+                study.enqueue_trial(values, user_attrs=_retry_attrs(trial))
+    trials = study.get_trials(deepcopy=False)
+    if any(t.state != TrialState.WAITING or "retry_of" in t.user_attrs for t in trials):
+        failed = sum(t.state == TrialState.FAIL for t in trials)
+        again = sum(t.state == TrialState.WAITING and "retry_of" in t.user_attrs
+                    for t in trials)  # fmt: skip
+        print(f"mlac: resuming the study: {_finished_trials(study)} finished trial(s) kept; "
+              f"{failed} failed (stopped before their end), {again} waiting to be asked "
+              f"again with their values (their finished experiments are kept)",
               file=stream)  # fmt: skip
 
 
@@ -576,9 +581,16 @@ def tune(
                     runner = _Runner(request, store, s)
                     _search(study, handle, url, request, runner)
                     confirmation = _confirm(study, request, runner)
-            except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: count what ran
+            except BaseException as e:  # stopped (Ctrl-C, SIGTERM) or failed: count what ran
+                ran = runner.ran if runner is not None else 0
                 if runner is not None:
-                    _note_run(out, runner.ran, time.perf_counter() - start, None, stopped=True)
+                    _note_run(out, ran, time.perf_counter() - start, None, stopped=True)
+                if isinstance(e, KeyboardInterrupt):  # the command's last line (mlac.errors)
+                    e.finished = ran
+                    e.kept = (
+                        f"the study ({_finished_trials(study)} finished trial(s)) and its "
+                        f"experiments ({ran} finished by this call) are kept in {out}"
+                    )
                 raise
             wall = time.perf_counter() - start
             _note_run(out, runner.ran, wall, confirmation)
