@@ -33,9 +33,10 @@ Evaluation protocol: after learning, 10 episodes with ``model.predict(observatio
 deterministic=True)`` (the policy's mean action, squashed) on a separate environment
 ``envs.gymnasium.make(NAME, {"random": mlac.app.tasks.evaluation_seed(S)})``: the seed stream
 every mlac learner and baseline uses for its 10 evaluation episodes, so the peer starts from
-the same initial states.  The seed SB3 passes to its environment's first ``reset`` changes
-nothing of the task (``envs.gymnasium``): the task's ``random`` is the seed of its initial
-states.
+the same initial states.  SB3 passes a seed to its environment's first ``reset``, which seeds
+the task (``envs.gymnasium``): the script sets that seed to ``task_seed(S)``
+(``model.get_env().seed``), so the learning episodes start from the states of
+``task_kwargs={"random": task_seed(S)}``, as before ``reset(seed=...)`` seeded the task.
 
 Output: one JSON file per experiment, ``DIR/<slug>/seed-SS.json`` (default DIR
 ``runs/benchmark/peer-sac``; slug: the name with ':' and '/' replaced by '-', e.g.
@@ -251,6 +252,9 @@ def experiment(task: str, seed: int, steps: int) -> dict:
     env = Monitor(view.make(task, {"random": task_seed(seed)}))
     evaluation_env = view.make(task, {"random": evaluation_seed(seed)})
     model = SAC("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
+    # SB3 gives its seed to the first reset, which seeds the task (envs.gymnasium): give it
+    # the task's seed, so the learning starts where mlac's learners start
+    model.get_env().seed(task_seed(seed))
     cpu, wall = time.process_time(), time.perf_counter()
     model.learn(total_timesteps=steps)
     learning_cpu, learning_wall = time.process_time() - cpu, time.perf_counter() - wall

@@ -4,6 +4,7 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -181,6 +182,85 @@ def test_the_default_run_folder_is_one_rule_of_the_resolved_configuration(
     )
 
 
+def _table_fields() -> list[str]:
+    """The configuration's table-valued fields (a ``dict`` type), at every level."""
+    import dataclasses
+    import typing
+
+    from mlac import config as cfg
+
+    found = []
+
+    def visit(obj, prefix: str) -> None:
+        hints = typing.get_type_hints(type(obj))
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if dataclasses.is_dataclass(value):
+                visit(value, f"{prefix}{f.name}.")
+            elif typing.get_origin(hints[f.name]) is dict:
+                found.append(f"{prefix}{f.name}")
+
+    for algo in ("sac", "mlac", "rmac", "switch"):
+        visit(cfg.preset(algo, "llr", "quick"), "")
+    return sorted(set(found))
+
+
+def test_dotted_set_values_merge_into_every_table_valued_field_in_any_order():
+    """``--set T.a=1 --set T.b=2`` sets both keys of the table T (the second once dropped
+    the first), in either order; a later value of one key wins; a table given whole joins
+    the keys set before; a table within merges alike."""
+    from mlac import config as cfg
+
+    tables = _table_fields()
+    assert tables == ["environment_kwargs", "task_kwargs"]
+    for table in tables:
+        for order in ([("a", 1), ("b", "x")], [("b", "x"), ("a", 1)]):
+            config = cfg.preset("mlac", "llr", "quick")
+            for key, value in order:
+                config = cfg.set_field(config, f"{table}.{key}", value)
+            assert getattr(config, table) == {"a": 1, "b": "x"}
+        config = cfg.set_field(config, f"{table}.a", 3)
+        config = cfg.set_field(config, table, {"c": {"d": 1}})
+        config = cfg.set_field(config, f"{table}.c.e", 2)
+        assert getattr(config, table) == {"a": 3, "b": "x", "c": {"d": 1, "e": 2}}
+
+
+@pytest.mark.slow
+def test_repeated_set_on_task_kwargs_reaches_the_task(tmp_path):
+    """The issue's case: the plant's initial state and its time limit, set one by one, both
+    reach the resolved configuration and the task (the pole starts where it was put)."""
+    from mlac.app.cli import _configure, build_parser
+    from mlac.app.tasks import make_environment
+
+    plant = Path(__file__).resolve().parents[2] / "models" / "pendulum.xml"
+    sets = ["task_kwargs.initial_state=[0.5, 0.0]", "task_kwargs.time_limit=2"]
+    for order in (sets, sets[::-1]):
+        argv = ["train", "--algo", "mlac", "--approx", "llr", "--model", str(plant)]
+        for item in order:
+            argv += ["--set", item]
+        config = _configure(build_parser().parse_args(argv))
+        assert config.task_kwargs == {"initial_state": [0.5, 0.0], "time_limit": 2}
+        environment = make_environment(config, 0)
+        assert environment.reset().observation is not None
+        assert environment.physics.data.qpos[0] == pytest.approx(0.5)
+
+
+@pytest.mark.slow
+def test_a_config_file_names_the_run_folder_beside_the_untuned_run(tmp_path, monkeypatch):
+    """``mlac train --config best.toml`` (a tuning's result) runs into
+    ``...-quick-best``, not into (and not refused by) the untuned run's folder."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "best.toml").write_text("[critic]\nlearning_rate = 0.3\n")
+    argv = ["train", "--algo", "sac", "--approx", "rbf", "--episodes", "2", "--seed", "0"]
+    argv += ["--workers", "1", "--quiet"]
+    assert main(argv) == 0
+    assert main([*argv, "--config", "best.toml"]) == 0
+    runs = tmp_path / "runs/train/pendulum-swingup"
+    assert sorted(p.name for p in runs.iterdir()) == ["sac-rbf-quick", "sac-rbf-quick-best"]
+    meta = json.loads((runs / "sac-rbf-quick-best" / "config.json").read_text())
+    assert meta["config"]["critic"]["learning_rate"] == 0.3
+
+
 # ----------------------------------------------------------------------------- resuming
 
 
@@ -227,6 +307,8 @@ def test_an_interrupted_train_says_it_is_unfinished_and_a_rerun_runs_only_the_re
     assert (out / "seeds" / "seed-00.npz").stat().st_mtime_ns == first
     meta = json.loads((out / "config.json").read_text())
     assert meta["finished"] is True and meta["seeds"] == [0, 1, 2] and meta["missing_seeds"] == []
+    # the wall time of both calls: at least the seeds' own
+    assert meta["wall_time_s"] >= sum(meta["seed_wall_time_s"].values())
     assert all((out / f"agent-seed{s}.npz").is_file() for s in range(3))
     ran.clear()
     assert main(argv) == 0 and ran == []  # finished: nothing to run

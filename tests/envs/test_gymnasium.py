@@ -8,6 +8,7 @@ import pytest
 from dm_env import specs
 
 import envs
+from mlac.app.benchmark.tasks import DEFAULT
 
 gymnasium = pytest.importorskip("gymnasium")
 view = pytest.importorskip("envs.gymnasium")
@@ -83,15 +84,30 @@ def test_an_action_repeat_is_envs_action_repeat():
     np.testing.assert_array_equal(rewards, expected)
 
 
-def test_reset_seed_leaves_the_tasks_random_state_alone():
-    """The seed of the initial states is the task's ``random``, not ``reset(seed=...)``."""
-    name = "dm_control:pendulum/swingup"
-    first = [view.make(name, {"random": 5}).reset(seed=s)[0] for s in (0, 1)]
+@pytest.mark.parametrize("name", ["dm_control:pendulum/swingup", "dm_control:cartpole/swingup"])
+def test_reset_seed_seeds_the_task_as_its_random_keyword_does(name):
+    """``reset(seed=s)`` twice: the same initial state, that of a task built with
+    ``random=s``; and the episodes after it too.  Without a seed, ``task_kwargs["random"]``
+    still decides (two views of one ``random`` agree; another differs)."""
+    env = view.make(name, {"random": 5})
+    first = [env.reset(seed=1)[0] for _ in range(2)]
     np.testing.assert_array_equal(first[0], first[1])
+    built = view.make(name, {"random": 1})
+    np.testing.assert_array_equal(first[0], built.reset()[0])
+    np.testing.assert_array_equal(env.reset()[0], built.reset()[0])  # the next episode too
+    assert not np.array_equal(view.make(name).reset(seed=2)[0], first[0])
+    unseeded = [view.make(name, {"random": r}).reset()[0] for r in (5, 5, 6)]
+    np.testing.assert_array_equal(unseeded[0], unseeded[1])
+    assert not np.array_equal(unseeded[0], unseeded[2])
     dm = envs.make(name, {"random": 5})
     np.testing.assert_array_equal(
-        first[0], np.float32(envs.flatten_observation(dm.reset().observation))
+        unseeded[0], np.float32(envs.flatten_observation(dm.reset().observation))
     )
+
+
+def test_a_seed_a_random_state_cannot_take_is_refused():
+    with pytest.raises(ValueError, match=r"seed must be in \[0, 2\*\*32\)"):
+        view.make("dm_control:pendulum/swingup").reset(seed=2**32)
 
 
 class Terminating(dm_env.Environment):
@@ -139,10 +155,9 @@ def test_a_bad_name_is_envs_error():
         view.make("nope/swingup")
 
 
-@pytest.mark.parametrize("name", ["pendulum/swingup", "cartpole/swingup"])
-def test_gymnasiums_env_checker_passes(name):
-    """On tasks of a fixed initial state; on the suite's random initial states its
-    step-determinism check fails by design (``reset(seed=...)`` leaves the task alone)."""
+@pytest.mark.parametrize("name", [task.env for task in DEFAULT])
+def test_gymnasiums_env_checker_passes_on_every_task_of_the_benchmark(name):
+    """Its step-determinism check too: ``reset(seed=...)`` seeds the task's initial states."""
     from gymnasium.utils.env_checker import check_env
 
     with warnings.catch_warnings():
