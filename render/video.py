@@ -187,15 +187,44 @@ def render_frames(
         renderer.close()
 
 
+#: The overlay's margin (pixels) and its smallest font size.
+_MARGIN, _SMALLEST_FONT = 8, 8
+
+
+def _fit_text(draw, text: str, width: int, size: int):
+    """(font, lines): the overlay's line in the largest font from ``size`` down to
+    ``_SMALLEST_FONT`` that fits ``width``; where even that is too wide, its parts (split at
+    the overlay's three spaces) wrapped onto several lines."""
+    from PIL import ImageFont
+
+    def wide(line: str, font) -> float:
+        return draw.textlength(line, font=font)
+
+    for points in range(size, _SMALLEST_FONT - 1, -1):
+        font = ImageFont.load_default(size=points)
+        if wide(text, font) <= width:
+            return font, [text]
+    lines: list[str] = []
+    for part in text.split("   "):
+        if lines and wide(f"{lines[-1]}   {part}", font) <= width:
+            lines[-1] += f"   {part}"
+        else:
+            lines.append(part)
+    return font, lines
+
+
 def _draw_text(frame: np.ndarray, text: str) -> np.ndarray:
-    from PIL import Image, ImageDraw, ImageFont
+    """The overlay drawn on a frame, white on black at the top left, within its width."""
+    from PIL import Image, ImageDraw
 
     image = Image.fromarray(frame)
     draw = ImageDraw.Draw(image)
-    font = ImageFont.load_default(size=max(10, frame.shape[0] // 32))
-    box = draw.textbbox((8, 6), text, font=font)
+    width = frame.shape[1] - 2 * _MARGIN
+    font, lines = _fit_text(draw, text, width, max(10, frame.shape[0] // 32))
+    joined = "\n".join(lines)
+    box = draw.multiline_textbbox((_MARGIN, 6), joined, font=font)
     draw.rectangle((box[0] - 4, box[1] - 3, box[2] + 4, box[3] + 3), fill=(0, 0, 0))
-    draw.text((8, 6), text, fill=(255, 255, 255), font=font)
+    draw.multiline_text((_MARGIN, 6), joined, fill=(255, 255, 255), font=font)
     return np.asarray(image)
 
 

@@ -279,9 +279,7 @@ def _sensitivity(args: argparse.Namespace) -> int:
         args.algo, args.approx, args.tuning, fixed, args.episodes, args.params or (), args.factors
     )
     config = sw.base_config(sweep, args.episodes)
-    out = Path(
-        args.out or run_folder(config, args.tuning, f"{LOCAL}/sensitivity", args.config)
-    )
+    out = Path(args.out or run_folder(config, args.tuning, f"{LOCAL}/sensitivity", args.config))
     result = _run_points(args, sweep, out)
     _report_divergences(result)
     table, plot = ranking.write_sensitivity(result, out)
@@ -467,7 +465,7 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
 
 #: What every ``--set`` help says of its values.
 SET_VALUES = (
-    "; repeatable. VALUE is read as TOML (0.3, [10, 5], true, \"down\"); anything else is "
+    '; repeatable. VALUE is read as TOML (0.3, [10, 5], true, "down"); anything else is '
     "taken as a plain string (down: no quotes needed). A name inside a table sets that key and "
     "keeps the others (task_kwargs.keyframe=down, then task_kwargs.time_limit=8 gives both)"
 )

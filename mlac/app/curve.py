@@ -31,10 +31,16 @@ def x_axis(config: object, axis: str = "episode") -> tuple[float, str]:
 
 
 def title(config) -> str:
-    """E.g. "MLAC-LLR on pendulum/swingup" (the registry's labels)."""
+    """E.g. "MLAC-LLR on pendulum/swingup" (the registry's labels); a model file by its name,
+    "SAC-RBF on mjcf:plant.xml", not by the absolute path the resolved configuration holds."""
+    import envs
+
     algo = registry.algorithm(config.algo).label
     approx = registry.approximator(config.critic.kind).label
-    return f"{algo}-{approx} on {config.env}"
+    env = config.env
+    if envs.registry.parse(env).source == "mjcf":
+        env = f"{envs.registry.MJCF_PREFIX}{Path(envs.registry.parse(env).path).name}"
+    return f"{algo}-{approx} on {env}"
 
 
 def write_curve(

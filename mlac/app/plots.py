@@ -79,7 +79,7 @@ def learning_curve(
     else:
         fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
     shown_low, shown_high = np.inf, -np.inf
-    colours, banded = {}, False
+    colours, banded = {}, []
     for label, returns in curves.items():
         returns = np.atleast_2d(np.asarray(returns, dtype=np.float64))
         total = returns.shape[0]
@@ -96,14 +96,18 @@ def learning_curve(
             ax.fill_between(x, low, high, color=colour, alpha=BAND_ALPHA, lw=0)
             for edge in (low, high):  # the band's edges, visible where the band is thin
                 ax.plot(x, edge, color=colour, alpha=BAND_EDGE_ALPHA, lw=0.5, ls="-")
-            banded = banded or returns.shape[0] > 1
+            if returns.shape[0] > 1:
+                banded.append(colour)
             shown_low = min(shown_low, low.min())
             shown_high = max(shown_high, high.max())
             colours[label] = line.get_color()
         else:
             colours[label] = style.get("color")
-    if banded:  # one legend entry for the bands
-        ax.fill_between([], [], [], color="0.5", alpha=BAND_ALPHA, lw=0, label="95 % band")
+    if banded:  # one legend entry for the bands: in the band's colour where there is one
+        one = len(set(banded)) == 1
+        band_label = "95 % band" if one else "95 % bands (in each curve's colour)"
+        colour = banded[0] if one else "0.5"
+        ax.fill_between([], [], [], color=colour, alpha=BAND_ALPHA, lw=0, label=band_label)
     if finals:
         for i, (label, final) in enumerate(finals.items()):
             value, ci = bootstrap_interval(final)

@@ -185,3 +185,45 @@ def _the_paper_study_is_its_own_object():
     registry.register_algorithm(recoloured)
     assert report.style("sac", "rbf") == {"color": "tab:olive", "ls": "--"}
     assert paper.label_of("best_rmac_llr") == "RMAC-LLR"
+
+
+@pytest.mark.parametrize("curves", [1, 2])
+def test_the_legends_band_swatch_has_the_bands_colour(tmp_path, monkeypatch, curves):
+    """One curve: the "95 % band" swatch is its band's colour (it was grey beside a blue
+    band); several: one grey swatch that says the bands take their curves' colours."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.colors import to_rgba
+    from matplotlib.figure import Figure
+
+    from mlac.app import plots
+
+    figures, save = [], Figure.savefig
+
+    def saved(self, *args, **kwargs):
+        figures.append(self)
+        return save(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", saved)
+    rng = np.random.default_rng(0)
+    data = {f"curve {i}": rng.normal(size=(5, 20)) for i in range(curves)}
+    plots.learning_curve(data, tmp_path / "c.png", title="t")
+    legend = figures[0].axes[0].get_legend()
+    entries = dict(zip([t.get_text() for t in legend.get_texts()], legend.legend_handles))
+    lines = {line.get_label(): line.get_color() for line in figures[0].axes[0].get_lines()}
+    if curves == 1:
+        swatch = entries["95 % band"].get_facecolor()
+        assert to_rgba(swatch)[:3] == to_rgba(lines["curve 0 (n=5)"])[:3]
+    else:
+        swatch = entries["95 % bands (in each curve's colour)"].get_facecolor()
+        assert to_rgba(swatch)[:3] == to_rgba("0.5")[:3]
+
+
+def test_the_curves_title_names_a_model_file_by_its_name():
+    from mlac import config as cfg
+
+    plant = "mjcf:/somewhere/deep/plant.xml"
+    config = cfg.set_field(cfg.preset("sac", "rbf", "quick"), "env", plant)
+    assert curve.title(config) == "SAC-RBF on mjcf:plant.xml"
+    assert curve.title(cfg.preset("mlac", "llr", "quick")) == "MLAC-LLR on pendulum/swingup"

@@ -226,3 +226,22 @@ def test_the_overlay_names_joints_and_actuators_as_the_model_does(tmp_path):
     # a limited hinge is not wrapped; an unnamed joint or actuator is named by its index
     assert "lift  +4.00 mm   joint 1  +4.00 rad   push  +0.50 N   actuator 1  +0.50   ret" in text
     assert " V " not in cartpole + suite + text and "position" not in text
+
+
+@pytest.mark.parametrize("size", [(320, 240), (160, 120), (640, 480)])
+def test_the_overlay_lies_within_the_frame(size):
+    """At 320x240 the line once ran off the right edge: the font shrinks to fit, and where
+    even its smallest is too wide, the parts wrap onto more lines; nothing is cut."""
+    from PIL import Image, ImageDraw
+
+    from render.video import _MARGIN, _draw_text, _fit_text
+
+    text = "t = 10.30 s   cart  -0.95 m   hinge  -2.95 rad   slider  +3.00 N   return  -4442.1"
+    width, height = size
+    frame = _draw_text(np.full((height, width, 3), 128, np.uint8), text)
+    black = np.flatnonzero((frame.sum(axis=2) == 0).any(axis=0))
+    assert black.max() < width - 1  # the box ends inside the frame
+    draw = ImageDraw.Draw(Image.new("RGB", size))
+    font, lines = _fit_text(draw, text, width - 2 * _MARGIN, max(10, height // 32))
+    assert all(draw.textlength(line, font=font) <= width - 2 * _MARGIN for line in lines)
+    assert "   ".join(lines) == text  # every part shown
