@@ -178,10 +178,13 @@ def test_learners_and_baselines_are_evaluated_from_the_same_fresh_initial_states
 def test_a_smoke_run_or_another_rule_set_gets_a_folder_of_its_own_by_default():
     from mlac.app.cli import default_benchmark_out
 
-    assert default_benchmark_out(None, "default") == "runs/benchmark"  # the committed run
-    assert default_benchmark_out(2000, "default") == "runs/benchmark-steps2000"
-    assert default_benchmark_out(None, "no-memory") == "runs/benchmark-rules/no-memory"
-    assert default_benchmark_out(2000, "no-memory") == "runs/benchmark-rules/no-memory-steps2000"
+    # under runs/local, which git ignores: the committed run, runs/benchmark, only by --out
+    assert default_benchmark_out(None, "default") == "runs/local/benchmark"
+    assert default_benchmark_out(2000, "default") == "runs/local/benchmark-steps2000"
+    assert default_benchmark_out(None, "no-memory") == "runs/local/benchmark-rules/no-memory"
+    assert (
+        default_benchmark_out(2000, "no-memory") == "runs/local/benchmark-rules/no-memory-steps2000"
+    )
 
 
 @pytest.mark.slow

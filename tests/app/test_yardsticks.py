@@ -210,7 +210,8 @@ def test_the_legends_band_swatch_has_the_bands_colour(tmp_path, monkeypatch, cur
     data = {f"curve {i}": rng.normal(size=(5, 20)) for i in range(curves)}
     plots.learning_curve(data, tmp_path / "c.png", title="t")
     legend = figures[0].axes[0].get_legend()
-    entries = dict(zip([t.get_text() for t in legend.get_texts()], legend.legend_handles))
+    texts = [t.get_text() for t in legend.get_texts()]
+    entries = dict(zip(texts, legend.legend_handles, strict=True))
     lines = {line.get_label(): line.get_color() for line in figures[0].axes[0].get_lines()}
     if curves == 1:
         swatch = entries["95 % band"].get_facecolor()
