@@ -53,6 +53,7 @@ from numba import njit
 
 from mlac.angles import TWO_PI
 from mlac.approximators._angles import wrap_difference_scalar, wrap_scalar
+from mlac.approximators.llr import _index as _ix
 
 PI = math.pi
 
@@ -187,6 +188,42 @@ def _search(
                 return kk
     _select(dv, kk, np.inf, nd, ni)
     return kk
+
+
+@njit(cache=True)
+def _nearest(
+    xw: np.ndarray,
+    inputs_t: np.ndarray,
+    fill: int,
+    k: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    nd: np.ndarray,
+    ni: np.ndarray,
+    dist: np.ndarray,
+    meta: np.ndarray,
+    ixf: np.ndarray,
+    ixi: np.ndarray,
+) -> int:
+    """The min(fill, k) nearest rows, sorted by (distance, row): by the neighbour index
+    (``_index``, built here when it is not) where the memory has one and holds at least
+    ``META_IX_FROM`` rows, else by ``_search``'s brute force -- the same rows either way."""
+    if meta[META_SEARCH] and fill >= meta[META_IX_FROM]:
+        if not meta[META_IX_BUILT]:
+            _ix.build(inputs_t, fill, weights, ixi, ixf)
+            meta[META_IX_BUILT] = 1
+        return _ix.search(xw, inputs_t.shape[1], fill, k, weights, angle, nd, ni, ixi, ixf)
+    return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
+
+
+@njit(cache=True)
+def _note_change(pos: int, xw: np.ndarray, inputs_t: np.ndarray, fill: int,
+                 weights: np.ndarray, meta: np.ndarray, ixf: np.ndarray,
+                 ixi: np.ndarray) -> None:  # fmt: skip
+    """Row ``pos`` took the input xw: the built index takes it in (``_index.note_change``),
+    or is built again where it has no room left."""
+    if meta[META_IX_BUILT] and not _ix.note_change(pos, xw, ixi, ixf, inputs_t.shape[1]):
+        _ix.build(inputs_t, fill, weights, ixi, ixf)
 
 
 @njit(cache=True)
@@ -365,15 +402,19 @@ def list_size(k: int) -> int:
 
 
 #: The integer array ``meta``: a header, then the angle mask (d), the neighbour rows of the
-#: last search (k + CACHE_SPARE) and the cache entries (c of (list length, or -1 when empty;
-#: k + CACHE_SPARE rows), from ``META_CACHE_AT``). Header: the number of stored samples, the
-#: last search's neighbour count and whether it fell back to the nearest sample, the next
-#: cache entry to replace, then the fixed sizes and settings (``META_USE_FALLBACK``: the
-#: ``nearest_fallback`` setting); ``META_HEADER`` is the header's length.
+#: last search (k + CACHE_SPARE), the cache entries (c of (list length, or -1 when empty;
+#: k + CACHE_SPARE rows), from ``META_CACHE_AT``) and the neighbour index's integer part
+#: (``_index``, from ``META_IX_AT``; none for a brute-force memory). Header: the number of
+#: stored samples, the last search's neighbour count and whether it fell back to the nearest
+#: sample, the next cache entry to replace, then the fixed sizes and settings
+#: (``META_USE_FALLBACK``: the ``nearest_fallback`` setting), then the index's: whether the
+#: memory has one (``META_SEARCH``), the fill from which it is used, whether it is built;
+#: ``META_HEADER`` is the header's length.
 (
     META_FILL, META_COUNT, META_FELL_BACK, META_NEXT, META_ENTRIES, META_K, META_USE_FALLBACK,
-    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_HEADER,
-) = range(13)  # fmt: skip
+    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_SEARCH, META_IX_FROM, META_IX_BUILT,
+    META_IX_AT, META_HEADER,
+) = range(17)  # fmt: skip
 
 #: The float array ``ws`` holds the settings (distance weights (d), output bounds (m, m),
 #: rcond, score smoothing), the memory (inputs transposed (d x N), outputs (N x m), scores
@@ -381,20 +422,32 @@ def list_size(k: int) -> int:
 _SETTINGS = 2  # rcond, score smoothing
 
 
-def layout(d: int, m: int, k: int, n: int, c: int) -> tuple[int, int]:
-    """Lengths of ``ws`` and ``meta`` for d inputs, m outputs, k neighbours, memory n and c
-    cache entries."""
+def layout(d: int, m: int, k: int, n: int, c: int, index: bool = False) -> tuple[int, int]:
+    """Lengths of ``ws`` and ``meta`` for d inputs, m outputs, k neighbours, memory n, c
+    cache entries and, with ``index``, the neighbour index (``_index``)."""
     kc = list_size(k)
     settings = d + 2 * m + _SETTINGS
     memory = d * n + n * m + 2 * n
     scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
-    return settings + memory + scratch, META_HEADER + d + kc + c * (kc + 1)
+    floats = settings + memory + scratch + (_ix.float_size(n, d) if index else 0)
+    ints = META_HEADER + d + kc + c * (kc + 1) + (_ix.int_size(n) if index else 0)
+    return floats, ints
 
 
 def init_meta(
-    meta: np.ndarray, d: int, m: int, k: int, n: int, c: int, robust: bool, score: int
+    meta: np.ndarray,
+    d: int,
+    m: int,
+    k: int,
+    n: int,
+    c: int,
+    robust: bool,
+    score: int,
+    index_from: int = -1,
 ) -> None:
-    """Writes the sizes and settings into a zeroed ``meta`` (all cache entries empty)."""
+    """Writes the sizes and settings into a zeroed ``meta`` (all cache entries empty);
+    ``index_from`` >= 0: the memory has a neighbour index (laid out by ``layout``), used
+    from that fill on."""
     kc = list_size(k)
     meta[META_ENTRIES] = c
     meta[META_K] = k
@@ -404,7 +457,12 @@ def init_meta(
     meta[META_M] = m
     meta[META_N] = n
     meta[META_CACHE_AT] = META_HEADER + d + kc
-    meta[meta[META_CACHE_AT] :: kc + 1] = -1
+    meta[META_IX_AT] = meta[META_CACHE_AT] + c * (kc + 1)
+    meta[meta[META_CACHE_AT] : meta[META_IX_AT] : kc + 1] = -1
+    meta[META_SEARCH] = index_from >= 0
+    meta[META_IX_FROM] = max(index_from, 0)
+    if index_from >= 0:
+        _ix.init(meta[meta[META_IX_AT] :], n)
 
 
 def init_settings(
@@ -429,7 +487,7 @@ def init_settings(
 Views = namedtuple(
     "Views",
     "weights low high rcond smoothing inputs_t outputs scores traces angle ni "
-    "xw nd dmat amat vmat yc md my fx sl sig2 cache buf",
+    "xw nd dmat amat vmat yc md my fx sl sig2 cache buf ixf ixi",
 )
 
 
@@ -445,7 +503,9 @@ def views(ws: np.ndarray, meta: np.ndarray) -> Views:
     work matrix (k x d), V (d x d), the centred outputs (k x m), the means of D (d) and of
     the outputs (m), the model output (m), the slope (m x d), the squared singular values
     (d), the float part of the neighbour cache (c x (d + k + CACHE_SPARE): each entry's
-    wrapped query, then its neighbour distances) and the distance buffer (N).
+    wrapped query, then its neighbour distances) and the distance buffer (N). The
+    neighbour index: its float part (the rest of ``ws``) and its integer part (the rest of
+    ``meta``), both empty for a brute-force memory.
     """
     d = meta[META_D]
     m = meta[META_M]
@@ -496,11 +556,14 @@ def views(ws: np.ndarray, meta: np.ndarray) -> Views:
     cache = ws[o : o + c * (d + kc)].reshape((c, d + kc))
     o += c * (d + kc)
     buf = ws[o : o + n]
+    o += n
+    ixf = ws[o:]
     angle = meta[META_HEADER : META_HEADER + d]
     ni = meta[META_HEADER + d : META_HEADER + d + kc]
+    ixi = meta[meta[META_IX_AT] :]
     return Views(
         weights, low, high, rcond, smoothing, inputs_t, outputs, scores, traces, angle, ni,
-        xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf,
+        xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf, ixf, ixi,
     )  # fmt: skip
 
 
@@ -532,8 +595,10 @@ def _cached_search(
     dist: np.ndarray,
     cache: np.ndarray,
     meta: np.ndarray,
+    ixf: np.ndarray,
+    ixi: np.ndarray,
 ) -> int:
-    """``_search`` through the neighbour cache: an entry for exactly xw gives its neighbours.
+    """``_nearest`` through the neighbour cache: an entry for exactly xw gives its neighbours.
 
     Each entry holds the L nearest rows of its query, sorted by (distance, row), with
     min(fill, k) <= L <= k + CACHE_SPARE; ``_repair_cache`` keeps that true as rows change,
@@ -559,8 +624,8 @@ def _cached_search(
                 nd[i] = cache[c, d + i]
             return kk
     if n_entries == 0:
-        return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
-    length = _search(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist)
+        return _nearest(xw, inputs_t, fill, k, weights, angle, nd, ni, dist, meta, ixf, ixi)
+    length = _nearest(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist, meta, ixf, ixi)
     c = meta[META_NEXT]
     meta[META_NEXT] = (c + 1) % n_entries
     base = meta[META_CACHE_AT] + c * (kc + 1)
@@ -637,7 +702,7 @@ def _search_and_fit(v: Views, meta: np.ndarray) -> None:
     """
     kk = _cached_search(
         v.xw, v.inputs_t, meta[META_FILL], meta[META_K], v.weights, v.angle, v.nd, v.ni,
-        v.buf, v.cache, meta,
+        v.buf, v.cache, meta, v.ixf, v.ixi,
     )  # fmt: skip
     fb = _fit(
         v.xw, v.inputs_t, v.outputs, v.ni, kk, v.angle, meta[META_USE_FALLBACK] != 0, v.weights,
@@ -822,6 +887,7 @@ def llr_update(
     scores[pos] = new_score
     traces[pos] = 1.0
     _repair_cache(xw, pos, fill, k, weights, angle, v.cache, meta)
+    _note_change(pos, xw, inputs_t, fill, weights, meta, v.ixf, v.ixi)
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
     if trace_decay == 0.0:
         # Only the neighbours and the new row have non-zero traces (all 1), and every other

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from mlac.approximators.base import Approximator
+from mlac.approximators.llr import _index as _ix
 from mlac.approximators.llr import _kernels as _k
 from mlac.approximators.llr.settings import RCOND
 from mlac.errors import NonFiniteError
@@ -15,6 +16,8 @@ from mlac.errors import NonFiniteError
 _F64 = np.dtype(np.float64)
 _NDARRAY = np.ndarray
 _SCORES = {"distance": _k.SCORE_DISTANCE, "residual": _k.SCORE_RESIDUAL}
+#: The neighbour searches (``search``).
+SEARCHES = ("auto", "brute", "index")
 
 
 def _as_count(value: object, name: str) -> int:
@@ -31,8 +34,9 @@ class LLR(Approximator):
     (``value``, ``value_and_jacobian``, ``predict``):
 
     1. finds the k = min(fill, neighbours) nearest samples by the weighted L1 distance
-       ``sum_j w_j |x_j - input_ij|`` (angle differences wrapped to [-pi, pi)), by exact
-       brute force, sorted by distance with ties going to the lower row (as the authors' code);
+       ``sum_j w_j |x_j - input_ij|`` (angle differences wrapped to [-pi, pi)), exactly
+       (brute force, or an exact index: ``search``), sorted by distance with ties going to
+       the lower row (as the authors' code);
        a repeated query takes its neighbours from the cache (``cache_size``), which every
        insertion keeps exact;
     2. fits a linear model y = b + S D to them in query-centred coordinates
@@ -92,6 +96,11 @@ class LLR(Approximator):
         spread (measured in the distance metric's units: inputs scaled by the distance
         weights) get no slope.  Near-collinear neighbours -- samples along one trajectory --
         otherwise give unbounded slopes, and a critic fitted to them can diverge.
+      search: How the neighbours are found: "brute" (a scan of the memory), "index" (a k-d
+        tree beside a scan of the rows changed since its build, ``_index``) or "auto" (the
+        index on memories of at least ``_index.AUTO_FROM`` rows, once they hold that many;
+        brute force below). Every search finds the same rows in the same order: a speed
+        setting that never changes a result.
     """
 
     def __init__(
@@ -111,6 +120,7 @@ class LLR(Approximator):
         score_smoothing: float = 0.95,
         rcond: float = RCOND,
         cache_size: int = 4,
+        search: str = "auto",
     ) -> None:
         self._init_common(in_dim, out_dim, learning_rate, trace_decay, angle_dims, output_bounds)
         d, m = self.in_dim, self.out_dim
@@ -149,6 +159,13 @@ class LLR(Approximator):
         cache = _as_count(cache_size, "cache_size")
         if cache < 0:
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
+        if search not in SEARCHES:
+            raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
+        index_from = {"brute": -1, "index": 0}.get(search, _ix.AUTO_FROM)
+        if index_from > n_mem:  # auto on a memory too small to gain from an index
+            index_from = -1
+        self._search = search
+        self._index_from = index_from
         self._memory_size = n_mem
         self._k = k
         self.angle_dims = np.ascontiguousarray(self.angle_dims, dtype=np.bool_)
@@ -158,10 +175,10 @@ class LLR(Approximator):
         self._cache_size = cache
         # Everything the kernels use lives in two arrays (one float, one integer), so that a
         # kernel call passes few arguments: settings, memory and scratch (``_k.views``).
-        ws_size, meta_size = _k.layout(d, m, k, n_mem, cache)
+        ws_size, meta_size = _k.layout(d, m, k, n_mem, cache, index_from >= 0)
         self._ws = np.zeros(ws_size)
         self._meta = np.zeros(meta_size, dtype=np.int64)
-        _k.init_meta(self._meta, d, m, k, n_mem, cache, self._fallback, _SCORES[score])
+        _k.init_meta(self._meta, d, m, k, n_mem, cache, self._fallback, _SCORES[score], index_from)
         _k.init_settings(
             self._ws, self._meta, weights, self.output_low, self.output_high, self.angle_dims,
             rcond, smoothing,
@@ -218,6 +235,17 @@ class LLR(Approximator):
     def cache_size(self) -> int:
         """Number of neighbour lists kept for repeated queries."""
         return self._cache_size
+
+    @property
+    def search(self) -> str:
+        """The neighbour search asked for: "auto", "brute" or "index"."""
+        return self._search
+
+    @property
+    def indexed(self) -> bool:
+        """Whether the memory has a neighbour index (``search`` "index", or "auto" on a
+        memory of at least ``_index.AUTO_FROM`` rows, from which fill it is used)."""
+        return self._index_from >= 0
 
     @property
     def nearest_fallback(self) -> bool:
@@ -377,8 +405,11 @@ class LLR(Approximator):
             self._raise_status(status, x, e, target)
 
     def _clear_cache(self) -> None:
-        """Empties the neighbour cache (the memory's inputs changed outside an update)."""
-        self._meta[self._meta[_k.META_CACHE_AT] :: _k.list_size(self._k) + 1] = -1
+        """Empties the neighbour cache and drops the index, to be built again at the next
+        search (the memory's inputs changed outside an update)."""
+        meta = self._meta
+        meta[meta[_k.META_CACHE_AT] : meta[_k.META_IX_AT] : _k.list_size(self._k) + 1] = -1
+        meta[_k.META_IX_BUILT] = 0
 
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces (start of an episode)."""
