@@ -187,7 +187,7 @@ def optional_role_default(config: ExperimentConfig, role: str) -> ApproximatorCo
 
 #: Fields that change how fast an experiment runs, never its results: the digest that
 #: identifies a configuration's results (``mlac.app.results.config_hash``) leaves them out.
-SPEED_ONLY_FIELDS = frozenset({"cache_size"})
+SPEED_ONLY_FIELDS = frozenset({"cache_size", "search"})
 
 
 def to_dict(config: Any) -> dict[str, Any]:

@@ -145,8 +145,9 @@ class ReferenceLLR:
         score_smoothing: float = 0.95,
         rcond: float = RCOND,
         cache_size: int = 4,
+        search: str = "brute",
     ) -> None:
-        del cache_size
+        del cache_size, search  # speed settings: the reference searches by brute force
         if score not in ("distance", "residual"):
             raise ValueError(f"score must be 'distance' or 'residual', got {score!r}")
         self.in_dim = int(in_dim)

@@ -40,6 +40,10 @@ class LLRConfig(ApproximatorConfig):
       cache_size: Neighbour lists kept for repeated queries, repaired on every insertion:
         a speed setting that never changes a result (0: no cache). Not the authors' stale
         cache, which reused neighbour lists without repairing them.
+      search: How the neighbours are found: "brute" (a scan of the memory), "index" (an
+        exact k-d tree, ``mlac.approximators.llr._index``) or "auto" (the index on memories
+        of at least ``_index.AUTO_FROM`` samples, brute force below). A speed setting that
+        never changes a result: every search finds the same neighbours in the same order.
     """
 
     kind: Literal["llr"] = "llr"
@@ -53,6 +57,7 @@ class LLRConfig(ApproximatorConfig):
     score: Literal["distance", "residual"] = "distance"
     rcond: float = RCOND
     cache_size: int = 4
+    search: Literal["auto", "brute", "index"] = "auto"
 
     TUNED: ClassVar[tuple[str, ...]] = ("neighbours",)
 
@@ -86,6 +91,7 @@ class LLRConfig(ApproximatorConfig):
             score=self.score,
             rcond=self.rcond,
             cache_size=self.cache_size,
+            search=self.search,
         )
 
     def carry_over(

@@ -1,0 +1,133 @@
+"""The LLR's neighbour index (``mlac.approximators.llr._index``) against brute force: the same
+neighbours in the same order -- hence the same values, Jacobians and memories, bit for bit --
+on random and adversarial memories (duplicates, inputs on the angle seam, zero weights, a
+full memory under replacement, rebuilds), through queries, batches, updates and a reload."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mlac.approximators import LLR
+from mlac.approximators.llr import _index
+from mlac.approximators.llr import _kernels as _k
+
+
+def _pair(d: int, memory: int, k: int, **kwargs) -> tuple[LLR, LLR]:
+    """The same LLR twice: by brute force, and by the index from its first row."""
+    settings = dict(memory_size=memory, neighbours=k, learning_rate=0.3, trace_decay=0.6)
+    settings |= kwargs
+    return LLR(d, 1, search="brute", **settings), LLR(d, 1, search="index", **settings)
+
+
+def _neighbours(llr: LLR) -> tuple[list[int], list[float]]:
+    """The rows and distances of the last search, as the workspace keeps them."""
+    views = _k.views(llr._ws, llr._meta)
+    count = int(llr._meta[_k.META_COUNT])
+    return views.ni[:count].tolist(), views.nd[:count].tolist()
+
+
+def _same(brute: LLR, index: LLR, x: np.ndarray) -> None:
+    y0, j0 = brute.value_and_jacobian(x)
+    y1, j1 = index.value_and_jacobian(x)
+    assert _neighbours(brute) == _neighbours(index)
+    np.testing.assert_array_equal(y0, y1)
+    np.testing.assert_array_equal(j0, j1)
+
+
+def _step(brute: LLR, index: LLR, x: np.ndarray, rng: np.random.Generator) -> None:
+    """A query, then an update at x (half the time without the query before it)."""
+    if rng.random() < 0.5:
+        _same(brute, index, x)
+    error, target = rng.normal(), rng.normal(size=1)
+    brute.update(x, error, target)
+    index.update(x, error, target)
+    np.testing.assert_array_equal(brute.outputs, index.outputs)
+    np.testing.assert_array_equal(brute.inputs, index.inputs)
+
+
+@pytest.mark.parametrize(
+    "d, angles, weights",
+    [
+        (2, (True, False), (1.0, 0.1)),
+        (5, (True, False, False, True, False), (1.0, 0.5, 0.0, 2.0, 1.0)),  # a zero weight
+        (8, (False,) * 8, None),
+    ],
+)
+def test_the_index_finds_what_brute_force_finds_through_a_full_memory(d, angles, weights):
+    """Queries and updates interleaved past the memory's size (rows replaced by the
+    replacement rule), inputs that repeat (rounded), that lie on the angle seam, and that
+    drift (new regions fill leaves, the extra list, rebuilds)."""
+    rng = np.random.default_rng(d)
+    brute, index = _pair(d, 600, 12, angle_dims=angles, distance_weights=weights)
+    for t in range(2400):
+        x = rng.normal(size=d) * (1.0 + t / 600)  # drifting outwards
+        if t % 5 == 0:
+            x = np.round(x, 1)  # duplicates
+        if t % 7 == 0 and angles[0]:
+            x[0] = -math.pi if t % 2 else math.pi - 1e-12  # either side of the seam
+        _step(brute, index, x, rng)
+    assert index.fill == 600
+    for x in rng.normal(size=(50, d)) * 3:
+        _same(brute, index, x)
+    batch = rng.normal(size=(40, d)) * 2
+    np.testing.assert_array_equal(brute.predict(batch), index.predict(batch))
+    a, b = brute.predict_and_jacobians(batch), index.predict_and_jacobians(batch)
+    np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_a_memory_of_one_input_repeated_and_ties_go_to_the_lower_row():
+    """Every row equal: every distance ties, and the k lowest rows are the neighbours."""
+    brute, index = _pair(3, 200, 10, cache_size=0)
+    rng = np.random.default_rng(0)
+    x = np.array([0.5, -1.0, 2.0])
+    for _ in range(300):
+        _step(brute, index, x, rng)
+    for q in (x, x + 1.0, np.zeros(3)):
+        _same(brute, index, q)
+    rows, _ = _neighbours(index)
+    assert rows == sorted(rows)
+
+
+def test_fewer_rows_than_neighbours_and_an_empty_memory():
+    brute, index = _pair(2, 50, 10)
+    _same(brute, index, np.zeros(2))
+    rng = np.random.default_rng(1)
+    for x in rng.normal(size=(5, 2)):
+        _step(brute, index, x, rng)
+    _same(brute, index, np.ones(2))
+    assert len(_neighbours(index)[0]) == 5
+
+
+def test_a_reloaded_memory_builds_its_index_again():
+    brute, index = _pair(4, 300, 9)
+    rng = np.random.default_rng(2)
+    for x in rng.normal(size=(400, 4)):
+        _step(brute, index, x, rng)
+    state = brute.state_dict()
+    again = LLR(4, 1, memory_size=300, neighbours=9, learning_rate=0.3, trace_decay=0.6,
+                search="index")  # fmt: skip
+    again.load_state_dict(state)
+    assert not again._meta[_k.META_IX_BUILT]
+    for x in rng.normal(size=(100, 4)):
+        _step(brute, again, x, rng)
+
+
+def test_auto_indexes_large_memories_only_from_their_switch_point():
+    small = LLR(2, 1, memory_size=_index.AUTO_FROM - 1, neighbours=10, learning_rate=0.1)
+    large = LLR(2, 1, memory_size=_index.AUTO_FROM, neighbours=10, learning_rate=0.1)
+    assert small.search == large.search == "auto"
+    assert not small.indexed and large.indexed
+    assert LLR(2, 1, memory_size=50, neighbours=10, learning_rate=0.1, search="index").indexed
+    assert len(small._meta) < len(large._meta)  # no room taken for an index it never uses
+    for x in np.random.default_rng(3).normal(size=(100, 2)):
+        large.update(x, 0.0, 1.0)
+    large.value(np.zeros(2))
+    assert not large._meta[_k.META_IX_BUILT]  # brute force below the switch point
+
+
+def test_a_search_that_does_not_exist_is_refused_naming_the_allowed():
+    with pytest.raises(ValueError, match=r"search must be one of auto, brute, index, got 'kd'"):
+        LLR(2, 1, memory_size=10, neighbours=3, learning_rate=0.1, search="kd")
