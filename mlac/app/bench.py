@@ -141,6 +141,85 @@ def _llr_costs(rng: np.random.Generator, costs: dict[str, float], min_time: floa
     entries(0, "/cache=0")
 
 
+def _scale_costs(
+    prefix: str, memory: int, rng: np.random.Generator, costs: dict[str, float], min_time: float
+) -> None:
+    """The LLR's costs as its memory grows: a full memory of ``memory`` rows, k = 25, over
+    the pendulum's 2-D states (``llr``, the critic's weights) or a 5-D input in [-1, 1]^5
+    (``llr5``: the cart-pole's process model, 4 states and the action), uniformly spread --
+    for an index the hard case (an agent's samples lie along its trajectories: ``docs/
+    speed.md``) -- under ``search = "auto"`` (what an agent gets: an index from
+    ``_index.auto_from(d)`` rows) and, as ``.../brute``, by brute force:
+
+    * ``PREFIX/query/N=...``: value and Jacobian at one of 64 inputs in turn (too many for
+      the neighbour cache: each query is a search); ``llr/query`` is N = 2000's; the
+      ``.../brute`` entries only where "auto" indexes (below it they are the same search);
+    * ``PREFIX/batch/N=...``: ``predict`` at the 64 inputs at once, per input;
+    * ``PREFIX/update/N=...``: an update (an insertion over the lowest-score row, with its
+      own search and fit and the trace step on every row) at a fresh input;
+    * ``PREFIX/query+update/N=...``: a query, then an update at the same fresh input.
+
+    Memories of 20,000 rows and more are loaded (``load_state_dict``: rows at random, the
+    index built afresh at the first search), not learned sample by sample.
+    """
+    from mlac.approximators import LLR
+
+    d = 2 if prefix == "llr" else 5
+    settings = dict(memory_size=memory, neighbours=25, learning_rate=0.3, trace_decay=0.6305)
+    if d == 2:
+        settings |= dict(distance_weights=(1.0, 0.1), angle_dims=(True, False))
+
+        def draw(n: int) -> np.ndarray:
+            return _inputs(rng, n)
+    else:
+
+        def draw(n: int) -> np.ndarray:
+            return rng.uniform(-1.0, 1.0, (n, d))
+
+    def target(x: np.ndarray) -> float:
+        return math.sin(x[0]) + (0.01 * x[1] if d == 2 else x[1] * x[2])
+
+    if memory <= 2_000 and d == 2:
+        llr = _full_llr(memory, 25, rng)
+    elif memory <= 2_000:
+        llr = _full_llr5(memory, 25, rng)
+    else:
+        inputs = draw(memory)
+        llr = LLR(d, 1, **settings)
+        llr.load_state_dict({
+            "inputs": inputs, "outputs": np.array([[target(x)] for x in inputs]),
+            "scores": rng.uniform(0.0, 1.0, memory), "traces": np.zeros(memory),
+            "fill": np.array(memory),
+        })  # fmt: skip
+    brute = LLR(d, 1, search="brute", **settings)
+    brute.load_state_dict(llr.state_dict())
+    queries, fresh = draw(64), draw(_FRESH)
+    counter = iter(range(1 << 62))
+    mask = _FRESH - 1
+    searches = [("", llr), ("/brute", brute)] if llr.indexed else [("", llr)]
+    for name, which in searches:
+        if (prefix, memory, name) != ("llr", 2_000, ""):  # that one is llr/query
+            costs[f"{prefix}/query/N={memory}{name}"] = _per_call(
+                lambda which=which: which.value_and_jacobian(queries[next(counter) & 63]),
+                min_time,
+            )
+        costs[f"{prefix}/batch/N={memory}{name}"] = (
+            _per_call(lambda which=which: which.predict(queries), min_time) / 64
+        )
+
+    def update() -> None:
+        x = fresh[next(counter) & mask]
+        llr.update(x, 0.01, target(x))
+
+    def query_update() -> None:
+        x = fresh[next(counter) & mask]
+        llr.value_and_jacobian(x)
+        llr.update(x, 0.01, target(x))
+
+    costs[f"{prefix}/update/N={memory}"] = _per_call(update, min_time)
+    costs[f"{prefix}/query+update/N={memory}"] = _per_call(query_update, min_time)
+
+
 def approximator_costs(quick: bool = False) -> dict[str, float]:
     """Per-call costs of the approximators at the paper's sizes (see ``_llr_costs``); ``quick``
     times shorter runs and leaves out the largest memory."""
@@ -151,22 +230,9 @@ def approximator_costs(quick: bool = False) -> dict[str, float]:
     costs: dict[str, float] = {}
     min_time = 0.05 if quick else 0.2
     _llr_costs(rng, costs, min_time)
-    # A query leaves the memory as it is, and 64 inputs are too many for the neighbour cache
-    # (4 lists): each query is a search.
-    queries = _inputs(rng, 64)
-    i = iter(range(1 << 62))
-    for memory in (20_000,) if quick else (20_000, 200_000):
-        big = _full_llr(memory, 25, rng)
-        costs[f"llr/query/N={memory}"] = _per_call(
-            lambda big=big: big.value_and_jacobian(queries[next(i) & 63]), min_time
-        )
-    # A 5-D input (the cart-pole's process model: 4 states and the action), k = 25.
-    queries5 = rng.uniform(-1.0, 1.0, (64, 5))
-    for memory in (2_000, 20_000):
-        llr5 = _full_llr5(memory, 25, rng)
-        costs[f"llr5/query/N={memory}"] = _per_call(
-            lambda llr5=llr5: llr5.value_and_jacobian(queries5[next(i) & 63]), min_time
-        )
+    for memory in (2_000, 20_000) if quick else (2_000, 20_000, 200_000):
+        _scale_costs("llr", memory, rng, costs, min_time)
+        _scale_costs("llr5", memory, rng, costs, min_time)
     rbf = RBF(
         (15, 10),
         (-PI, -8 * PI),

@@ -116,15 +116,16 @@ def test_a_reloaded_memory_builds_its_index_again():
 
 
 def test_auto_indexes_large_memories_only_from_their_switch_point():
-    small = LLR(2, 1, memory_size=_index.AUTO_FROM - 1, neighbours=10, learning_rate=0.1)
-    large = LLR(2, 1, memory_size=_index.AUTO_FROM, neighbours=10, learning_rate=0.1)
+    assert [_index.auto_from(d) for d in (2, 3, 5, 8)] == [2000, 4000, 16000, 128000]
+    small = LLR(3, 1, memory_size=_index.auto_from(3) - 1, neighbours=10, learning_rate=0.1)
+    large = LLR(3, 1, memory_size=_index.auto_from(3), neighbours=10, learning_rate=0.1)
     assert small.search == large.search == "auto"
     assert not small.indexed and large.indexed
     assert LLR(2, 1, memory_size=50, neighbours=10, learning_rate=0.1, search="index").indexed
     assert len(small._meta) < len(large._meta)  # no room taken for an index it never uses
-    for x in np.random.default_rng(3).normal(size=(100, 2)):
+    for x in np.random.default_rng(3).normal(size=(100, 3)):
         large.update(x, 0.0, 1.0)
-    large.value(np.zeros(2))
+    large.value(np.zeros(3))
     assert not large._meta[_k.META_IX_BUILT]  # brute force below the switch point
 
 

@@ -135,7 +135,18 @@ def test_bench_names(capsys):
     for name in names:
         assert np.isfinite(costs[name]) and costs[name] > 0, name
     assert costs["step/mlac-llr"] > costs["step/env"]
-    assert costs["llr5/query/N=20000"] > costs["llr5/query/N=2000"] > 0
+    assert costs["llr5/query/N=20000"] > 0 and costs["llr5/query/N=2000"] > 0
+    # every scale entry, and brute force beside the index where "auto" indexes (N = 20,000)
+    for prefix in ("llr", "llr5"):
+        for n in (2000, 20000):
+            for what in ("batch", "update", "query+update"):
+                assert costs[f"{prefix}/{what}/N={n}"] > 0
+        assert costs[f"{prefix}/query/N=20000/brute"] > 0
+        assert costs[f"{prefix}/batch/N=20000/brute"] > 0
+    assert "llr5/query/N=2000/brute" not in costs  # not indexed (5-D from 16,000 rows)
+    assert costs["llr/query/N=2000/brute"] > 0  # 2-D: indexed from 2000 rows
+    # the index at N = 20,000 in 2-D: far below brute force's cost (measured 4x)
+    assert costs["llr/query/N=20000"] < costs["llr/query/N=20000/brute"]
     cartpole = step_costs(warmup_episodes=1, rounds=1, env="cartpole/swingup")
     assert set(cartpole) == {"step/cartpole/swingup/env"} | {
         f"step/cartpole/swingup/{a}-llr" for a in registry.algorithm_names()

@@ -42,9 +42,18 @@ from mlac.angles import TWO_PI
 #: Most rows of a leaf at a build, and the slots of a leaf (rows a leaf can take after it).
 LEAF_SIZE = 16
 LEAF_SLOTS = 24
-#: ``search = "auto"``: a memory of at least this many rows gets an index, used once it holds
-#: that many (below, brute force is as fast: ``docs/speed.md``).
-AUTO_FROM = 8000
+#: ``search = "auto"``: a memory of d inputs gets an index from ``auto_from(d)`` rows, AUTO_BASE
+#: times 2^(d - 2): where the index began to beat brute force on uniformly spread rows (2000
+#: rows in 2-D, ~2500 in 3-D, ~4000 in 4-D, ~10,000 in 5-D, beyond 16,000 in 6-D, never up to
+#: 16,000 in 8-D: ``docs/speed.md``), a little later.
+AUTO_BASE = 2000
+
+
+def auto_from(d: int) -> int:
+    """The rows from which ``search = "auto"`` indexes a memory of d inputs."""
+    return AUTO_BASE * 2 ** (d - 2) if d >= 2 else AUTO_BASE // 2
+
+
 #: The tree is rebuilt when this many times sqrt(N) rows wait in ``extra``.
 EXTRA_FACTOR = 2.0
 

@@ -96,11 +96,11 @@ class LLR(Approximator):
         spread (measured in the distance metric's units: inputs scaled by the distance
         weights) get no slope.  Near-collinear neighbours -- samples along one trajectory --
         otherwise give unbounded slopes, and a critic fitted to them can diverge.
-      search: How the neighbours are found: "brute" (a scan of the memory), "index" (a k-d
-        tree beside a scan of the rows changed since its build, ``_index``) or "auto" (the
-        index on memories of at least ``_index.AUTO_FROM`` rows, once they hold that many;
-        brute force below). Every search finds the same rows in the same order: a speed
-        setting that never changes a result.
+      search: How the neighbours are found: "brute" (a scan of the memory), "index" (an
+        exact k-d tree, ``_index``) or "auto" (the index on memories of at least
+        ``_index.auto_from(in_dim)`` rows -- 2000 in 2-D, doubling with every input --
+        once they hold that many; brute force below). Every search finds the same rows in
+        the same order: a speed setting that never changes a result.
     """
 
     def __init__(
@@ -161,7 +161,7 @@ class LLR(Approximator):
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
         if search not in SEARCHES:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
-        index_from = {"brute": -1, "index": 0}.get(search, _ix.AUTO_FROM)
+        index_from = {"brute": -1, "index": 0}.get(search, _ix.auto_from(d))
         if index_from > n_mem:  # auto on a memory too small to gain from an index
             index_from = -1
         self._search = search
@@ -244,7 +244,8 @@ class LLR(Approximator):
     @property
     def indexed(self) -> bool:
         """Whether the memory has a neighbour index (``search`` "index", or "auto" on a
-        memory of at least ``_index.AUTO_FROM`` rows, from which fill it is used)."""
+        memory of at least ``_index.auto_from(in_dim)`` rows, from which fill it is
+        used)."""
         return self._index_from >= 0
 
     @property
