@@ -335,6 +335,32 @@ def _point_distance(
 
 
 @njit(cache=True, inline="always")
+def _distance_within(
+    xw: np.ndarray,
+    points: np.ndarray,
+    i: int,
+    weights: np.ndarray,
+    angle: np.ndarray,
+    limit: float,
+) -> float:
+    """``_point_distance``, or a partial sum above ``limit`` as soon as one is: the terms are
+    >= 0 and floating-point addition of a term >= 0 never decreases a sum, so a row whose
+    partial sum is above the k-th distance is farther than it too."""
+    dist = 0.0
+    for j in range(xw.shape[0]):
+        t = abs(xw[j] - points[i, j])
+        if angle[j]:
+            t = min(t, TWO_PI - t)
+        if j == 0:
+            dist = weights[j] * t
+        else:
+            dist += weights[j] * t
+        if dist > limit:
+            return dist
+    return dist
+
+
+@njit(cache=True, inline="always")
 def _bound(
     xw: np.ndarray, boxes: np.ndarray, node: int, weights: np.ndarray, angle: np.ndarray
 ) -> float:
@@ -423,8 +449,9 @@ def search(
         if left < 0:
             first = tree[node, 3]
             for i in range(first, first + counts[first // LEAF_SLOTS]):
-                dv = _point_distance(xw, points, i, weights, angle)
-                if cnt < kk or dv <= nd[kk - 1]:
+                worst = nd[kk - 1] if cnt == kk else np.inf
+                dv = _distance_within(xw, points, i, weights, angle, worst)
+                if dv <= worst:
                     cnt = _offer(dv, slot_row[i], kk, cnt, nd, ni)
             continue
         right = tree[node, 1]

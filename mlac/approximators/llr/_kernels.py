@@ -403,18 +403,20 @@ def list_size(k: int) -> int:
 
 #: The integer array ``meta``: a header, then the angle mask (d), the neighbour rows of the
 #: last search (k + CACHE_SPARE), the cache entries (c of (list length, or -1 when empty;
-#: k + CACHE_SPARE rows), from ``META_CACHE_AT``) and the neighbour index's integer part
-#: (``_index``, from ``META_IX_AT``; none for a brute-force memory). Header: the number of
-#: stored samples, the last search's neighbour count and whether it fell back to the nearest
-#: sample, the next cache entry to replace, then the fixed sizes and settings
-#: (``META_USE_FALLBACK``: the ``nearest_fallback`` setting), then the index's: whether the
-#: memory has one (``META_SEARCH``), the fill from which it is used, whether it is built;
-#: ``META_HEADER`` is the header's length.
+#: k + CACHE_SPARE rows), from ``META_CACHE_AT``), the rows whose trace may be non-zero and
+#: a flag per row whether it is one of them (N each, from ``META_LIVE_AT``) and the neighbour
+#: index's integer part (``_index``, from ``META_IX_AT``; none for a brute-force memory).
+#: Header: the number of stored samples, the last search's neighbour count and whether it
+#: fell back to the nearest sample, the next cache entry to replace, then the fixed sizes and
+#: settings (``META_USE_FALLBACK``: the ``nearest_fallback`` setting), the number of rows
+#: listed as traced (``META_LIVE``), then the index's: whether the memory has one (``META_SEARCH``),
+#: the fill from which it is used, whether it is built; ``META_HEADER`` is the header's
+#: length.
 (
     META_FILL, META_COUNT, META_FELL_BACK, META_NEXT, META_ENTRIES, META_K, META_USE_FALLBACK,
-    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_SEARCH, META_IX_FROM, META_IX_BUILT,
-    META_IX_AT, META_HEADER,
-) = range(17)  # fmt: skip
+    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_LIVE, META_LIVE_AT, META_SEARCH,
+    META_IX_FROM, META_IX_BUILT, META_IX_AT, META_HEADER,
+) = range(19)  # fmt: skip
 
 #: The float array ``ws`` holds the settings (distance weights (d), output bounds (m, m),
 #: rcond, score smoothing), the memory (inputs transposed (d x N), outputs (N x m), scores
@@ -430,7 +432,7 @@ def layout(d: int, m: int, k: int, n: int, c: int, index: bool = False) -> tuple
     memory = d * n + n * m + 2 * n
     scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
     floats = settings + memory + scratch + (_ix.float_size(n, d) if index else 0)
-    ints = META_HEADER + d + kc + c * (kc + 1) + (_ix.int_size(n) if index else 0)
+    ints = META_HEADER + d + kc + c * (kc + 1) + 2 * n + (_ix.int_size(n) if index else 0)
     return floats, ints
 
 
@@ -457,8 +459,9 @@ def init_meta(
     meta[META_M] = m
     meta[META_N] = n
     meta[META_CACHE_AT] = META_HEADER + d + kc
-    meta[META_IX_AT] = meta[META_CACHE_AT] + c * (kc + 1)
-    meta[meta[META_CACHE_AT] : meta[META_IX_AT] : kc + 1] = -1
+    meta[META_LIVE_AT] = meta[META_CACHE_AT] + c * (kc + 1)
+    meta[META_IX_AT] = meta[META_LIVE_AT] + 2 * n
+    meta[meta[META_CACHE_AT] : meta[META_LIVE_AT] : kc + 1] = -1
     meta[META_SEARCH] = index_from >= 0
     meta[META_IX_FROM] = max(index_from, 0)
     if index_from >= 0:
@@ -826,12 +829,23 @@ def llr_update(
         if not math.isfinite(target[o]):
             return BAD_TARGET
     fill = meta[META_FILL]
+    # Every row whose trace is not 0 is listed in ``live`` (the neighbours and the new
+    # samples since the traces were last reset): the trace steps go over those rows only.
+    # Another row's trace is exactly 0, which the trace decay keeps at 0 and the step below
+    # would add as c * 0 (a change of a zero output's sign at most), and its output lies
+    # within the bounds already (clipped when it was last listed, or when it was loaded).
+    live_at = meta[META_LIVE_AT]
+    live = meta[live_at : live_at + n_mem]
+    listed = meta[live_at + n_mem : live_at + 2 * n_mem]
     # 1. Decay the traces.
     if trace_decay == 0.0:
-        traces[:fill] = 0.0
+        for a in range(meta[META_LIVE]):
+            traces[live[a]] = 0.0
+            listed[live[a]] = 0
+        meta[META_LIVE] = 0
     elif trace_decay != 1.0:
-        for i in range(fill):
-            traces[i] *= trace_decay
+        for a in range(meta[META_LIVE]):
+            traces[live[a]] *= trace_decay
     # 2. Query: neighbours, fitted neighbour outputs, model output.
     if not reuse:
         _search_and_fit(v, meta)
@@ -843,9 +857,14 @@ def llr_update(
     w_old = v.smoothing
     w_new = 1.0 - v.smoothing
     dsum = 0.0
+    count = meta[META_LIVE]
     for i in range(kk):
         r = ni[i]
         traces[r] = 1.0
+        if not listed[r]:
+            listed[r] = 1
+            live[count] = r
+            count += 1
         dsum += nd[i]
         if fb:
             s_i = nd[i] if score_mode == SCORE_DISTANCE else 0.0
@@ -886,6 +905,11 @@ def llr_update(
         outputs[pos, o] = target[o]
     scores[pos] = new_score
     traces[pos] = 1.0
+    if not listed[pos]:
+        listed[pos] = 1
+        live[count] = pos
+        count += 1
+    meta[META_LIVE] = count
     _repair_cache(xw, pos, fill, k, weights, angle, v.cache, meta)
     _note_change(pos, xw, inputs_t, fill, weights, meta, v.ixf, v.ixi)
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
@@ -907,9 +931,11 @@ def llr_update(
         lo = low[o]
         hi = high[o]
         if c != 0.0:
-            for i in range(fill):
+            for a in range(count):
+                i = live[a]
                 outputs[i, o] = min(max(outputs[i, o] + c * traces[i], lo), hi)
         elif lo > -np.inf or hi < np.inf:
-            for i in range(fill):
+            for a in range(count):
+                i = live[a]
                 outputs[i, o] = min(max(outputs[i, o], lo), hi)
     return OK

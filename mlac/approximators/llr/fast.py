@@ -409,12 +409,25 @@ class LLR(Approximator):
         """Empties the neighbour cache and drops the index, to be built again at the next
         search (the memory's inputs changed outside an update)."""
         meta = self._meta
-        meta[meta[_k.META_CACHE_AT] : meta[_k.META_IX_AT] : _k.list_size(self._k) + 1] = -1
+        meta[meta[_k.META_CACHE_AT] : meta[_k.META_LIVE_AT] : _k.list_size(self._k) + 1] = -1
         meta[_k.META_IX_BUILT] = 0
+
+    def _list_traced(self, rows: np.ndarray | None) -> None:
+        """Lists the rows whose traces may be non-zero (the update's trace steps go over
+        them only): ``rows``, or none (all traces 0)."""
+        meta, n = self._meta, self._memory_size
+        at = int(meta[_k.META_LIVE_AT])
+        meta[at + n : at + 2 * n] = 0
+        count = 0 if rows is None else len(rows)
+        if count:
+            meta[at : at + count] = rows
+            meta[at + n + rows] = 1
+        meta[_k.META_LIVE] = count
 
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces (start of an episode)."""
         self._traces[:] = 0.0
+        self._list_traced(None)
 
     def reset(self) -> None:
         """Empties the memory (start of an experiment)."""
@@ -424,6 +437,7 @@ class LLR(Approximator):
         self._outputs[:] = 0.0
         self._scores[:] = 0.0
         self._traces[:] = 0.0
+        self._list_traced(None)
         self._meta[_k.META_FILL] = 0
 
     # ----------------------------------------------------------------- state
@@ -479,3 +493,6 @@ class LLR(Approximator):
         self._scores[:n] = arrays["scores"]
         self._traces[:n] = arrays["traces"]
         self._meta[_k.META_FILL] = n
+        # every row listed: the next update steps and clips each of them, as it would
+        # have before the memory was saved
+        self._list_traced(np.arange(n))
