@@ -141,6 +141,10 @@ def _llr_costs(rng: np.random.Generator, costs: dict[str, float], min_time: floa
     entries(0, "/cache=0")
 
 
+#: Updates between two resets of the traces in the scale entries: the pendulum's episode.
+EPISODE = 100
+
+
 def _scale_costs(
     prefix: str, memory: int, rng: np.random.Generator, costs: dict[str, float], min_time: float
 ) -> None:
@@ -156,11 +160,14 @@ def _scale_costs(
       ``.../brute`` entries only where "auto" indexes (below it they are the same search);
     * ``PREFIX/batch/N=...``: ``predict`` at the 64 inputs at once, per input;
     * ``PREFIX/update/N=...``: an update (an insertion over the lowest-score row, with its
-      own search and fit and the trace step on every row) at a fresh input;
+      own search and fit and the trace steps) at a fresh input, the traces reset every
+      ``EPISODE`` updates as an agent resets them every episode (the trace steps go over
+      the rows traced since);
     * ``PREFIX/query+update/N=...``: a query, then an update at the same fresh input.
 
     Memories of 20,000 rows and more are loaded (``load_state_dict``: rows at random, the
-    index built afresh at the first search), not learned sample by sample.
+    index built afresh at the first search; the traces then reset, as an agent's are at the
+    start of an episode), not learned sample by sample.
     """
     from mlac.approximators import LLR
 
@@ -191,6 +198,7 @@ def _scale_costs(
             "scores": rng.uniform(0.0, 1.0, memory), "traces": np.zeros(memory),
             "fill": np.array(memory),
         })  # fmt: skip
+        llr.reset_traces()  # as an agent's at the start of an episode (a reload lists all)
     brute = LLR(d, 1, search="brute", **settings)
     brute.load_state_dict(llr.state_dict())
     queries, fresh = draw(64), draw(_FRESH)
@@ -208,11 +216,17 @@ def _scale_costs(
         )
 
     def update() -> None:
-        x = fresh[next(counter) & mask]
+        j = next(counter)
+        if j % EPISODE == 0:
+            llr.reset_traces()
+        x = fresh[j & mask]
         llr.update(x, 0.01, target(x))
 
     def query_update() -> None:
-        x = fresh[next(counter) & mask]
+        j = next(counter)
+        if j % EPISODE == 0:
+            llr.reset_traces()
+        x = fresh[j & mask]
         llr.value_and_jacobian(x)
         llr.update(x, 0.01, target(x))
 

@@ -116,7 +116,7 @@ def test_a_reloaded_memory_builds_its_index_again():
 
 
 def test_auto_indexes_large_memories_only_from_their_switch_point():
-    assert [_index.auto_from(d) for d in (2, 3, 5, 8)] == [2000, 4000, 16000, 128000]
+    assert [_index.auto_from(d) for d in (1, 2, 3, 5, 8)] == [4000, 4000, 4000, 16000, 128000]
     small = LLR(3, 1, memory_size=_index.auto_from(3) - 1, neighbours=10, learning_rate=0.1)
     large = LLR(3, 1, memory_size=_index.auto_from(3), neighbours=10, learning_rate=0.1)
     assert small.search == large.search == "auto"

@@ -143,8 +143,8 @@ def test_bench_names(capsys):
                 assert costs[f"{prefix}/{what}/N={n}"] > 0
         assert costs[f"{prefix}/query/N=20000/brute"] > 0
         assert costs[f"{prefix}/batch/N=20000/brute"] > 0
-    assert "llr5/query/N=2000/brute" not in costs  # not indexed (5-D from 16,000 rows)
-    assert costs["llr/query/N=2000/brute"] > 0  # 2-D: indexed from 2000 rows
+    assert "llr/query/N=2000/brute" not in costs  # not indexed: the same search
+    assert "llr5/query/N=2000/brute" not in costs  # (2-D from 4000 rows, 5-D from 16,000)
     # the index at N = 20,000 in 2-D: far below brute force's cost (measured 4x)
     assert costs["llr/query/N=20000"] < costs["llr/query/N=20000/brute"]
     cartpole = step_costs(warmup_episodes=1, rounds=1, env="cartpole/swingup")

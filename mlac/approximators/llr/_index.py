@@ -43,15 +43,17 @@ from mlac.angles import TWO_PI
 LEAF_SIZE = 16
 LEAF_SLOTS = 24
 #: ``search = "auto"``: a memory of d inputs gets an index from ``auto_from(d)`` rows, AUTO_BASE
-#: times 2^(d - 2): where the index began to beat brute force on uniformly spread rows (2000
-#: rows in 2-D, ~2500 in 3-D, ~4000 in 4-D, ~10,000 in 5-D, beyond 16,000 in 6-D, never up to
-#: 16,000 in 8-D: ``docs/speed.md``), a little later.
-AUTO_BASE = 2000
+#: times 2^(d - 2), at least ``AUTO_LEAST``: a little beyond where the index began to beat
+#: brute force at queries on uniformly spread rows (below 2000 rows in 2-D, ~2500 in 3-D,
+#: ~4000 in 4-D, ~10,000 in 5-D, beyond 16,000 in 6-D, never up to 16,000 in 8-D:
+#: ``docs/speed.md``); at 2000 rows in 2-D an update's insertion into the index costs a
+#: critic's step (two cached queries, an update) more than its search saves.
+AUTO_BASE, AUTO_LEAST = 2000, 4000
 
 
 def auto_from(d: int) -> int:
     """The rows from which ``search = "auto"`` indexes a memory of d inputs."""
-    return AUTO_BASE * 2 ** (d - 2) if d >= 2 else AUTO_BASE // 2
+    return max(AUTO_LEAST, AUTO_BASE * 2 ** max(d - 2, 0))
 
 
 #: The tree is rebuilt when this many times sqrt(N) rows wait in ``extra``.

@@ -98,7 +98,7 @@ class LLR(Approximator):
         otherwise give unbounded slopes, and a critic fitted to them can diverge.
       search: How the neighbours are found: "brute" (a scan of the memory), "index" (an
         exact k-d tree, ``_index``) or "auto" (the index on memories of at least
-        ``_index.auto_from(in_dim)`` rows -- 2000 in 2-D, doubling with every input --
+        ``_index.auto_from(in_dim)`` rows -- 4000 up to 3-D, then doubling with every input --
         once they hold that many; brute force below). Every search finds the same rows in
         the same order: a speed setting that never changes a result.
     """

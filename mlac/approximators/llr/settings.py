@@ -42,8 +42,8 @@ class LLRConfig(ApproximatorConfig):
         cache, which reused neighbour lists without repairing them.
       search: How the neighbours are found: "brute" (a scan of the memory), "index" (an
         exact k-d tree, ``mlac.approximators.llr._index``) or "auto" (the index on memories
-        of at least ``_index.auto_from(inputs)`` samples: 2000 for 2 inputs, doubling with
-        each input; brute force below). A speed setting that
+        of at least ``_index.auto_from(inputs)`` samples: 4000 up to 3 inputs, then doubling
+        with each input; brute force below). A speed setting that
         never changes a result: every search finds the same neighbours in the same order.
     """
 
