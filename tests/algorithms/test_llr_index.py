@@ -132,3 +132,30 @@ def test_auto_indexes_large_memories_only_from_their_switch_point():
 def test_a_search_that_does_not_exist_is_refused_naming_the_allowed():
     with pytest.raises(ValueError, match=r"search must be one of auto, brute, index, got 'kd'"):
         LLR(2, 1, memory_size=10, neighbours=3, learning_rate=0.1, search="kd")
+
+
+@pytest.mark.slow
+def test_a_large_memory_steps_only_its_traced_rows_and_matches_the_reference():
+    """From ``_kernels.LIST_FROM`` rows an update steps the traces of the rows traced since
+    the last reset only (every other trace is 0): against the reference's step over every
+    row, through resets, output bounds that clip, a reload (which lists every row) and
+    both the list's pass and the plain one (most rows traced)."""
+    from mlac.reference import ReferenceLLR
+
+    n = _k.LIST_FROM
+    settings = dict(memory_size=n, neighbours=10, learning_rate=0.5, trace_decay=0.6,
+                    output_bounds=(-1.0, 1.0), angle_dims=(True, False))  # fmt: skip
+    fast, ref = LLR(2, 1, **settings), ReferenceLLR(2, 1, **settings)
+    rng = np.random.default_rng(4)
+    for t, x in enumerate(rng.uniform(-3, 3, (n + 600, 2))):
+        if t % 100 == 0:
+            fast.reset_traces()
+            ref.reset_traces()
+        if t == n // 2:  # a reload: every row listed, then stepped and clipped
+            fast.load_state_dict(ref.state_dict())
+        error, target = rng.normal(), rng.normal(size=1) * 2
+        fast.update(x, error, target)
+        ref.update(x, error, target)
+    assert 0 < fast._meta[_k.META_LIVE] < n  # the list in use
+    np.testing.assert_allclose(fast.outputs, ref.outputs, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(fast.traces, ref.traces)

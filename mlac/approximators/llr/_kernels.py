@@ -67,6 +67,13 @@ BAD_INPUT = 1
 BAD_ERROR = 2
 BAD_TARGET = 3
 
+#: ``llr_update`` steps the traces over the whole memory, not over the rows listed as traced,
+#: where this many times their number exceeds the fill (a list's indirect pass costs more
+#: per row than a plain one).
+DENSE_SHARE = 3
+#: ... and keeps no list in a memory of fewer rows: an episode's neighbours cover most of it.
+LIST_FROM = 8000
+
 #: Score modes of ``llr_update``.
 SCORE_DISTANCE = 0
 SCORE_RESIDUAL = 1
@@ -432,7 +439,8 @@ def layout(d: int, m: int, k: int, n: int, c: int, index: bool = False) -> tuple
     memory = d * n + n * m + 2 * n
     scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
     floats = settings + memory + scratch + (_ix.float_size(n, d) if index else 0)
-    ints = META_HEADER + d + kc + c * (kc + 1) + 2 * n + (_ix.int_size(n) if index else 0)
+    listed = 2 * n if n >= LIST_FROM else 0
+    ints = META_HEADER + d + kc + c * (kc + 1) + listed + (_ix.int_size(n) if index else 0)
     return floats, ints
 
 
@@ -460,7 +468,7 @@ def init_meta(
     meta[META_N] = n
     meta[META_CACHE_AT] = META_HEADER + d + kc
     meta[META_LIVE_AT] = meta[META_CACHE_AT] + c * (kc + 1)
-    meta[META_IX_AT] = meta[META_LIVE_AT] + 2 * n
+    meta[META_IX_AT] = meta[META_LIVE_AT] + (2 * n if n >= LIST_FROM else 0)
     meta[meta[META_CACHE_AT] : meta[META_LIVE_AT] : kc + 1] = -1
     meta[META_SEARCH] = index_from >= 0
     meta[META_IX_FROM] = max(index_from, 0)
@@ -835,14 +843,22 @@ def llr_update(
     # would add as c * 0 (a change of a zero output's sign at most), and its output lies
     # within the bounds already (clipped when it was last listed, or when it was loaded).
     live_at = meta[META_LIVE_AT]
-    live = meta[live_at : live_at + n_mem]
-    listed = meta[live_at + n_mem : live_at + 2 * n_mem]
+    keep = n_mem >= LIST_FROM  # a small memory keeps no list (its arrays are empty)
+    live = meta[live_at : live_at + n_mem] if keep else meta[live_at:live_at]
+    listed = meta[live_at + n_mem : live_at + 2 * n_mem] if keep else meta[live_at:live_at]
+    # Where most rows are listed, a plain pass over the memory is faster than the list's.
+    dense = not keep or DENSE_SHARE * meta[META_LIVE] > fill
     # 1. Decay the traces.
-    if trace_decay == 0.0:
+    if trace_decay == 0.0 and not keep:
+        traces[:fill] = 0.0
+    elif trace_decay == 0.0:
         for a in range(meta[META_LIVE]):
             traces[live[a]] = 0.0
             listed[live[a]] = 0
         meta[META_LIVE] = 0
+    elif trace_decay != 1.0 and dense:
+        for i in range(fill):
+            traces[i] *= trace_decay
     elif trace_decay != 1.0:
         for a in range(meta[META_LIVE]):
             traces[live[a]] *= trace_decay
@@ -861,7 +877,7 @@ def llr_update(
     for i in range(kk):
         r = ni[i]
         traces[r] = 1.0
-        if not listed[r]:
+        if keep and not listed[r]:
             listed[r] = 1
             live[count] = r
             count += 1
@@ -905,7 +921,7 @@ def llr_update(
         outputs[pos, o] = target[o]
     scores[pos] = new_score
     traces[pos] = 1.0
-    if not listed[pos]:
+    if keep and not listed[pos]:
         listed[pos] = 1
         live[count] = pos
         count += 1
@@ -930,10 +946,16 @@ def llr_update(
         c = learning_rate * (target[o] - fx[o] if towards else error[o])
         lo = low[o]
         hi = high[o]
-        if c != 0.0:
+        if c != 0.0 and dense:
+            for i in range(fill):
+                outputs[i, o] = min(max(outputs[i, o] + c * traces[i], lo), hi)
+        elif c != 0.0:
             for a in range(count):
                 i = live[a]
                 outputs[i, o] = min(max(outputs[i, o] + c * traces[i], lo), hi)
+        elif (lo > -np.inf or hi < np.inf) and dense:
+            for i in range(fill):
+                outputs[i, o] = min(max(outputs[i, o], lo), hi)
         elif lo > -np.inf or hi < np.inf:
             for a in range(count):
                 i = live[a]

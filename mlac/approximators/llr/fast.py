@@ -416,6 +416,8 @@ class LLR(Approximator):
         """Lists the rows whose traces may be non-zero (the update's trace steps go over
         them only): ``rows``, or none (all traces 0)."""
         meta, n = self._meta, self._memory_size
+        if n < _k.LIST_FROM:  # a small memory keeps no list: its update steps every row
+            return
         at = int(meta[_k.META_LIVE_AT])
         meta[at + n : at + 2 * n] = 0
         count = 0 if rows is None else len(rows)
