@@ -319,24 +319,6 @@ def note_change(r: int, x: np.ndarray, ixi: np.ndarray, ixf: np.ndarray, n: int)
 
 
 @njit(cache=True, inline="always")
-def _point_distance(
-    xw: np.ndarray, points: np.ndarray, i: int, weights: np.ndarray, angle: np.ndarray
-) -> float:
-    """The weighted L1 distance of a stored copy of a row's input to xw, bit for bit as
-    ``_kernels._distances`` (the same operations in the same order)."""
-    dist = 0.0
-    for j in range(xw.shape[0]):
-        t = abs(xw[j] - points[i, j])
-        if angle[j]:
-            t = min(t, TWO_PI - t)
-        if j == 0:
-            dist = weights[j] * t
-        else:
-            dist += weights[j] * t
-    return dist
-
-
-@njit(cache=True, inline="always")
 def _distance_within(
     xw: np.ndarray,
     points: np.ndarray,
@@ -345,9 +327,11 @@ def _distance_within(
     angle: np.ndarray,
     limit: float,
 ) -> float:
-    """``_point_distance``, or a partial sum above ``limit`` as soon as one is: the terms are
-    >= 0 and floating-point addition of a term >= 0 never decreases a sum, so a row whose
-    partial sum is above the k-th distance is farther than it too."""
+    """The weighted L1 distance of a stored copy of a row's input (``points[i]``) to xw, bit
+    for bit as ``_kernels._distances`` (the same operations in the same order) -- or a
+    partial sum above ``limit`` as soon as one is: the terms are >= 0 and floating-point
+    addition of a term >= 0 never decreases a sum, so a row whose partial sum is above the
+    k-th distance is farther than it too."""
     dist = 0.0
     for j in range(xw.shape[0]):
         t = abs(xw[j] - points[i, j])
@@ -435,8 +419,9 @@ def search(
         return 0
     cnt = 0
     for i in range(ixi[IX_EXTRA]):
-        dv = _point_distance(xw, extra_points, i, weights, angle)
-        if cnt < kk or dv <= nd[kk - 1]:
+        worst = nd[kk - 1] if cnt == kk else np.inf
+        dv = _distance_within(xw, extra_points, i, weights, angle, worst)
+        if dv <= worst:
             cnt = _offer(dv, extra[i], kk, cnt, nd, ni)
     top = 0
     stack[0] = 0

@@ -8,7 +8,11 @@ speed only, and this is the one place it is explained:
 * Search: the weighted L1 distances in one branch-free loop per input over the transposed
   memory; the k nearest by a bounded insertion sort, not a full sort; for a large memory a
   threshold pre-pass (the j-th smallest distance of every s-th row) lets the sort skip rows
-  that cannot be among the k nearest (``_search``).
+  that cannot be among the k nearest (``_search``).  A memory with ``search`` "index" (or
+  "auto", large enough) finds the same rows through an exact k-d tree (``_index``,
+  ``_nearest``); its rows' changes go in as they are made (``_note_change``).
+* Traces: a memory of ``LIST_FROM`` rows or more lists the rows whose traces may be non-zero,
+  and the update's trace steps go over them only (``llr_update``).
 * Fit: a one-sided Jacobi SVD of the k x d centred design (``_jacobi_svd``), in place, where
   the reference calls ``np.linalg.lstsq``.
 * Neighbour cache (``cache_size``): the neighbour lists (k + 2 rows) of the last distinct
