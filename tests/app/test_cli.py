@@ -516,3 +516,43 @@ def test_the_demo_controller_lives_with_its_task(capsys):
     assert "pendulum/swingup: 100 steps of 0.030 s, return -1028.0" in out
     assert "(doing nothing scores -4934.8)" in out
     assert "1.91e-4" not in inspect.getsource(cli) and "9.81" not in inspect.getsource(cli)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", ["sweep", "reproduce", "benchmark"])
+def test_an_interrupted_command_says_what_it_kept_and_how_to_resume(
+    tmp_path, monkeypatch, capsys, command
+):
+    """Every runner ends an interruption with one line: what is kept and the command that
+    resumes (train's and tune's have their own tests); here the second experiment is
+    interrupted, as SIGTERM or Ctrl-C interrupts."""
+    import shlex
+
+    calls = []
+    import mlac.app.execute as execute
+    from mlac.app.experiment import run_experiment
+
+    def run(config, seed, on_episode=None, evaluation=0):
+        calls.append(seed)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return run_experiment(config, seed, on_episode, evaluation)
+
+    monkeypatch.setattr(execute, "run_experiment", run)
+    out = tmp_path / "out"
+    grid = tmp_path / "grid.toml"
+    grid.write_text('algo = "sac"\napprox = "rbf"\n[grid]\n"critic.learning_rate" = [0.1, 0.2]\n')
+    argv = {
+        "sweep": ["sweep", "--grid", str(grid), "--experiments", "2", "--episodes", "2"],
+        "reproduce": ["reproduce", "--tuning", "quick", "--experiments", "2", "--episodes", "2",
+                      "--reference", ""],
+        "benchmark": ["benchmark", "--tasks", "pendulum/swingup", "--algos", "sac-rbf",
+                      "--experiments", "2", "--steps", "200"],
+    }[command]  # fmt: skip
+    argv += ["--workers", "1", "--quiet", "--out", str(out)]
+    assert main(argv) == 130
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [
+        f"mlac: interrupted by Ctrl-C; every experiment finished (1 by this call) is kept in "
+        f"{out}; the same command resumes: " + shlex.join(["mlac", *argv])
+    ]
