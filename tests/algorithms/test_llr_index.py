@@ -159,3 +159,19 @@ def test_a_large_memory_steps_only_its_traced_rows_and_matches_the_reference():
     assert 0 < fast._meta[_k.META_LIVE] < n  # the list in use
     np.testing.assert_allclose(fast.outputs, ref.outputs, rtol=1e-9, atol=1e-12)
     np.testing.assert_array_equal(fast.traces, ref.traces)
+
+
+def test_the_tree_of_the_lowest_scores_finds_what_the_scan_finds_ties_included():
+    """``_kernels._build_lowest`` / ``_score_changed`` (large memories) against
+    ``_lowest_score_row``'s scan: the smallest score, the lowest row on ties, through
+    changes of single scores (ties made on purpose)."""
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 7, 8, 1000):
+        scores = np.round(rng.uniform(0, 1, n), 2)  # many ties
+        low = np.zeros(2 * _k.lowest_leaves(n), np.int64)
+        _k._build_lowest(scores, low)
+        for _ in range(300):
+            assert low[1] == _k._lowest_score_row(scores)
+            r = int(rng.integers(n))
+            scores[r] = scores[int(rng.integers(n))] if rng.random() < 0.5 else rng.uniform()
+            _k._score_changed(scores, low, r)

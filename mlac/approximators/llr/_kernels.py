@@ -75,8 +75,15 @@ BAD_TARGET = 3
 #: where this many times their number exceeds the fill (a list's indirect pass costs more
 #: per row than a plain one).
 DENSE_SHARE = 3
-#: ... and keeps no list in a memory of fewer rows: an episode's neighbours cover most of it.
+#: ... and keeps no list in a memory of fewer rows: an episode's neighbours cover most of it;
+#: from as many rows the lowest score is kept in a tree too (``_lowest``), not scanned for.
 LIST_FROM = 8000
+
+
+def lowest_leaves(n: int) -> int:
+    """The leaves of the tree of the lowest scores over n rows: the power of 2 >= n."""
+    return 1 << max(n - 1, 0).bit_length()
+
 
 #: Score modes of ``llr_update``.
 SCORE_DISTANCE = 0
@@ -420,14 +427,15 @@ def list_size(k: int) -> int:
 #: Header: the number of stored samples, the last search's neighbour count and whether it
 #: fell back to the nearest sample, the next cache entry to replace, then the fixed sizes and
 #: settings (``META_USE_FALLBACK``: the ``nearest_fallback`` setting), the number of rows
-#: listed as traced (``META_LIVE``), then the index's: whether the memory has one (``META_SEARCH``),
+#: listed as traced (``META_LIVE``), where the tree of the lowest scores starts and whether
+#: it is built, then the index's: whether the memory has one (``META_SEARCH``),
 #: the fill from which it is used, whether it is built; ``META_HEADER`` is the header's
 #: length.
 (
     META_FILL, META_COUNT, META_FELL_BACK, META_NEXT, META_ENTRIES, META_K, META_USE_FALLBACK,
-    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_LIVE, META_LIVE_AT, META_SEARCH,
-    META_IX_FROM, META_IX_BUILT, META_IX_AT, META_HEADER,
-) = range(19)  # fmt: skip
+    META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_LIVE, META_LIVE_AT, META_LOW_AT,
+    META_LOW_BUILT, META_SEARCH, META_IX_FROM, META_IX_BUILT, META_IX_AT, META_HEADER,
+) = range(21)  # fmt: skip
 
 #: The float array ``ws`` holds the settings (distance weights (d), output bounds (m, m),
 #: rcond, score smoothing), the memory (inputs transposed (d x N), outputs (N x m), scores
@@ -443,7 +451,7 @@ def layout(d: int, m: int, k: int, n: int, c: int, index: bool = False) -> tuple
     memory = d * n + n * m + 2 * n
     scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
     floats = settings + memory + scratch + (_ix.float_size(n, d) if index else 0)
-    listed = 2 * n if n >= LIST_FROM else 0
+    listed = 2 * n + 2 * lowest_leaves(n) if n >= LIST_FROM else 0
     ints = META_HEADER + d + kc + c * (kc + 1) + listed + (_ix.int_size(n) if index else 0)
     return floats, ints
 
@@ -472,7 +480,8 @@ def init_meta(
     meta[META_N] = n
     meta[META_CACHE_AT] = META_HEADER + d + kc
     meta[META_LIVE_AT] = meta[META_CACHE_AT] + c * (kc + 1)
-    meta[META_IX_AT] = meta[META_LIVE_AT] + (2 * n if n >= LIST_FROM else 0)
+    meta[META_LOW_AT] = meta[META_LIVE_AT] + (2 * n if n >= LIST_FROM else 0)
+    meta[META_IX_AT] = meta[META_LOW_AT] + (2 * lowest_leaves(n) if n >= LIST_FROM else 0)
     meta[meta[META_CACHE_AT] : meta[META_LIVE_AT] : kc + 1] = -1
     meta[META_SEARCH] = index_from >= 0
     meta[META_IX_FROM] = max(index_from, 0)
@@ -769,6 +778,38 @@ def llr_predict(
     return OK
 
 
+@njit(cache=True, inline="always")
+def _lower(scores: np.ndarray, a: int, b: int) -> int:
+    """Of rows a and b (-1: none), the one of the smaller score, the lower row on ties."""
+    if a < 0:
+        return b
+    if b < 0:
+        return a
+    sa, sb = scores[a], scores[b]
+    return a if sa < sb or (sa == sb and a < b) else b
+
+
+@njit(cache=True)
+def _build_lowest(scores: np.ndarray, low: np.ndarray) -> None:
+    """The tree of the lowest scores: leaf P + r is row r (-1 past the memory), each node the
+    lower of its two children (``_lower``), so ``low[1]`` is ``_lowest_score_row``'s row."""
+    leaves = low.shape[0] // 2
+    n = scores.shape[0]
+    for i in range(leaves):
+        low[leaves + i] = i if i < n else -1
+    for node in range(leaves - 1, 0, -1):
+        low[node] = _lower(scores, low[2 * node], low[2 * node + 1])
+
+
+@njit(cache=True, inline="always")
+def _score_changed(scores: np.ndarray, low: np.ndarray, r: int) -> None:
+    """Repairs the tree of the lowest scores on the path of row r, whose score changed."""
+    node = (low.shape[0] // 2 + r) >> 1
+    while node >= 1:
+        low[node] = _lower(scores, low[2 * node], low[2 * node + 1])
+        node >>= 1
+
+
 @njit(cache=True)
 def _lowest_score_row(scores: np.ndarray) -> int:
     """The row of the smallest score, the lowest row on ties (scores are finite: a NaN,
@@ -850,6 +891,9 @@ def llr_update(
     keep = n_mem >= LIST_FROM  # a small memory keeps no list (its arrays are empty)
     live = meta[live_at : live_at + n_mem] if keep else meta[live_at:live_at]
     listed = meta[live_at + n_mem : live_at + 2 * n_mem] if keep else meta[live_at:live_at]
+    low_at = meta[META_LOW_AT]
+    lowest = meta[low_at : meta[META_IX_AT]]  # the tree of the lowest scores (empty: none)
+    lowest_built = keep and meta[META_LOW_BUILT] != 0
     # Where most rows are listed, a plain pass over the memory is faster than the list's.
     dense = not keep or DENSE_SHARE * meta[META_LIVE] > fill
     # 1. Decay the traces.
@@ -899,6 +943,8 @@ def llr_update(
                 outputs[r, o] = yhat
             s_i = nd[i] if score_mode == SCORE_DISTANCE else res2
         scores[r] = w_old * scores[r] + w_new * s_i
+        if lowest_built:
+            _score_changed(scores, lowest, r)
     # 5. Insertion of (x, target).
     if score_mode == SCORE_DISTANCE:
         if kk > 0:
@@ -917,6 +963,12 @@ def llr_update(
         pos = fill
         fill += 1
         meta[META_FILL] = fill
+    elif keep:  # the tree of the lowest scores, built when the memory is first full
+        if not lowest_built:
+            _build_lowest(scores, lowest)
+            meta[META_LOW_BUILT] = 1
+            lowest_built = True
+        pos = lowest[1]
     else:
         pos = _lowest_score_row(scores)
     for j in range(d):
@@ -924,6 +976,8 @@ def llr_update(
     for o in range(m):
         outputs[pos, o] = target[o]
     scores[pos] = new_score
+    if lowest_built:
+        _score_changed(scores, lowest, pos)
     traces[pos] = 1.0
     if keep and not listed[pos]:
         listed[pos] = 1

@@ -440,6 +440,7 @@ class LLR(Approximator):
         self._scores[:] = 0.0
         self._traces[:] = 0.0
         self._list_traced(None)
+        self._meta[_k.META_LOW_BUILT] = 0  # the lowest scores' tree: built when next full
         self._meta[_k.META_FILL] = 0
 
     # ----------------------------------------------------------------- state
