@@ -12,7 +12,8 @@ speed only, and this is the one place it is explained:
   "auto", large enough) finds the same rows through an exact k-d tree (``_index``,
   ``_nearest``); its rows' changes go in as they are made (``_note_change``).
 * Traces: a memory of ``LIST_FROM`` rows or more lists the rows whose traces may be non-zero,
-  and the update's trace steps go over them only (``llr_update``).
+  and the update's trace steps go over them only (``llr_update``); it keeps its lowest score
+  in a tree (``_build_lowest``, ``_score_changed``), so the replacement needs no scan.
 * Fit: a one-sided Jacobi SVD of the k x d centred design (``_jacobi_svd``), in place, where
   the reference calls ``np.linalg.lstsq``.
 * Neighbour cache (``cache_size``): the neighbour lists (k + 2 rows) of the last distinct
