@@ -648,9 +648,15 @@ def _cached_search(
                 ni[i] = meta[base + 1 + i]
                 nd[i] = cache[c, d + i]
             return kk
-    if n_entries == 0:
+    indexed = meta[META_SEARCH] != 0
+    if n_entries == 0 and indexed:
         return _nearest(xw, inputs_t, fill, k, weights, angle, nd, ni, dist, meta, ixf, ixi)
-    length = _nearest(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist, meta, ixf, ixi)
+    if n_entries == 0:
+        return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
+    if indexed:
+        length = _nearest(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist, meta, ixf, ixi)
+    else:
+        length = _search(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist)
     c = meta[META_NEXT]
     meta[META_NEXT] = (c + 1) % n_entries
     base = meta[META_CACHE_AT] + c * (kc + 1)
@@ -986,7 +992,8 @@ def llr_update(
         count += 1
     meta[META_LIVE] = count
     _repair_cache(xw, pos, fill, k, weights, angle, v.cache, meta)
-    _note_change(pos, xw, inputs_t, fill, weights, meta, v.ixf, v.ixi)
+    if meta[META_IX_BUILT]:  # (the call's arguments cost a brute-force memory for nothing)
+        _note_change(pos, xw, inputs_t, fill, weights, meta, v.ixf, v.ixi)
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
     if trace_decay == 0.0:
         # Only the neighbours and the new row have non-zero traces (all 1), and every other
