@@ -6,6 +6,7 @@ written), and the execution layer's ``Stream`` on real Dask on loopback (cancell
 
 from __future__ import annotations
 
+import contextlib
 import json
 import signal
 import subprocess
@@ -331,7 +332,7 @@ def test_an_interrupted_tuning_ends_with_one_line_and_its_status_and_resumes_say
         os.killpg(client.pid, signal.SIGINT)
         if how == "ctrl-c twice":
             time.sleep(0.2)
-            with __import__("contextlib").suppress(ProcessLookupError):
+            with contextlib.suppress(ProcessLookupError):
                 os.killpg(client.pid, signal.SIGINT)
     _, err = client.communicate(timeout=180)
     # a second Ctrl-C in the interpreter's last moments ends it by SIGINT itself (a shell

@@ -10,7 +10,7 @@ speed only, and this is the one place it is explained:
   threshold pre-pass (the j-th smallest distance of every s-th row) lets the sort skip rows
   that cannot be among the k nearest (``_search``).  A memory with ``search`` "index" (or
   "auto", large enough) finds the same rows through an exact k-d tree (``_index``,
-  ``_nearest``); its rows' changes go in as they are made (``_note_change``).
+  ``_nearest``); its rows' changes go in as they are made (``_index.note_change``).
 * Traces: a memory of ``LIST_FROM`` rows or more lists the rows whose traces may be non-zero,
   and the update's trace steps go over them only (``llr_update``); it keeps its lowest score
   in a tree (``_build_lowest``, ``_score_changed``), so the replacement needs no scan.
@@ -84,6 +84,12 @@ LIST_FROM = 8000
 def lowest_leaves(n: int) -> int:
     """The leaves of the tree of the lowest scores over n rows: the power of 2 >= n."""
     return 1 << max(n - 1, 0).bit_length()
+
+
+def _listed_sizes(n: int) -> tuple[int, int]:
+    """Lengths in ``meta`` of the traced rows' list and flags, and of the tree of the lowest
+    scores, of a memory of n rows (none below ``LIST_FROM``)."""
+    return (2 * n, 2 * lowest_leaves(n)) if n >= LIST_FROM else (0, 0)
 
 
 #: Score modes of ``llr_update``.
@@ -224,25 +230,15 @@ def _nearest(
     ixf: np.ndarray,
     ixi: np.ndarray,
 ) -> int:
-    """The min(fill, k) nearest rows, sorted by (distance, row): by the neighbour index
-    (``_index``, built here when it is not) where the memory has one and holds at least
-    ``META_IX_FROM`` rows, else by ``_search``'s brute force -- the same rows either way."""
-    if meta[META_SEARCH] and fill >= meta[META_IX_FROM]:
+    """The min(fill, k) nearest rows of a memory with an index, sorted by (distance, row): by
+    the index (``_index``, built here when it is not) once the memory holds
+    ``META_IX_FROM`` rows, before by ``_search``'s brute force -- the same rows either way."""
+    if fill >= meta[META_IX_FROM]:
         if not meta[META_IX_BUILT]:
             _ix.build(inputs_t, fill, weights, ixi, ixf)
             meta[META_IX_BUILT] = 1
         return _ix.search(xw, inputs_t.shape[1], fill, k, weights, angle, nd, ni, ixi, ixf)
     return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
-
-
-@njit(cache=True)
-def _note_change(pos: int, xw: np.ndarray, inputs_t: np.ndarray, fill: int,
-                 weights: np.ndarray, meta: np.ndarray, ixf: np.ndarray,
-                 ixi: np.ndarray) -> None:  # fmt: skip
-    """Row ``pos`` took the input xw: the built index takes it in (``_index.note_change``),
-    or is built again where it has no room left."""
-    if meta[META_IX_BUILT] and not _ix.note_change(pos, xw, ixi, ixf, inputs_t.shape[1]):
-        _ix.build(inputs_t, fill, weights, ixi, ixf)
 
 
 @njit(cache=True)
@@ -452,8 +448,8 @@ def layout(d: int, m: int, k: int, n: int, c: int, index: bool = False) -> tuple
     memory = d * n + n * m + 2 * n
     scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
     floats = settings + memory + scratch + (_ix.float_size(n, d) if index else 0)
-    listed = 2 * n + 2 * lowest_leaves(n) if n >= LIST_FROM else 0
-    ints = META_HEADER + d + kc + c * (kc + 1) + listed + (_ix.int_size(n) if index else 0)
+    ints = META_HEADER + d + kc + c * (kc + 1) + sum(_listed_sizes(n))
+    ints += _ix.int_size(n) if index else 0
     return floats, ints
 
 
@@ -481,8 +477,9 @@ def init_meta(
     meta[META_N] = n
     meta[META_CACHE_AT] = META_HEADER + d + kc
     meta[META_LIVE_AT] = meta[META_CACHE_AT] + c * (kc + 1)
-    meta[META_LOW_AT] = meta[META_LIVE_AT] + (2 * n if n >= LIST_FROM else 0)
-    meta[META_IX_AT] = meta[META_LOW_AT] + (2 * lowest_leaves(n) if n >= LIST_FROM else 0)
+    traced, lowest = _listed_sizes(n)
+    meta[META_LOW_AT] = meta[META_LIVE_AT] + traced
+    meta[META_IX_AT] = meta[META_LOW_AT] + lowest
     meta[meta[META_CACHE_AT] : meta[META_LIVE_AT] : kc + 1] = -1
     meta[META_SEARCH] = index_from >= 0
     meta[META_IX_FROM] = max(index_from, 0)
@@ -648,15 +645,14 @@ def _cached_search(
                 ni[i] = meta[base + 1 + i]
                 nd[i] = cache[c, d + i]
             return kk
-    indexed = meta[META_SEARCH] != 0
-    if n_entries == 0 and indexed:
-        return _nearest(xw, inputs_t, fill, k, weights, angle, nd, ni, dist, meta, ixf, ixi)
-    if n_entries == 0:
-        return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
-    if indexed:
-        length = _nearest(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist, meta, ixf, ixi)
+    wanted = kc if n_entries else k
+    if meta[META_SEARCH]:  # (a brute-force memory calls _search itself: fewer arguments)
+        length = _nearest(xw, inputs_t, fill, wanted, weights, angle, nd, ni, dist, meta,
+                          ixf, ixi)  # fmt: skip
     else:
-        length = _search(xw, inputs_t, fill, kc, weights, angle, nd, ni, dist)
+        length = _search(xw, inputs_t, fill, wanted, weights, angle, nd, ni, dist)
+    if n_entries == 0:
+        return length
     c = meta[META_NEXT]
     meta[META_NEXT] = (c + 1) % n_entries
     base = meta[META_CACHE_AT] + c * (kc + 1)
@@ -992,8 +988,9 @@ def llr_update(
         count += 1
     meta[META_LIVE] = count
     _repair_cache(xw, pos, fill, k, weights, angle, v.cache, meta)
-    if meta[META_IX_BUILT]:  # (the call's arguments cost a brute-force memory for nothing)
-        _note_change(pos, xw, inputs_t, fill, weights, meta, v.ixf, v.ixi)
+    # the built index takes the row's new input in, or is built again where it has no room
+    if meta[META_IX_BUILT] and not _ix.note_change(pos, xw, v.ixi, v.ixf, n_mem):
+        _ix.build(inputs_t, fill, weights, v.ixi, v.ixf)
     # 6.-7. Eligibility-trace step on every stored output, then clipping (branch-free loops).
     if trace_decay == 0.0:
         # Only the neighbours and the new row have non-zero traces (all 1), and every other
