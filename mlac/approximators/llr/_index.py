@@ -60,8 +60,11 @@ def auto_from(d: int) -> int:
 EXTRA_FACTOR = 2.0
 
 #: The index's integer header: its capacity (most nodes, the length of ``extra``), the
-#: nodes and leaves of the tree built, the rows waiting in ``extra``.
-IX_NODES_MAX, IX_LIMIT, IX_NODES, IX_LEAVES, IX_EXTRA, IX_HEADER = range(6)
+#: nodes and leaves of the tree built, the rows waiting in ``extra``; the rows the searches
+#: looked at (their distances computed) and the searches, since these two were last zeroed.
+(
+    IX_NODES_MAX, IX_LIMIT, IX_NODES, IX_LEAVES, IX_EXTRA, IX_SCANNED, IX_SEARCHES, IX_HEADER,
+) = range(8)  # fmt: skip
 
 
 def leaves_for(n: int) -> int:
@@ -418,6 +421,7 @@ def search(
     if kk <= 0:
         return 0
     cnt = 0
+    scanned = ixi[IX_EXTRA]
     for i in range(ixi[IX_EXTRA]):
         worst = nd[kk - 1] if cnt == kk else np.inf
         dv = _distance_within(xw, extra_points, i, weights, angle, worst)
@@ -435,6 +439,7 @@ def search(
         left = tree[node, 0]
         if left < 0:
             first = tree[node, 3]
+            scanned += counts[first // LEAF_SLOTS]
             for i in range(first, first + counts[first // LEAF_SLOTS]):
                 worst = nd[kk - 1] if cnt == kk else np.inf
                 dv = _distance_within(xw, points, i, weights, angle, worst)
@@ -451,4 +456,6 @@ def search(
             stack[top + 1], bounds[top + 1] = right, br
             stack[top + 2], bounds[top + 2] = left, bl
         top += 2
+    ixi[IX_SCANNED] += scanned
+    ixi[IX_SEARCHES] += 1
     return cnt

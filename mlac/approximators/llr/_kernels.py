@@ -426,13 +426,16 @@ def list_size(k: int) -> int:
 #: settings (``META_USE_FALLBACK``: the ``nearest_fallback`` setting), the number of rows
 #: listed as traced (``META_LIVE``), where the tree of the lowest scores starts and whether
 #: it is built, then the index's: whether the memory has one (``META_SEARCH``),
-#: the fill from which it is used, whether it is built; ``META_HEADER`` is the header's
-#: length.
+#: the fill from which it is used, whether it is built; then whether the workspace holds
+#: the search and fit of the last query, at ``views(...).qx``, on the present memory
+#: (``META_QUERIED``: an update at that input reuses them); ``META_HEADER`` is the
+#: header's length.
 (
     META_FILL, META_COUNT, META_FELL_BACK, META_NEXT, META_ENTRIES, META_K, META_USE_FALLBACK,
     META_SCORE, META_D, META_M, META_N, META_CACHE_AT, META_LIVE, META_LIVE_AT, META_LOW_AT,
-    META_LOW_BUILT, META_SEARCH, META_IX_FROM, META_IX_BUILT, META_IX_AT, META_HEADER,
-) = range(21)  # fmt: skip
+    META_LOW_BUILT, META_SEARCH, META_IX_FROM, META_IX_BUILT, META_IX_AT, META_QUERIED,
+    META_HEADER,
+) = range(22)  # fmt: skip
 
 #: The float array ``ws`` holds the settings (distance weights (d), output bounds (m, m),
 #: rcond, score smoothing), the memory (inputs transposed (d x N), outputs (N x m), scores
@@ -446,7 +449,7 @@ def layout(d: int, m: int, k: int, n: int, c: int, index: bool = False) -> tuple
     kc = list_size(k)
     settings = d + 2 * m + _SETTINGS
     memory = d * n + n * m + 2 * n
-    scratch = 3 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
+    scratch = 4 * d + kc + 2 * k * d + d * d + k * m + 2 * m + m * d + c * (d + kc) + n
     floats = settings + memory + scratch + (_ix.float_size(n, d) if index else 0)
     ints = META_HEADER + d + kc + c * (kc + 1) + sum(_listed_sizes(n))
     ints += _ix.int_size(n) if index else 0
@@ -509,7 +512,7 @@ def init_settings(
 Views = namedtuple(
     "Views",
     "weights low high rcond smoothing inputs_t outputs scores traces angle ni "
-    "xw nd dmat amat vmat yc md my fx sl sig2 cache buf ixf ixi",
+    "xw qx nd dmat amat vmat yc md my fx sl sig2 cache buf ixf ixi",
 )
 
 
@@ -520,9 +523,10 @@ def views(ws: np.ndarray, meta: np.ndarray) -> Views:
     Settings: the distance weights (d), the output bounds low and high (m each), rcond and
     the score smoothing (floats). Memory: the inputs (d x N, one contiguous row per input),
     outputs (N x m), scores and traces (N). From ``meta``: the angle mask (d) and the
-    neighbour rows ni (k + CACHE_SPARE). Scratch of one query: the wrapped query (d),
-    neighbour distances (k + CACHE_SPARE), the neighbours' centred inputs D (k x d), the SVD
-    work matrix (k x d), V (d x d), the centred outputs (k x m), the means of D (d) and of
+    neighbour rows ni (k + CACHE_SPARE). Scratch of one query: the wrapped query (d), the
+    last query as it was given (d, ``META_QUERIED``), neighbour distances
+    (k + CACHE_SPARE), the neighbours' centred inputs D (k x d), the SVD work matrix
+    (k x d), V (d x d), the centred outputs (k x m), the means of D (d) and of
     the outputs (m), the model output (m), the slope (m x d), the squared singular values
     (d), the float part of the neighbour cache (c x (d + k + CACHE_SPARE): each entry's
     wrapped query, then its neighbour distances) and the distance buffer (N). The
@@ -555,6 +559,8 @@ def views(ws: np.ndarray, meta: np.ndarray) -> Views:
     o += n
     xw = ws[o : o + d]
     o += d
+    qx = ws[o : o + d]
+    o += d
     nd = ws[o : o + kc]
     o += kc
     dmat = ws[o : o + k * d].reshape((k, d))
@@ -585,7 +591,7 @@ def views(ws: np.ndarray, meta: np.ndarray) -> Views:
     ixi = meta[meta[META_IX_AT] :]
     return Views(
         weights, low, high, rcond, smoothing, inputs_t, outputs, scores, traces, angle, ni,
-        xw, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf, ixf, ixi,
+        xw, qx, nd, dmat, amat, vmat, yc, md, my, fx, sl, sig2, cache, buf, ixf, ixi,
     )  # fmt: skip
 
 
@@ -739,6 +745,25 @@ def _search_and_fit(v: Views, meta: np.ndarray) -> None:
     meta[META_FELL_BACK] = fb
 
 
+@njit(cache=True, inline="always")
+def _queried(x: np.ndarray, qx: np.ndarray, meta: np.ndarray) -> None:
+    """Notes x (as given) as the query whose search and fit the workspace holds."""
+    qx[:] = x
+    meta[META_QUERIED] = 1
+
+
+@njit(cache=True, inline="always")
+def _reusable(x: np.ndarray, qx: np.ndarray, meta: np.ndarray) -> bool:
+    """Whether the workspace holds the search and fit of a query at exactly x (as given, so
+    -0.0 matches 0.0) on the present memory."""
+    if not meta[META_QUERIED]:
+        return False
+    for j in range(x.shape[0]):
+        if x[j] != qx[j]:
+            return False
+    return True
+
+
 @njit(cache=True)
 def llr_query(
     x: np.ndarray, ws: np.ndarray, meta: np.ndarray, y: np.ndarray, jac: np.ndarray
@@ -750,8 +775,10 @@ def llr_query(
     """
     v = views(ws, meta)
     if not _prepare_query(x, v.angle, v.xw):
+        meta[META_QUERIED] = 0
         return BAD_INPUT
     _search_and_fit(v, meta)
+    _queried(x, v.qx, meta)
     y[:] = v.fx
     jac[:, :] = v.sl
     return OK
@@ -771,6 +798,7 @@ def llr_predict(
     for r in range(xs.shape[0]):
         for j in range(xs.shape[1]):
             if not math.isfinite(xs[r, j]):
+                meta[META_QUERIED] = 0
                 return BAD_INPUT
     for r in range(xs.shape[0]):
         _prepare_query(xs[r], v.angle, v.xw)
@@ -778,6 +806,8 @@ def llr_predict(
         out[r] = v.fx
         if with_jacobians:
             jacs[r] = v.sl
+    if xs.shape[0]:
+        _queried(xs[-1], v.qx, meta)
     return OK
 
 
@@ -854,14 +884,14 @@ def llr_update(
     meta: np.ndarray,
     learning_rate: float,
     trace_decay: float,
-    reuse: bool,
     towards: bool,
 ) -> int:
     """One LLR learning step (as the authors' code); returns a status code.
 
-    ``reuse``: the last query was at this x on the present memory, so its neighbours and
-    fit, still in the workspace and ``meta``, are used instead of a new search.
-    ``towards``: the error is target - f(x), f(x) from this step's fit (``error`` is unused).
+    When the last query was at this x on the present memory (``META_QUERIED``), its
+    neighbours and fit, still in the workspace and ``meta``, are used instead of a new
+    search.  ``towards``: the error is target - f(x), f(x) from this step's fit
+    (``error`` is unused).
 
     Decays the traces, queries x, sets the neighbours' traces to 1, smooths the neighbours
     (outputs <- fitted values, scores <- smoothed distance or residual), inserts (x, target)
@@ -877,6 +907,8 @@ def llr_update(
     n_mem = inputs_t.shape[1]
     d = inputs_t.shape[0]
     m = outputs.shape[1]
+    reuse = _reusable(x, v.qx, meta)
+    meta[META_QUERIED] = 0  # the memory changes (or the step fails): no reuse after this
     if not _prepare_query(x, angle, xw):
         return BAD_INPUT
     for o in range(m):

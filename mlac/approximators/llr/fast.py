@@ -184,7 +184,6 @@ class LLR(Approximator):
             rcond, smoothing,
         )  # fmt: skip
         self._bind_views()
-        self._queried: list[float] | None = None  # the last query, while the memory is as then
         self._xshape = (d,)
         self._yshape = (m,)
         self._jshape = (m, d)
@@ -349,7 +348,6 @@ class LLR(Approximator):
         status = _k.llr_query(x, self._ws, self._meta, y, jac)
         if status:
             self._raise_status(status, x, None, None)
-        self._queried = x.tolist()
         return y
 
     def value(self, x: np.ndarray) -> np.ndarray:
@@ -378,10 +376,8 @@ class LLR(Approximator):
             jacs = np.empty((xs.shape[0], self.out_dim, self.in_dim))
         status = _k.llr_predict(xs, self._ws, self._meta, out, jacs)
         if status:
-            self._queried = None
             self._check_batch(xs)
             raise NonFiniteError(f"{type(self).__name__} inputs must be finite")
-        self._queried = xs[-1].tolist() if xs.shape[0] else self._queried
         return out, jacs
 
     # ----------------------------------------------------------------- learning
@@ -397,20 +393,20 @@ class LLR(Approximator):
     def _update(self, x: np.ndarray, e: np.ndarray, target: object, towards: bool) -> None:
         x = self._input(x)
         t = self._output_vector(target, self._tbuf, "target")
-        reuse = self._queried is not None and x.tolist() == self._queried
-        self._queried = None
         status = _k.llr_update(
-            x, e, t, self._ws, self._meta, self.learning_rate, self.trace_decay, reuse, towards
+            x, e, t, self._ws, self._meta, self.learning_rate, self.trace_decay, towards
         )
         if status:
             self._raise_status(status, x, e, target)
 
     def _clear_cache(self) -> None:
         """Empties the neighbour cache and drops the index, to be built again at the next
-        search (the memory's inputs changed outside an update)."""
+        search, and the last query's search (the memory's inputs changed outside an
+        update)."""
         meta = self._meta
         meta[meta[_k.META_CACHE_AT] : meta[_k.META_LIVE_AT] : _k.list_size(self._k) + 1] = -1
         meta[_k.META_IX_BUILT] = 0
+        meta[_k.META_QUERIED] = 0  # and an update at the last query's input searches afresh
 
     def _list_traced(self, rows: np.ndarray | None) -> None:
         """Lists the rows whose traces may be non-zero (the update's trace steps go over
@@ -433,7 +429,6 @@ class LLR(Approximator):
 
     def reset(self) -> None:
         """Empties the memory (start of an experiment)."""
-        self._queried = None
         self._clear_cache()
         self._inputs_t[:] = 0.0
         self._outputs[:] = 0.0
