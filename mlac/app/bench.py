@@ -153,7 +153,7 @@ def _scale_costs(
     (``llr5``: the cart-pole's process model, 4 states and the action), uniformly spread --
     for an index the hard case (an agent's samples lie along its trajectories: ``docs/
     speed.md``) -- under ``search = "auto"`` (what an agent gets: an index from
-    ``_index.auto_from(d)`` rows) and, as ``.../brute``, by brute force:
+    ``_index.AUTO_FROM`` rows, used where it wins) and, as ``.../brute``, by brute force:
 
     * ``PREFIX/query/N=...``: value and Jacobian at one of 64 inputs in turn (too many for
       the neighbour cache: each query is a search); ``llr/query`` is N = 2000's; the
@@ -357,6 +357,10 @@ def step_costs(
     return {name: value * 1e6 for name, value in best.items()}
 
 
+#: The environments besides the pendulum on which ``mlac bench`` always times the agents.
+STEP_ENVIRONMENTS = ("cartpole/swingup", "dm_control:cartpole/swingup")
+
+
 def environments(env: str | None) -> list[str]:
     """The environments ``--env`` names: one name, comma-separated names, or a benchmark
     task set (``mlac.app.benchmark.tasks.SETS``: every task of ``mlac benchmark``)."""
@@ -372,16 +376,16 @@ def environments(env: str | None) -> list[str]:
 def run(json_output: bool = False, quick: bool = False, env: str | None = None) -> dict[str, float]:
     """Measures and prints all costs (a table, or one JSON object of name -> microseconds):
     the approximators, every registered agent on the pendulum (with its cost hint), every
-    algorithm with LLR on the cart-pole, and on each environment of ``env`` when given
+    algorithm with LLR on ``STEP_ENVIRONMENTS`` (this package's cart-pole and dm-control's),
+    and on each environment of ``env`` when given
     (``environments``: e.g. ``suite``, the benchmark's suite tasks)."""
     import json
 
     warmup, rounds = (3, 3) if quick else (25, 20)
     costs = approximator_costs(quick=quick)
     costs.update(step_costs(warmup_episodes=warmup, rounds=rounds))
-    costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env="cartpole/swingup"))
-    for name in environments(env):
-        if name not in ("cartpole/swingup", "pendulum/swingup"):
+    for name in dict.fromkeys([*STEP_ENVIRONMENTS, *environments(env)]):
+        if name != "pendulum/swingup":
             costs.update(step_costs(warmup_episodes=warmup, rounds=rounds, env=name))
     if json_output:
         print(json.dumps({k: round(v, 3) for k, v in costs.items()}))

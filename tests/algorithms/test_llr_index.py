@@ -116,9 +116,8 @@ def test_a_reloaded_memory_builds_its_index_again():
 
 
 def test_auto_indexes_large_memories_only_from_their_switch_point():
-    assert [_index.auto_from(d) for d in (1, 2, 3, 5, 8)] == [4000, 4000, 4000, 16000, 128000]
-    small = LLR(3, 1, memory_size=_index.auto_from(3) - 1, neighbours=10, learning_rate=0.1)
-    large = LLR(3, 1, memory_size=_index.auto_from(3), neighbours=10, learning_rate=0.1)
+    small = LLR(3, 1, memory_size=_index.AUTO_FROM - 1, neighbours=10, learning_rate=0.1)
+    large = LLR(3, 1, memory_size=_index.AUTO_FROM, neighbours=10, learning_rate=0.1)
     assert small.search == large.search == "auto"
     assert not small.indexed and large.indexed
     assert LLR(2, 1, memory_size=50, neighbours=10, learning_rate=0.1, search="index").indexed
@@ -127,6 +126,72 @@ def test_auto_indexes_large_memories_only_from_their_switch_point():
         large.update(x, 0.0, 1.0)
     large.value(np.zeros(3))
     assert not large._meta[_k.META_IX_BUILT]  # brute force below the switch point
+
+
+def _header(llr: LLR) -> np.ndarray:
+    return llr._meta[llr._meta[_k.META_IX_AT] :][: _index.IX_HEADER]
+
+
+def _auto_pair(points: np.ndarray) -> tuple[LLR, LLR]:
+    """A brute-force and an "auto" LLR, both holding ``points`` (a full memory)."""
+    n, d = points.shape
+    settings = dict(memory_size=n, neighbours=20, learning_rate=0.3, cache_size=0)
+    brute, auto = LLR(d, 1, search="brute", **settings), LLR(d, 1, search="auto", **settings)
+    for i, x in enumerate(points):
+        brute.update(x, 0.0, float(i % 7))
+        auto.update(x, 0.0, float(i % 7))
+    return brute, auto
+
+
+def test_auto_hands_a_spread_out_memory_to_brute_force_for_ever_longer_spells():
+    """In 8-D, uniformly spread rows leave the index looking at a large share of the memory
+    per search: after each window of its searches brute force takes a spell, twice the last;
+    from ``DROP_FROM`` the index is dropped and built again for its next trial. The rows
+    found stay brute force's throughout, through updates in and out of the spells."""
+    rng = np.random.default_rng(4)
+    brute, auto = _auto_pair(rng.uniform(-1, 1, (_index.AUTO_FROM, 8)))
+    window, spells = _index.JUDGE_WINDOW, []
+    for i in range(window + 256 + window + 512 + window + 1024 + window + 2048 + window):
+        x = rng.uniform(-1, 1, 8)
+        _same(brute, auto, x)
+        if i % 97 == 0:  # an update now and then: the index's upkeep, or none while dropped
+            _step(brute, auto, x, rng)
+        header = _header(auto)
+        if header[_index.IX_BRUTE_LEFT] == header[_index.IX_SPELL] > 0:
+            spells.append((int(header[_index.IX_SPELL]), bool(auto._meta[_k.META_IX_BUILT])))
+    assert spells == [(256, True), (512, True), (1024, True), (2048, False), (4096, False)]
+    assert 0 < header[_index.IX_BRUTE_LEFT] < 4096  # in the last spell
+
+
+def test_auto_keeps_the_index_on_a_memory_along_trajectories():
+    """Rows along a slow random walk (an agent's memory) leave few rows per search to scan:
+    the index is judged to win and keeps every search."""
+    rng = np.random.default_rng(5)
+    walk = np.tanh(np.cumsum(rng.normal(0, 0.02, (2 * _index.AUTO_FROM, 4)), axis=0))
+    brute, auto = _auto_pair(walk)
+    for x in walk[rng.integers(0, len(walk), 4 * _index.JUDGE_WINDOW + 5)]:
+        _same(brute, auto, x + rng.normal(0, 0.01, 4))
+    header = _header(auto)
+    assert header[_index.IX_SPELL] == header[_index.IX_BRUTE_LEFT] == 0
+    scanned, searches = header[_index.IX_SCANNED], header[_index.IX_SEARCHES]
+    assert 0 < scanned * _index.SCAN_COST < auto.fill * searches
+    auto.reset()
+    header = _header(auto)
+    judgement = (_index.IX_SCANNED, _index.IX_SEARCHES, _index.IX_SPELL, _index.IX_BRUTE_LEFT)
+    assert not header[list(judgement)].any() and header[_index.IX_ADAPT]
+
+
+def test_a_forced_index_never_hands_its_searches_to_brute_force():
+    rng = np.random.default_rng(6)
+    points = rng.uniform(-1, 1, (500, 8))
+    index = LLR(8, 1, memory_size=500, neighbours=20, learning_rate=0.3, search="index")
+    for x in points:
+        index.update(x, 0.0, 1.0)
+    for x in rng.uniform(-1, 1, (3 * _index.JUDGE_WINDOW, 8)):
+        index.value(x)
+    header = _header(index)
+    assert not header[_index.IX_ADAPT] and header[_index.IX_BRUTE_LEFT] == 0
+    assert header[_index.IX_SEARCHES] > 3 * _index.JUDGE_WINDOW  # counted, never judged
 
 
 def test_a_search_that_does_not_exist_is_refused_naming_the_allowed():

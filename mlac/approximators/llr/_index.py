@@ -42,18 +42,20 @@ from mlac.angles import TWO_PI
 #: Most rows of a leaf at a build, and the slots of a leaf (rows a leaf can take after it).
 LEAF_SIZE = 16
 LEAF_SLOTS = 24
-#: ``search = "auto"``: a memory of d inputs gets an index from ``auto_from(d)`` rows, AUTO_BASE
-#: times 2^(d - 2), at least ``AUTO_LEAST``: a little beyond where the index began to beat
-#: brute force at queries on uniformly spread rows (below 2000 rows in 2-D, ~2500 in 3-D,
-#: ~4000 in 4-D, ~10,000 in 5-D, beyond 16,000 in 6-D, never up to 16,000 in 8-D:
-#: ``docs/speed.md``); at 2000 rows in 2-D an update's insertion into the index costs a
-#: critic's step (two cached queries, an update) more than its search saves.
-AUTO_BASE, AUTO_LEAST = 2000, 4000
-
-
-def auto_from(d: int) -> int:
-    """The rows from which ``search = "auto"`` indexes a memory of d inputs."""
-    return max(AUTO_LEAST, AUTO_BASE * 2 ** max(d - 2, 0))
+#: ``search = "auto"``: a memory gets an index once it holds ``AUTO_FROM`` rows (below,
+#: brute force wins at any dimension, and an update's insertion into the index costs more
+#: than its search saves: ``docs/speed.md``); from then on the index judges itself (``judge``).
+AUTO_FROM = 4000
+#: ``judge``: after every ``JUDGE_WINDOW`` searches by the index, the index loses when its
+#: searches looked at more than fill / ``SCAN_COST`` rows each on average -- a row scanned by
+#: the index (the tree's descent, the pruned distance, the sorted insertion) costs about as
+#: much as ``SCAN_COST`` rows of the brute-force scan (measured over 2-8 inputs, uniform and
+#: trajectory-like memories of 4000-64,000 rows: ``docs/speed.md``).  A loss gives brute
+#: force the next ``SPELL_FIRST`` searches, doubling up to ``SPELL_MOST`` while the index
+#: keeps losing; from a spell of ``DROP_FROM`` searches the index is also dropped (no upkeep
+#: at insertions) and built again for its next trial.
+JUDGE_WINDOW, SCAN_COST = 32, 24
+SPELL_FIRST, SPELL_MOST, DROP_FROM = 256, 16384, 2048
 
 
 #: The tree is rebuilt when this many times sqrt(N) rows wait in ``extra``.
@@ -61,10 +63,13 @@ EXTRA_FACTOR = 2.0
 
 #: The index's integer header: its capacity (most nodes, the length of ``extra``), the
 #: nodes and leaves of the tree built, the rows waiting in ``extra``; the rows the searches
-#: looked at (their distances computed) and the searches, since these two were last zeroed.
+#: looked at (their distances computed) and the searches since the last judgement; whether
+#: the index judges itself (``search = "auto"``), the length of the present brute-force
+#: spell and the searches left in it (``judge``).
 (
-    IX_NODES_MAX, IX_LIMIT, IX_NODES, IX_LEAVES, IX_EXTRA, IX_SCANNED, IX_SEARCHES, IX_HEADER,
-) = range(8)  # fmt: skip
+    IX_NODES_MAX, IX_LIMIT, IX_NODES, IX_LEAVES, IX_EXTRA, IX_SCANNED, IX_SEARCHES, IX_ADAPT,
+    IX_SPELL, IX_BRUTE_LEFT, IX_HEADER,
+) = range(11)  # fmt: skip
 
 
 def leaves_for(n: int) -> int:
@@ -100,11 +105,41 @@ def float_size(n: int, d: int) -> int:
     return nodes * (2 * d + 1) + slots * d + limit * d + n * d + nodes
 
 
-def init(ixi: np.ndarray, n: int) -> None:
-    """Writes the capacity into a zeroed integer part (no tree built)."""
+def init(ixi: np.ndarray, n: int, adapt: bool = False) -> None:
+    """Writes the capacity into a zeroed integer part (no tree built); ``adapt``: the
+    index judges itself against brute force (``judge``)."""
     nodes, _, limit = _sizes(n)
     ixi[IX_NODES_MAX] = nodes
     ixi[IX_LIMIT] = limit
+    ixi[IX_ADAPT] = adapt
+
+
+def forget(ixi: np.ndarray) -> None:
+    """Clears the judgement (the memory's inputs changed outside the index's upkeep)."""
+    ixi[IX_SCANNED] = ixi[IX_SEARCHES] = 0
+    ixi[IX_SPELL] = ixi[IX_BRUTE_LEFT] = 0
+
+
+@njit(cache=True)
+def judge(ixi: np.ndarray, fill: int) -> bool:
+    """After ``JUDGE_WINDOW`` searches by a self-judging index: whether its searches cost
+    more than a brute-force scan of the fill rows (``SCAN_COST``); if so, the next searches
+    go to brute force for a spell (``IX_BRUTE_LEFT``), twice the last one's while the index
+    keeps losing.  Returns whether to drop the index for the spell (a long one).  The
+    judgement counts rows, never times them, so the searches a run makes are a function of
+    its data -- and the rows found never depend on them."""
+    if not ixi[IX_ADAPT] or ixi[IX_SEARCHES] < JUDGE_WINDOW:
+        return False
+    loses = ixi[IX_SCANNED] * SCAN_COST > fill * ixi[IX_SEARCHES]
+    ixi[IX_SCANNED] = 0
+    ixi[IX_SEARCHES] = 0
+    if not loses:
+        ixi[IX_SPELL] = 0
+        return False
+    spell = min(2 * ixi[IX_SPELL], SPELL_MOST) if ixi[IX_SPELL] else SPELL_FIRST
+    ixi[IX_SPELL] = spell
+    ixi[IX_BRUTE_LEFT] = spell
+    return spell >= DROP_FROM
 
 
 @njit(cache=True, inline="always")

@@ -232,12 +232,20 @@ def _nearest(
 ) -> int:
     """The min(fill, k) nearest rows of a memory with an index, sorted by (distance, row): by
     the index (``_index``, built here when it is not) once the memory holds
-    ``META_IX_FROM`` rows, before by ``_search``'s brute force -- the same rows either way."""
+    ``META_IX_FROM`` rows and outside the brute-force spells of a self-judging index
+    (``_index.judge``), else by ``_search``'s brute force -- the same rows either way."""
     if fill >= meta[META_IX_FROM]:
-        if not meta[META_IX_BUILT]:
-            _ix.build(inputs_t, fill, weights, ixi, ixf)
-            meta[META_IX_BUILT] = 1
-        return _ix.search(xw, inputs_t.shape[1], fill, k, weights, angle, nd, ni, ixi, ixf)
+        if ixi[_ix.IX_BRUTE_LEFT] > 0:
+            ixi[_ix.IX_BRUTE_LEFT] -= 1
+        else:
+            if not meta[META_IX_BUILT]:
+                _ix.build(inputs_t, fill, weights, ixi, ixf)
+                meta[META_IX_BUILT] = 1
+            n = inputs_t.shape[1]
+            length = _ix.search(xw, n, fill, k, weights, angle, nd, ni, ixi, ixf)
+            if _ix.judge(ixi, fill):
+                meta[META_IX_BUILT] = 0
+            return length
     return _search(xw, inputs_t, fill, k, weights, angle, nd, ni, dist)
 
 
@@ -466,10 +474,12 @@ def init_meta(
     robust: bool,
     score: int,
     index_from: int = -1,
+    adapt: bool = False,
 ) -> None:
     """Writes the sizes and settings into a zeroed ``meta`` (all cache entries empty);
     ``index_from`` >= 0: the memory has a neighbour index (laid out by ``layout``), used
-    from that fill on."""
+    from that fill on; ``adapt``: the index judges itself against brute force
+    (``_index.judge``)."""
     kc = list_size(k)
     meta[META_ENTRIES] = c
     meta[META_K] = k
@@ -487,7 +497,7 @@ def init_meta(
     meta[META_SEARCH] = index_from >= 0
     meta[META_IX_FROM] = max(index_from, 0)
     if index_from >= 0:
-        _ix.init(meta[meta[META_IX_AT] :], n)
+        _ix.init(meta[meta[META_IX_AT] :], n, adapt)
 
 
 def init_settings(

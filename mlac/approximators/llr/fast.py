@@ -97,9 +97,10 @@ class LLR(Approximator):
         weights) get no slope.  Near-collinear neighbours -- samples along one trajectory --
         otherwise give unbounded slopes, and a critic fitted to them can diverge.
       search: How the neighbours are found: "brute" (a scan of the memory), "index" (an
-        exact k-d tree, ``_index``) or "auto" (the index on memories of at least
-        ``_index.auto_from(in_dim)`` rows -- 4000 up to 3-D, then doubling with every input --
-        once they hold that many; brute force below). Every search finds the same rows in
+        exact k-d tree, ``_index``) or "auto" (on memories of at least ``_index.AUTO_FROM``
+        rows, once they hold that many, the index where it wins: it counts the rows its
+        searches look at and hands the searches to brute force for a spell when they are
+        too many, ``_index.judge``; brute force below). Every search finds the same rows in
         the same order: a speed setting that never changes a result.
     """
 
@@ -161,7 +162,7 @@ class LLR(Approximator):
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
         if search not in SEARCHES:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
-        index_from = {"brute": -1, "index": 0}.get(search, _ix.auto_from(d))
+        index_from = {"brute": -1, "index": 0}.get(search, _ix.AUTO_FROM)
         if index_from > n_mem:  # auto on a memory too small to gain from an index
             index_from = -1
         self._search = search
@@ -178,7 +179,10 @@ class LLR(Approximator):
         ws_size, meta_size = _k.layout(d, m, k, n_mem, cache, index_from >= 0)
         self._ws = np.zeros(ws_size)
         self._meta = np.zeros(meta_size, dtype=np.int64)
-        _k.init_meta(self._meta, d, m, k, n_mem, cache, self._fallback, _SCORES[score], index_from)
+        _k.init_meta(
+            self._meta, d, m, k, n_mem, cache, self._fallback, _SCORES[score], index_from,
+            adapt=search == "auto",
+        )  # fmt: skip
         _k.init_settings(
             self._ws, self._meta, weights, self.output_low, self.output_high, self.angle_dims,
             rcond, smoothing,
@@ -243,8 +247,8 @@ class LLR(Approximator):
     @property
     def indexed(self) -> bool:
         """Whether the memory has a neighbour index (``search`` "index", or "auto" on a
-        memory of at least ``_index.auto_from(in_dim)`` rows, from which fill it is
-        used)."""
+        memory of at least ``_index.AUTO_FROM`` rows, from which fill it is used, where it
+        wins)."""
         return self._index_from >= 0
 
     @property
@@ -407,6 +411,8 @@ class LLR(Approximator):
         meta[meta[_k.META_CACHE_AT] : meta[_k.META_LIVE_AT] : _k.list_size(self._k) + 1] = -1
         meta[_k.META_IX_BUILT] = 0
         meta[_k.META_QUERIED] = 0  # and an update at the last query's input searches afresh
+        if meta[_k.META_SEARCH]:
+            _ix.forget(meta[meta[_k.META_IX_AT] :])  # and the index's judgement
 
     def _list_traced(self, rows: np.ndarray | None) -> None:
         """Lists the rows whose traces may be non-zero (the update's trace steps go over

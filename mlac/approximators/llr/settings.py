@@ -41,9 +41,10 @@ class LLRConfig(ApproximatorConfig):
         a speed setting that never changes a result (0: no cache). Not the authors' stale
         cache, which reused neighbour lists without repairing them.
       search: How the neighbours are found: "brute" (a scan of the memory), "index" (an
-        exact k-d tree, ``mlac.approximators.llr._index``) or "auto" (the index on memories
-        of at least ``_index.auto_from(inputs)`` samples: 4000 up to 3 inputs, then doubling
-        with each input; brute force below). A speed setting that
+        exact k-d tree, ``mlac.approximators.llr._index``) or "auto" (on memories of at
+        least ``_index.AUTO_FROM`` samples, the index where it looks at few enough rows
+        per search to beat brute force, ``_index.judge``; brute force elsewhere). A speed
+        setting that
         never changes a result: every search finds the same neighbours in the same order.
     """
 
