@@ -167,7 +167,7 @@ def test_auto_keeps_the_index_on_a_memory_along_trajectories():
     """Rows along a slow random walk (an agent's memory) leave few rows per search to scan:
     the index is judged to win and keeps every search."""
     rng = np.random.default_rng(5)
-    walk = np.tanh(np.cumsum(rng.normal(0, 0.02, (2 * _index.AUTO_FROM, 4)), axis=0))
+    walk = np.tanh(np.cumsum(rng.normal(0, 0.02, (4 * _index.AUTO_FROM, 4)), axis=0))
     brute, auto = _auto_pair(walk)
     for x in walk[rng.integers(0, len(walk), 4 * _index.JUDGE_WINDOW + 5)]:
         _same(brute, auto, x + rng.normal(0, 0.01, 4))

@@ -54,7 +54,7 @@ AUTO_FROM = 4000
 #: force the next ``SPELL_FIRST`` searches, doubling up to ``SPELL_MOST`` while the index
 #: keeps losing; from a spell of ``DROP_FROM`` searches the index is also dropped (no upkeep
 #: at insertions) and built again for its next trial.
-JUDGE_WINDOW, SCAN_COST = 32, 24
+JUDGE_WINDOW, SCAN_COST = 32, 32
 SPELL_FIRST, SPELL_MOST, DROP_FROM = 256, 16384, 2048
 
 
