@@ -157,6 +157,13 @@ class Approximator(ABC):
         """
         self.update(x, np.asarray(target, np.float64) - self.value(x), target)
 
+    def adjust(self, x: np.ndarray, error: np.ndarray | float, learning_rate: float) -> None:
+        """A step of f at x by ``learning_rate * error`` that leaves the eligibility traces
+        alone and stores no sample: for updates from replayed or imagined transitions
+        (Dyna), which must not disturb the real episode's traces nor fill a memory with
+        copies of its own samples. Subclasses say how their parameters move."""
+        raise NotImplementedError(f"{type(self).__name__} has no adjust step")
+
     @abstractmethod
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces (start of an episode)."""

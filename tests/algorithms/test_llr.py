@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from mlac.angles import wrap_angle
+from mlac.approximators.llr import _kernels as _k
 from mlac.approximators.llr.fast import LLR
 
 
@@ -749,3 +750,30 @@ def test_copies_and_pickles_are_independent_working_llrs():
         assert clone.state_dict()["inputs"].tolist().count([9.0, 9.0]) == 1
         assert [9.0, 9.0] not in llr.state_dict()["inputs"].tolist()
         np.testing.assert_array_equal(clone.inputs, clone.state_dict()["inputs"])
+
+
+def test_adjust_moves_only_the_neighbours_outputs_and_stores_nothing():
+    """``adjust`` (replayed or imagined transitions): the k neighbours' stored outputs move
+    by rate * error, clipped; the fill, inputs, scores and traces stay as they were."""
+    from mlac.errors import NonFiniteError
+
+    rng = np.random.default_rng(7)
+    llr = LLR(2, 1, memory_size=50, neighbours=5, learning_rate=0.5, trace_decay=0.8,
+              output_bounds=(-1.0, 1.0))  # fmt: skip
+    for x in rng.uniform(-1, 1, (40, 2)):
+        llr.update(x, 0.1, float(rng.uniform(-0.9, 0.9)))
+    before = {key: value.copy() for key, value in llr.state_dict().items()}
+    x = np.array([0.1, -0.2])
+    llr.value(x)  # the search adjust reuses
+    rows = _k.views(llr._ws, llr._meta).ni[:5].copy()
+    llr.adjust(x, 0.4, 0.5)
+    after = llr.state_dict()
+    for key in ("inputs", "scores", "traces", "fill"):
+        np.testing.assert_array_equal(after[key], before[key])
+    moved = np.flatnonzero(after["outputs"][:, 0] != before["outputs"][:, 0])
+    assert set(moved) <= set(rows) and len(moved) > 0
+    expected = np.clip(before["outputs"][rows, 0] + 0.2, -1.0, 1.0)
+    np.testing.assert_array_equal(after["outputs"][rows, 0], expected)
+    with pytest.raises(NonFiniteError, match="error must be finite"):
+        llr.adjust(x, np.nan, 0.5)
+    np.testing.assert_array_equal(llr.state_dict()["outputs"], after["outputs"])

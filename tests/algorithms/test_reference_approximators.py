@@ -77,6 +77,7 @@ def _rbf_input(rng: np.random.Generator, kw: dict) -> np.ndarray:
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("case", sorted(RBF_CASES))
 def test_rbf_matches_fast_under_random_queries_and_updates(case: str, seed: int) -> None:
+    """Queries, updates, supervised updates, trace-free steps (``adjust``) and trace resets."""
     kw = RBF_CASES[case]
     fast, ref = RBF(**kw), ReferenceRBF(**kw)
     out_dim = kw.get("out_dim", 1)
@@ -87,11 +88,15 @@ def test_rbf_matches_fast_under_random_queries_and_updates(case: str, seed: int)
         if op < 0.4:
             assert_same_query(fast, ref, x)
             continue
-        if op < 0.7:
+        if op < 0.6:
             error = float(rng.normal()) if rng.random() < 0.5 else rng.normal(size=out_dim)
             target = rng.normal(size=out_dim)
             fast.update(x, error, target)
             ref.update(x, error, target)
+        elif op < 0.7:  # a step without traces (replayed or imagined transitions)
+            error = rng.normal(size=out_dim)
+            fast.adjust(x, error, 0.05)
+            ref.adjust(x, error, 0.05)
         elif op < 0.95:
             target = np.sin(x[:out_dim]) + 0.1 * rng.normal(size=out_dim)
             fast.update_towards(x, target)
@@ -233,10 +238,10 @@ def _stored_input(rng: np.random.Generator, kw: dict, ref: ReferenceLLR) -> np.n
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("case", sorted(LLR_CASES))
 def test_llr_matches_fast_under_random_queries_and_updates(case: str, seed: int) -> None:
-    """Queries at new points and at stored inputs; updates at new points, at the point just
-    queried (the fast path reuses that query) and, with the nearest-neighbour fallback, at
-    stored inputs (duplicates; without the fallback, neighbourhoods of identical inputs can
-    pile up, see the xfail test below)."""
+    """Queries at new points and at stored inputs; updates and sample-free steps
+    (``adjust``) at new points, at the point just queried (the fast path reuses that query)
+    and, with the nearest-neighbour fallback, at stored inputs (duplicates; without the
+    fallback, neighbourhoods of identical inputs can pile up, see the xfail test below)."""
     kw = LLR_CASES[case]
     fast, ref = LLR(**kw), ReferenceLLR(**kw)
     out_dim = kw["out_dim"]
@@ -263,7 +268,11 @@ def test_llr_matches_fast_under_random_queries_and_updates(case: str, seed: int)
         if ref.fill == ref.memory_size:
             replaced += 1
         target = _llr_target(x, out_dim, rng)
-        if op < 0.7:
+        if op < 0.5:  # a step without a sample (replayed or imagined transitions)
+            error = float(rng.normal()) if rng.random() < 0.5 else rng.normal(size=out_dim)
+            fast.adjust(x, error, 0.2)
+            ref.adjust(x, error, 0.2)
+        elif op < 0.7:
             error = float(rng.normal()) if rng.random() < 0.5 else rng.normal(size=out_dim)
             fast.update(x, error, target)
             ref.update(x, error, target)

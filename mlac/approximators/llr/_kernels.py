@@ -886,6 +886,38 @@ def _lowest_score_row(scores: np.ndarray) -> int:
 
 
 @njit(cache=True)
+def llr_adjust(
+    x: np.ndarray, error: np.ndarray, ws: np.ndarray, meta: np.ndarray, learning_rate: float
+) -> int:
+    """A step of the stored outputs without a sample (``LLR.adjust``); returns a status.
+
+    The neighbours of x (the nearest only after a fallback) move by learning_rate * error,
+    clipped to [low, high]; nothing is inserted and no trace or score changes. The search
+    of the last query is reused when it was at this x on the present memory.
+    """
+    v = views(ws, meta)
+    outputs, low, high, ni = v.outputs, v.low, v.high, v.ni
+    m = outputs.shape[1]
+    for o in range(m):
+        if not math.isfinite(error[o]):
+            return BAD_ERROR
+    if not _reusable(x, v.qx, meta):
+        if not _prepare_query(x, v.angle, v.xw):
+            meta[META_QUERIED] = 0
+            return BAD_INPUT
+        _search_and_fit(v, meta)
+    meta[META_QUERIED] = 0  # the outputs change: the fit held for x is no longer theirs
+    kk = meta[META_COUNT]
+    if meta[META_FELL_BACK]:
+        kk = min(kk, 1)
+    for i in range(kk):
+        r = ni[i]
+        for o in range(m):
+            outputs[r, o] = min(max(outputs[r, o] + learning_rate * error[o], low[o]), high[o])
+    return OK
+
+
+@njit(cache=True)
 def llr_update(
     x: np.ndarray,
     error: np.ndarray,

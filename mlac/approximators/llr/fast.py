@@ -394,6 +394,16 @@ class LLR(Approximator):
         """``update(x, target - f(x), target)`` with f(x) from the update's own fit."""
         self._update(x, self._ebuf, target, True)
 
+    def adjust(self, x: np.ndarray, error: np.ndarray | float, learning_rate: float) -> None:
+        """The stored outputs of the neighbours of x (the nearest only after a fallback)
+        move by ``learning_rate * error``, clipped to the output bounds; nothing is
+        inserted, no trace or score changes. A query at x just before serves its search."""
+        x = self._input(x)
+        e = self._output_vector(error, self._ebuf, "error")
+        status = _k.llr_adjust(x, e, self._ws, self._meta, float(learning_rate))
+        if status:
+            self._raise_status(status, x, e, None)
+
     def _update(self, x: np.ndarray, e: np.ndarray, target: object, towards: bool) -> None:
         x = self._input(x)
         t = self._output_vector(target, self._tbuf, "target")

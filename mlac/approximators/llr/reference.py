@@ -306,6 +306,16 @@ class ReferenceLLR:
         """``update(x, target - f(x), target)`` with f(x) from this update's own query."""
         self._learn(x, None, target)
 
+    def adjust(self, x: np.ndarray, error: np.ndarray | float, learning_rate: float) -> None:
+        """The stored outputs of the neighbours of x (the nearest only after a fallback, as
+        ``update``'s step 3) move by ``learning_rate * error``, clipped to the output
+        bounds; nothing is inserted, and no trace or score changes."""
+        error = np.broadcast_to(np.asarray(error, dtype=np.float64), (self.out_dim,))
+        model = self.query(x)
+        rows = model.rows[:1] if model.fell_back else model.rows
+        stepped = self._outputs[rows] + learning_rate * error
+        self._outputs[rows] = np.clip(stepped, self.output_low, self.output_high)
+
     def _learn(self, x: np.ndarray, error: np.ndarray | None, target: np.ndarray | float) -> None:
         """``update``; ``error`` None: the error is target - f(x) (``update_towards``)."""
         x = self._wrapped(x)

@@ -128,6 +128,7 @@ class RBF(Approximator):
         self._pq = np.zeros((2, self._cent.shape[0]))
         self._iscr = np.zeros((3, in_dim), dtype=np.int64)
         self._phi = np.zeros(n_features)
+        self._scratch_z = np.zeros(n_features)  # adjust's trace: phi(x) alone
         self._jac = np.zeros((self.out_dim, in_dim))
         self._jac_batch = self._jac[None]  # the scratch Jacobian of a batch without Jacobians
         self._err = np.zeros(self.out_dim)
@@ -363,6 +364,18 @@ class RBF(Approximator):
             self._raise_bad_input(x)
         if code == _k.BAD_ERROR:
             raise NonFiniteError(f"{type(self).__name__} update error must be finite, got {err}")
+
+    def adjust(self, x: np.ndarray, error: np.ndarray | float, learning_rate: float) -> None:
+        """The gradient step without traces: theta[:, o] += learning_rate * error[o] * phi(x)
+        (``update``'s kernel on a scratch trace with decay 0: z = phi(x))."""
+        x = self._input(x)
+        err = self._check_error(error)
+        code = _k.update(
+            x, self._cent, self._prec, self._meta, self._pq, self._iscr, self._phi, self._theta,
+            self._scratch_z, err, float(learning_rate), 0.0,
+        )  # fmt: skip
+        if code == _k.BAD_INPUT:
+            self._raise_bad_input(x)
 
     def reset_traces(self) -> None:
         """Zeroes the eligibility traces z (start of an episode)."""

@@ -185,6 +185,11 @@ class ReferenceRBF:
         self.traces = self.trace_decay * self.traces + self.features(x)
         self.theta = self.theta + np.outer(self.traces, self.learning_rate * error)
 
+    def adjust(self, x: np.ndarray, error: np.ndarray | float, learning_rate: float) -> None:
+        """The gradient step without traces: theta[:, o] += learning_rate * error[o] * phi(x)."""
+        error = np.broadcast_to(np.asarray(error, dtype=np.float64), (self.out_dim,))
+        self.theta = self.theta + np.outer(self.features(x), learning_rate * error)
+
     def update_towards(self, x: np.ndarray, target: np.ndarray) -> None:
         """A supervised step towards ``target``: ``update(x, target - f(x), target)``."""
         target = np.asarray(target, dtype=np.float64)
