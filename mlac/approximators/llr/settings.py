@@ -44,8 +44,8 @@ class LLRConfig(ApproximatorConfig):
         exact k-d tree, ``mlac.approximators.llr._index``) or "auto" (on memories of at
         least ``_index.AUTO_FROM`` samples, the index where it looks at few enough rows
         per search to beat brute force, ``_index.judge``; brute force elsewhere). A speed
-        setting that
-        never changes a result: every search finds the same neighbours in the same order.
+        setting that never changes a result: every search finds the same neighbours in the
+        same order.
     """
 
     kind: Literal["llr"] = "llr"
